@@ -1,0 +1,49 @@
+"""Two independent solvers behind one interface (``solvers.api``).
+
+``get_solver("fem")`` and ``get_solver("dmesh")`` return objects with ``solve(scene, resolution)``.
+Each solver is a package whose states are modules: ``solvers/<name>/<state>.py`` defines
+``solve(scene, resolution) -> Solution``; adding a state is adding such a module and naming it in the
+package's ``STATE_MODULES``.  The two solvers never import each other.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+
+from solvers.api import NotSupported, Resolution, Scene, Solution
+
+__all__ = ["SOLVER_NAMES", "get_solver", "StateDispatchSolver"]
+
+SOLVER_NAMES = ("fem", "dmesh")
+
+
+class StateDispatchSolver:
+    """Dispatch ``solve`` to ``<package>.<STATE_MODULES[state]>.solve``; record wall time."""
+
+    def __init__(self, name: str, package: str, state_modules: dict[str, str]) -> None:
+        self.name = name
+        self._package = package
+        self._state_modules = dict(state_modules)
+        self.states = tuple(state_modules)
+
+    def solve(self, scene: Scene, resolution: Resolution) -> Solution:
+        if scene.state not in self._state_modules:
+            raise NotSupported(f"solver {self.name!r} does not implement state {scene.state!r}")
+        module = importlib.import_module(f"{self._package}.{self._state_modules[scene.state]}")
+        t0 = time.perf_counter()
+        sol = module.solve(scene, resolution)
+        if not sol.meta.wall_time:
+            sol.meta.wall_time = time.perf_counter() - t0
+        return sol
+
+    def __repr__(self) -> str:
+        return f"<solver {self.name}: {', '.join(self.states)}>"
+
+
+def get_solver(name: str) -> StateDispatchSolver:
+    """The solver called ``name`` (one of ``SOLVER_NAMES``)."""
+    if name not in SOLVER_NAMES:
+        raise ValueError(f"solver must be one of {SOLVER_NAMES}, got {name!r}")
+    pkg = importlib.import_module(f"solvers.{name}")
+    return StateDispatchSolver(name, f"solvers.{name}", pkg.STATE_MODULES)

@@ -1,0 +1,273 @@
+"""The one interface shared by both solvers: Scene, Resolution, Solution, Solver.
+
+Units and coordinates (Xin & Davidovitch, Part II, Sec. II, Eq. 3): lengths are in units of the width
+W (so W = 1), in-plane stresses (thickness-integrated) in units of the stretching modulus Y, energies
+in units of Y W².  The sheet occupies x ∈ [-L̃/2, L̃/2], y ∈ [-1/2, 1/2]; the short edges x = ±L̃/2 are
+clamped (u_y = 0, ζ = 0, ∂ₓζ = 0), the long edges y = ±1/2 are free.
+
+Dimensionless groups (Eq. 3): T̃ = T/Y, ε = B/(T W²), L̃ = L/W.  With B = Y t²/(12(1−ν²)) a thickness
+t/W converts to ε = (t/W)² / (12 (1−ν²) T̃)  (``Scene.from_thickness``).
+
+Loading modes:
+  * ``"displacement"``: u_x(±L̃/2, y) = ±T̃ L̃/2 (Fig. 1 caption); the realized tension differs from T̃.
+  * ``"load"``: each clamp is a rigid grip (u_x uniform along it, u_y = 0) pulled by a force T per unit
+    width; the solver minimizes the enthalpy U = E − Work, Work = 2 T W u_x(L/2) (Eq. 1–2).
+
+A scene is physical and discretization-free; the resolution is a separate argument.  A solver returns a
+``Solution``: its fields on its own mesh, exposed through sampling functions so that observables are
+computed the same way from either solver, plus ``SolveMeta`` (converged, iterations, residual, DOFs,
+wall time).  A solver that did not converge says so in ``meta.converged``; it never raises for that.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol, runtime_checkable
+
+import numpy as np
+
+__all__ = [
+    "STATES",
+    "LOADINGS",
+    "CLAMPS",
+    "TIERS",
+    "PAPER_TRIANGLES_AT_L8",
+    "SceneError",
+    "NotSupported",
+    "Scene",
+    "Resolution",
+    "SolveMeta",
+    "Spectrum",
+    "Solution",
+    "Solver",
+]
+
+STATES = ("planar", "buckling", "tension_field", "wrinkled")
+LOADINGS = ("displacement", "load")
+#: Short-edge conditions: "clamped" (u_y = 0, ζ = 0, ∂ₓζ = 0; the paper's) or "sliding" (u_y free:
+#: the grips let the sheet contract, giving the uniform uniaxial state; a verification scene only).
+CLAMPS = ("clamped", "sliding")
+
+#: Paper's mesh density: 6.95e5 triangles on the L̃ = 8 sheet (Sec. III; App. A), scaled with area.
+PAPER_TRIANGLES_AT_L8 = 695_000
+
+#: Named resolution tiers: fraction of the paper's triangle density.  ``ci`` is sized for a 2-core
+#: machine in seconds, ``standard`` for a minute, ``paper`` is the paper's density (on demand only).
+TIERS: dict[str, float] = {"ci": 1.0 / 64.0, "standard": 1.0 / 8.0, "paper": 1.0}
+
+
+class SceneError(ValueError):
+    """Invalid scene or resolution parameter; the message names the parameter and its valid range."""
+
+
+class NotSupported(NotImplementedError):
+    """The solver does not implement the requested state (the claim is then *skipped* for it)."""
+
+
+def _finite(name: str, value: float) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise SceneError(f"{name} must be a real number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise SceneError(f"{name} must be finite, got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class Scene:
+    """One physical configuration of the stretched ribbon (dimensionless, W = 1).
+
+    Parameters
+    ----------
+    state : {"planar", "buckling", "tension_field", "wrinkled"}
+        Which state is asked for.
+    L : float
+        Aspect ratio L̃ = L/W, valid range [1, 1000].
+    nu : float
+        Poisson ratio ν, valid range [0, 0.5).
+    T : float
+        Tensile strain T̃ = T/Y, valid range (0, 0.5).
+    eps : float
+        Inverse bendability ε = B/(T W²) ≥ 0.  ``wrinkled`` needs ε > 0, ``tension_field`` means ε = 0;
+        ``planar`` does not depend on ε (Part I) and ``buckling`` computes ε_c, so both ignore it.
+    loading : {"displacement", "load"}
+        Displacement control or load control (rigid grips, enthalpy U = E − Work).
+    clamp : {"clamped", "sliding"}
+        Short-edge condition; "sliding" (u_y free at the grips) exists for verification only.
+    n_modes : int
+        Number of buckling modes to compute (≥ 1), for ``buckling``.
+    seed : int
+        Seed of any random perturbation (initial guesses of ``tension_field``/``wrinkled``).
+    """
+
+    state: str = "planar"
+    L: float = 8.0
+    nu: float = 0.4
+    T: float = 0.01
+    eps: float = 0.0
+    loading: str = "load"
+    clamp: str = "clamped"
+    n_modes: int = 6
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.state not in STATES:
+            raise SceneError(f"state must be one of {STATES}, got {self.state!r}")
+        if self.loading not in LOADINGS:
+            raise SceneError(f"loading must be one of {LOADINGS}, got {self.loading!r}")
+        if self.clamp not in CLAMPS:
+            raise SceneError(f"clamp must be one of {CLAMPS}, got {self.clamp!r}")
+        L = _finite("L (aspect ratio L̃)", self.L)
+        nu = _finite("nu (Poisson ratio ν)", self.nu)
+        T = _finite("T (tensile strain T̃)", self.T)
+        eps = _finite("eps (ε = B/(T W²))", self.eps)
+        if not 1.0 <= L <= 1000.0:
+            raise SceneError(f"L (aspect ratio L̃) must lie in [1, 1000], got {self.L!r}")
+        if not 0.0 <= nu < 0.5:
+            raise SceneError(f"nu (Poisson ratio ν) must lie in [0, 0.5), got {self.nu!r}")
+        if not 0.0 < T < 0.5:
+            raise SceneError(f"T (tensile strain T̃) must lie in (0, 0.5), got {self.T!r}")
+        if eps < 0.0:
+            raise SceneError(f"eps (ε = B/(T W²)) must be ≥ 0, got {self.eps!r}")
+        if self.state == "wrinkled" and eps <= 0.0:
+            raise SceneError("eps (ε) must be > 0 for state 'wrinkled' (ε = 0 is 'tension_field')")
+        if self.state == "tension_field" and eps != 0.0:
+            raise SceneError("eps (ε) must be 0 for state 'tension_field' (use 'wrinkled' for ε > 0)")
+        if not isinstance(self.n_modes, (int, np.integer)) or not 1 <= int(self.n_modes) <= 200:
+            raise SceneError(f"n_modes must be an integer in [1, 200], got {self.n_modes!r}")
+        if not isinstance(self.seed, (int, np.integer)):
+            raise SceneError(f"seed must be an integer, got {self.seed!r}")
+        for name, v in (("L", L), ("nu", nu), ("T", T), ("eps", eps)):
+            object.__setattr__(self, name, v)
+
+    @classmethod
+    def from_thickness(cls, t_over_W: float, *, T: float = 0.01, nu: float = 0.4, **kw: Any) -> Scene:
+        """Scene from a thickness t/W: B = Y t²/(12(1−ν²)) ⇒ ε = (t/W)²/(12(1−ν²)T̃)."""
+        t = _finite("t_over_W (thickness t/W)", t_over_W)
+        if not 0.0 < t < 1.0:
+            raise SceneError(f"t_over_W (thickness t/W) must lie in (0, 1), got {t_over_W!r}")
+        nu_ = _finite("nu (Poisson ratio ν)", nu)
+        T_ = _finite("T (tensile strain T̃)", T)
+        if not 0.0 <= nu_ < 0.5:
+            raise SceneError(f"nu (Poisson ratio ν) must lie in [0, 0.5), got {nu!r}")
+        if not 0.0 < T_ < 0.5:
+            raise SceneError(f"T (tensile strain T̃) must lie in (0, 0.5), got {T!r}")
+        return cls(T=T_, nu=nu_, eps=t * t / (12.0 * (1.0 - nu_ * nu_) * T_), **kw)
+
+    @property
+    def bending_modulus(self) -> float:
+        """B/(Y W²) = ε T̃."""
+        return self.eps * self.T
+
+    def replace(self, **changes: Any) -> Scene:
+        return dataclasses.replace(self, **changes)
+
+    def as_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def key(self) -> str:
+        """Stable short hash of the scene's parameters (used to key results on disk)."""
+        blob = json.dumps(self.as_dict(), sort_keys=True, default=repr)
+        return hashlib.sha1(blob.encode()).hexdigest()[:12]
+
+
+@dataclass(frozen=True)
+class Resolution:
+    """Discretization request, separate from the scene.
+
+    ``level`` is the refinement level: level 0 is the tier's base density, each level up halves the mesh
+    size (×4 triangles).  ``n_triangles(L)`` is the triangle budget over the whole sheet; each solver maps
+    it onto its own mesh (it may grade the mesh towards the clamped corners with the same budget).
+    """
+
+    tier: str = "ci"
+    level: int = 0
+
+    def __post_init__(self) -> None:
+        if self.tier not in TIERS:
+            raise SceneError(f"tier must be one of {tuple(TIERS)}, got {self.tier!r}")
+        if not isinstance(self.level, (int, np.integer)) or not -6 <= int(self.level) <= 4:
+            raise SceneError(f"level must be an integer in [-6, 4], got {self.level!r}")
+
+    def n_triangles(self, L: float) -> int:
+        """Triangle budget on the full L̃ × 1 sheet: 6.95e5·(L̃/8)·tier_fraction·4^level."""
+        return max(8, int(round(PAPER_TRIANGLES_AT_L8 * (L / 8.0) * TIERS[self.tier] * 4.0**self.level)))
+
+    def h(self, L: float) -> float:
+        """Nominal mesh size (edge of an equilateral triangle of the budgeted area)."""
+        area = L / self.n_triangles(L)
+        return math.sqrt(4.0 * area / math.sqrt(3.0))
+
+    def key(self) -> str:
+        return f"{self.tier}{self.level:+d}"
+
+
+@dataclass
+class SolveMeta:
+    """What a solve did: convergence is reported, never assumed."""
+
+    solver: str
+    converged: bool
+    iterations: int
+    residual: float
+    n_dofs: int
+    wall_time: float
+    message: str = ""
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class Spectrum:
+    """Buckling spectrum: ε-eigenvalues (descending, ε_c = values[0]) and their modes.
+
+    ``sample_mode(k, x, y)`` returns ζ_k at points (shape (n,)), normalized to max |ζ_k| = 1.
+    ``certificate`` holds the checks of the eigen solve (inertia counts, residual norms).
+    ``kinds`` classifies each mode ("bulk" or "corner").
+    """
+
+    values: np.ndarray
+    sample_mode: Callable[[int, np.ndarray, np.ndarray], np.ndarray]
+    certificate: dict[str, Any] = field(default_factory=dict)
+    kinds: list[str] = field(default_factory=list)
+
+
+@dataclass
+class Solution:
+    """A solver's answer to one scene at one resolution.
+
+    Fields are exposed by sampling on the reference (undeformed) configuration:
+      * ``sample_stress(x, y)`` → array (3, n): σ_xx, σ_yy, σ_xy in units of Y (thickness-integrated).
+      * ``sample_displacement(x, y)`` → array (3, n): u_x, u_y, ζ in units of W.
+    ``energy`` is the enthalpy U = E − Work in units of Y W² for load control, and the elastic energy E
+    for displacement control.  ``realized_tension`` is the mean σ_xx over the clamp (units of Y).
+    ``points`` (n, 2) and ``triangles`` (m, 3) describe the solver's own mesh (for figures).
+    ``scalars`` holds solver-specific measured scalars (e.g. a directly measured confinement).
+    """
+
+    scene: Scene
+    resolution: Resolution
+    meta: SolveMeta
+    points: np.ndarray | None = None
+    triangles: np.ndarray | None = None
+    sample_stress: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+    sample_displacement: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+    energy: float | None = None
+    realized_tension: float | None = None
+    spectrum: Spectrum | None = None
+    scalars: dict[str, float] = field(default_factory=dict)
+    profiles: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+
+
+@runtime_checkable
+class Solver(Protocol):
+    """solve(scene, resolution) → Solution.  ``states`` lists the states it implements."""
+
+    name: str
+    states: tuple[str, ...]
+
+    def solve(self, scene: Scene, resolution: Resolution) -> Solution: ...
