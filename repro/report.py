@@ -1,0 +1,187 @@
+"""The reproduction report (Markdown and HTML), rendered from the results on disk — it never re-solves.
+
+Sections: provenance (code version, dependencies, machine); the claims × solvers table (paper value,
+ours ± uncertainty, verdict, wall time, agreement); each claim's evidence; the resolution study with
+observed convergence orders; the figures of ``paper_figures/``; the benchmark tables; the verdict rule.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import html
+import importlib.util
+import math
+import os
+import platform
+import sys
+from importlib import metadata
+from pathlib import Path
+
+import pandas as pd
+
+from repro import verdict as V
+from repro.claims import CLAIMS
+from repro.fit import richardson
+from repro.results import Store, atomic_write_bytes, code_version
+from repro.run import LADDER
+
+__all__ = ["build_report", "provenance", "resolution_study"]
+
+_ROOT = Path(__file__).resolve().parent.parent
+_MARK = {V.PASS: "PASS", V.FAIL: "FAIL", V.INCONCLUSIVE: "INCONCLUSIVE", V.SKIPPED: "skipped"}
+
+
+def provenance() -> dict[str, str]:
+    """Code version, dependency versions, machine."""
+    out = {"code version": code_version(), "python": sys.version.split()[0],
+           "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count()} cores".strip(),
+           "platform": platform.platform(), "generated": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
+    for pkg in ("numpy", "scipy", "scikit-fem", "pandas", "matplotlib"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def _fmt(v: float, u: float | None = None) -> str:
+    if v is None or not isinstance(v, (int, float)) or not math.isfinite(v):
+        return "—"
+    s = f"{v:.4g}"
+    if u is not None and isinstance(u, (int, float)) and math.isfinite(u):
+        s += f" ± {u:.2g}"
+    return s
+
+
+def _claims_table(df: pd.DataFrame) -> pd.DataFrame:
+    rows = []
+    for c in CLAIMS:
+        row = {"claim": c.id, "source": c.source, "paper": f"{c.fit}: {c.paper_value:.4g} (tol {c.tolerance:.2g})"}
+        agree = ""
+        for s in ("fem", "dmesh"):
+            r = df[(df.claim == c.id) & (df.solver == s)]
+            if r.empty:
+                row[s] = "not run"
+                continue
+            r = r.iloc[0]
+            row[s] = (f"{_fmt(r.value, r.uncertainty)} **{_MARK.get(r.verdict, r.verdict)}**"
+                      + (f" ({r.wall_time:.1f} s)" if r.verdict != V.SKIPPED else f" ({r.reason})"))
+            agree = r.agreement if isinstance(r.agreement, str) and r.agreement else agree
+        row["agreement"] = agree.split(":")[0] if agree else ""
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def resolution_study(obs: pd.DataFrame, state: str = "planar",
+                     names: tuple[str, ...] = ("x_star_mid", "x_max_mid", "peak_compression_mid")) -> pd.DataFrame:
+    """Per solver and observable of the default scene: values on the ladder, observed order, error."""
+    if obs.empty:
+        return pd.DataFrame()
+    sel = obs[(obs.state == state) & (obs.L == 8.0) & (obs.nu == 0.4) & (obs["T"] == 0.01) & (obs.status == "ok")]
+    rows = []
+    for solver, g in sel.groupby("solver"):
+        g = g.sort_values("level")
+        for name in names:
+            if name not in g or len(g) < 2:
+                continue
+            vals = [float(v) for v in g[name]]
+            err, order, extrap = richardson(vals)
+            rows.append({"solver": solver, "observable": name,
+                         "triangles": " → ".join(str(int(n)) for n in g.n_triangles),
+                         "values": " → ".join(f"{v:.6g}" for v in vals),
+                         "observed order": f"{order:.2f}" if math.isfinite(order) else "not monotone",
+                         "est. error of finest": f"{err:.2g}", "extrapolated": f"{extrap:.6g}",
+                         "wall time [s]": " / ".join(f"{t:.2f}" for t in g.wall_time)})
+    return pd.DataFrame(rows)
+
+
+def _figures(store: Store, out: Path) -> list[tuple[str, Path]]:
+    figs = []
+    for script in sorted((_ROOT / "paper_figures").glob("fig_*.py")):
+        spec = importlib.util.spec_from_file_location(script.stem, script)
+        mod = importlib.util.module_from_spec(spec)
+        try:
+            spec.loader.exec_module(mod)
+            path = mod.make(store, out)
+        except ImportError as exc:  # matplotlib is an optional extra
+            print(f"figure {script.name} skipped: {exc}", file=sys.stderr)
+            continue
+        if path is not None:
+            figs.append((getattr(mod, "CAPTION", script.stem), Path(path)))
+    return figs
+
+
+def _md_table(df: pd.DataFrame) -> str:
+    if df.empty:
+        return "_(nothing stored yet)_\n"
+    cols = list(df.columns)
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for _, r in df.iterrows():
+        lines.append("| " + " | ".join(str(r[c]).replace("|", "\\|").replace("\n", " ") for c in cols) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
+    """Write ``report.md`` and ``report.html`` (with figures) into ``out``; return their paths."""
+    out = Path(out)
+    (out / "figures").mkdir(parents=True, exist_ok=True)
+    claims = store.claims()
+    obs = store.observations()
+    prov = provenance()
+    figs = _figures(store, out / "figures")
+    table = _claims_table(claims) if not claims.empty else pd.DataFrame()
+    counts = claims.verdict.value_counts().to_dict() if not claims.empty else {}
+    study = resolution_study(obs)
+    md = [f"# ribbon-repro — reproduction report (tier `{tier}`)\n",
+          "Xin & Davidovitch, *Stretching Hookean ribbons, Part II* — its claims, Part I's baselines and the "
+          "Cerda–Mahadevan model, each checked against two independent solvers (`fem`: scikit-fem; `dmesh`: "
+          "discrete triangulated-mesh energy minimizer).\n",
+          "## Provenance\n", _md_table(pd.DataFrame([prov])),
+          f"Resolution ladder: levels {LADDER} of tier `{tier}` (each level ×4 triangles); "
+          "uncertainty u = √(u_fit² + u_disc²).\n",
+          "## Verdicts\n", " · ".join(f"{_MARK.get(k, k)}: {v}" for k, v in sorted(counts.items())) + "\n",
+          _md_table(table), "\n## Evidence per claim\n"]
+    for c in CLAIMS:
+        md.append(f"### `{c.id}` — {c.source}\n\n{c.statement}  \nTolerance: {c.tolerance:g} — {c.tolerance_why}."
+                  + (f"  \n**Refuted by our numerics:** {c.refuted}" if c.refuted else "") + "\n")
+        for _, r in claims[claims.claim == c.id].iterrows() if not claims.empty else []:
+            md.append(f"- **{r.solver}**: {_MARK.get(r.verdict, r.verdict)} — {r.reason}"
+                      + (f"; value {_fmt(r.value, r.uncertainty)} (fit {_fmt(r.u_fit)}, discretization {_fmt(r.u_disc)})"
+                         if isinstance(r.value, float) and math.isfinite(r.value) else "")
+                      + (f"; {r.evidence}" if isinstance(r.evidence, str) and r.evidence else "")
+                      + (f"; {r.agreement}" if isinstance(r.agreement, str) and r.agreement.startswith(("agree", "DIS")) else ""))
+        md.append("")
+    md += ["## Resolution study (planar state, L̃ = 8, ν = 0.4, T̃ = 0.01)\n", _md_table(study)]
+    md.append("\n## Figures\n")
+    for cap, p in figs:
+        md.append(f"![{cap}](figures/{p.name})\n\n*{cap}*\n")
+    bench = sorted((_ROOT / "benchmarks").glob("RESULTS_*.md"))
+    if bench:
+        md.append("## Benchmarks (cost and accuracy; `benchmarks/`, rerun with the command in each section)\n")
+        for b in bench:
+            md.append(b.read_text().replace("\n# ", "\n### ").replace("\n## ", "\n#### ") + "\n")
+    md += ["## Verdict rule\n", V.RULES + "\n"]
+    text = "\n".join(md)
+    md_path, html_path = out / "report.md", out / "report.html"
+    atomic_write_bytes(md_path, text.encode())
+    atomic_write_bytes(html_path, _html(text, table, prov, figs, tier).encode())
+    return md_path, html_path
+
+
+def _html(md_text: str, table: pd.DataFrame, prov: dict, figs: list, tier: str) -> str:
+    """A self-contained HTML page: the claims table as a real table, the rest as preformatted text."""
+    parts = ["<!doctype html><meta charset='utf-8'><title>ribbon-repro report</title>",
+             "<style>body{font-family:sans-serif;max-width:1200px;margin:auto}td,th{border:1px solid #ccc;"
+             "padding:3px;font-size:13px}table{border-collapse:collapse}pre{white-space:pre-wrap}</style>",
+             f"<h1>ribbon-repro — reproduction report (tier {html.escape(tier)})</h1>",
+             pd.DataFrame([prov]).to_html(index=False), "<h2>Claims</h2>"]
+    if not table.empty:
+        t = table.copy()
+        for s in ("fem", "dmesh"):
+            t[s] = t[s].str.replace("**", "", regex=False)
+        parts.append(t.to_html(index=False, escape=True))
+    for cap, p in figs:
+        parts.append(f"<figure><img src='figures/{html.escape(p.name)}' width='900'><figcaption>{html.escape(cap)}"
+                     "</figcaption></figure>")
+    parts.append("<h2>Full text</h2><pre>" + html.escape(md_text) + "</pre>")
+    return "\n".join(parts)

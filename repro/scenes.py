@@ -1,0 +1,71 @@
+"""Named scene sets: the physical configurations the claims need (data, not code).
+
+Defaults (claims catalogue): L̃ = 8, ν = 0.4, T̃ = 0.01, clamped short edges, free long edges, load
+control (rigid grips pulled by T per width, the paper's enthalpy Eq. 1–2).  A scene set is a base scene
+and an optional sweep of one parameter; ``scenes()`` expands it.  Sets are validated on import.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from solvers.api import Scene
+
+__all__ = ["SceneSet", "SCENE_SETS", "EPS_C_PAPER"]
+
+#: Part I's threshold, used only to place wrinkled scenes by ε/ε_c (Eq. 5).
+EPS_C_PAPER = 1e-6
+
+
+@dataclass(frozen=True)
+class SceneSet:
+    """A base scene and a sweep ``parameter`` over ``values`` (empty: the base scene alone)."""
+
+    name: str
+    base: Scene
+    parameter: str = ""
+    values: tuple[float, ...] = ()
+
+    def scenes(self) -> tuple[Scene, ...]:
+        if not self.parameter:
+            return (self.base,)
+        return tuple(self.base.replace(**{self.parameter: v}) for v in self.values)
+
+    @property
+    def state(self) -> str:
+        return self.base.state
+
+
+def _sets(*sets: SceneSet) -> dict[str, SceneSet]:
+    out: dict[str, SceneSet] = {}
+    for s in sets:
+        if s.name in out:
+            raise ValueError(f"duplicate scene set {s.name!r}")
+        if s.parameter and s.parameter not in Scene.__dataclass_fields__:
+            raise ValueError(f"scene set {s.name!r}: unknown sweep parameter {s.parameter!r}")
+        if bool(s.parameter) != bool(s.values):
+            raise ValueError(f"scene set {s.name!r}: a sweep needs both a parameter and values")
+        s.scenes()  # validates every scene of the sweep
+        out[s.name] = s
+    return out
+
+
+PLANE = Scene(state="planar")
+BUCKLING = Scene(state="buckling")
+TFT = Scene(state="tension_field")
+WRINKLED = Scene(state="wrinkled", eps=0.0037 * EPS_C_PAPER)
+
+SCENE_SETS: dict[str, SceneSet] = _sets(
+    SceneSet("plane", PLANE),
+    SceneSet("plane_T_sweep", PLANE, "T", (1e-4, 1e-3, 1e-2)),
+    SceneSet("buckling", BUCKLING),
+    SceneSet("buckling_L_sweep", BUCKLING, "L", (2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0)),
+    SceneSet("buckling_nu_sweep", BUCKLING, "nu", (0.0, 0.2, 0.3, 0.4, 0.49)),
+    SceneSet("buckling_T_sweep", BUCKLING, "T", (1e-4, 1e-3, 1e-2)),
+    SceneSet("tft", TFT),
+    SceneSet("tft_T_sweep", TFT, "T", (0.0025, 0.005, 0.01, 0.02, 0.04)),
+    SceneSet("wrinkle_eps_sweep", WRINKLED, "eps",
+             tuple(f * EPS_C_PAPER for f in (9.3e-4, 0.0037, 0.015))),
+    SceneSet("wrinkle_T_sweep", WRINKLED, "T", (0.0025, 0.005, 0.01, 0.02, 0.04)),
+    SceneSet("wrinkle_L_sweep", WRINKLED, "L", (4.0, 8.0, 16.0)),
+)

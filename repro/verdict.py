@@ -1,0 +1,74 @@
+"""The verdict rule, written once; the report prints ``RULES`` verbatim.
+
+u = sqrt(u_fit² + u_disc²) is the combined standard uncertainty of our value (regression error of the
+fit, and the discretization error from the resolution study).  A claim is compared with the paper as
+follows, where ``tol`` is the claim's tolerance:
+
+* target claims (a value, an exponent, a constant): PASS if |ours − paper| + 2u ≤ tol, FAIL if
+  |ours − paper| − 2u > tol, otherwise INCONCLUSIVE (the uncertainty is too large to decide);
+* bound claims (ours > bound, ours < bound): PASS if the whole interval ours ± 2u lies on the claimed
+  side, FAIL if it lies wholly on the other side, otherwise INCONCLUSIVE;
+* INCONCLUSIVE whatever the numbers if a solve did not converge, a solve failed, the fit was refused
+  (fewer than 3 points, less than half a decade), or the uncertainty is not finite;
+* SKIPPED if the solver does not implement a state the claim needs ("not runnable yet: needs …") —
+  "could not check" is never a pass;
+* after both solvers ran: if their values differ by more than 2·sqrt(u₁² + u₂²), the solvers disagree
+  and a PASS or FAIL of either becomes INCONCLUSIVE.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ["PASS", "FAIL", "INCONCLUSIVE", "SKIPPED", "RULES", "Decision", "decide", "agree",
+           "combine"]
+
+PASS, FAIL, INCONCLUSIVE, SKIPPED = "pass", "fail", "inconclusive", "skipped"
+COVERAGE = 2.0  # half-width of the uncertainty interval, in standard uncertainties
+
+RULES = __doc__.split("follows, where ``tol`` is the claim's tolerance:", 1)[1].strip()
+
+
+@dataclass(frozen=True)
+class Decision:
+    verdict: str
+    reason: str
+
+
+def combine(*uncertainties: float) -> float:
+    """Root-sum-square of independent standard uncertainties."""
+    return math.sqrt(sum(float(u) ** 2 for u in uncertainties))
+
+
+def decide(kind: str, value: float, uncertainty: float, paper_value: float, tolerance: float) -> Decision:
+    """Apply the rule to one number.  ``kind`` is "target", "greater" or "less"."""
+    if not (math.isfinite(value) and math.isfinite(uncertainty)):
+        return Decision(INCONCLUSIVE, f"value or uncertainty not finite ({value}, {uncertainty})")
+    half = COVERAGE * uncertainty
+    if kind == "target":
+        dev = abs(value - paper_value)
+        if dev + half <= tolerance:
+            return Decision(PASS, f"|ours − paper| + 2u = {dev + half:.3g} ≤ tol {tolerance:.3g}")
+        if dev - half > tolerance:
+            return Decision(FAIL, f"|ours − paper| − 2u = {dev - half:.3g} > tol {tolerance:.3g}")
+        return Decision(INCONCLUSIVE, f"|ours − paper| = {dev:.3g} within 2u = {half:.3g} of tol {tolerance:.3g}")
+    if kind in ("greater", "less"):
+        sign = 1.0 if kind == "greater" else -1.0
+        margin = sign * (value - paper_value)
+        word = ">" if kind == "greater" else "<"
+        if margin - half > 0:
+            return Decision(PASS, f"ours ± 2u lies wholly {word} {paper_value:.6g}")
+        if margin + half < 0:
+            return Decision(FAIL, f"ours ± 2u lies wholly on the wrong side of {paper_value:.6g}")
+        return Decision(INCONCLUSIVE, f"ours ± 2u straddles the bound {paper_value:.6g}")
+    raise ValueError(f"kind must be 'target', 'greater' or 'less', got {kind!r}")
+
+
+def agree(v1: float, u1: float, v2: float, u2: float) -> bool:
+    """Two solvers agree if |v₁ − v₂| ≤ 2·sqrt(u₁² + u₂²)."""
+    if not all(math.isfinite(v) for v in (v1, u1, v2, u2)):
+        return False
+    # NOTE: a round-off floor, so that two exact solvers (u = 0) agreeing to 1e-12 are not "disagreeing".
+    floor = 1e-9 * max(abs(v1), abs(v2))
+    return abs(v1 - v2) <= COVERAGE * combine(u1, u2) + floor
