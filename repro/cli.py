@@ -3,6 +3,7 @@
     python -m repro list [-k EXPR]                 the claims (and which solvers can run them)
     python -m repro run [--tier ci] [-k EXPR] [--solver fem] [--jobs 2] [--report]
     python -m repro report [--tier ci]             Markdown + HTML from the stored results
+    python -m repro extremes [--tier ci]           the stiff / extreme scenes, bounded in time
 
 ``-k`` selects claim × solver pairs named ``<solver>-<claim id>`` the way ``pytest -k`` does.
 """
@@ -23,7 +24,7 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m repro", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
-    for name in ("list", "run", "report"):
+    for name in ("list", "run", "report", "extremes"):
         q = sub.add_parser(name)
         q.add_argument("-k", dest="expr", default=None, help="pytest-style selection, e.g. 'threshold and fem'")
         q.add_argument("--tier", default="ci", choices=tuple(TIERS), help="resolution tier (default: ci)")
@@ -33,6 +34,8 @@ def _parser() -> argparse.ArgumentParser:
             q.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
             q.add_argument("--report", action="store_true", help="write the report afterwards")
             q.add_argument("--quiet", action="store_true", help="no progress lines")
+        if name == "extremes":
+            q.add_argument("--timeout", type=float, default=120.0, help="seconds per scene and solver")
         if name in ("run", "report"):
             q.add_argument("--out", default=None, help="report folder (default: ./report/<tier>)")
     return p
@@ -60,6 +63,14 @@ def main(argv: list[str] | None = None) -> int:
     from repro.run import results_dir, run
 
     try:
+        if args.cmd == "extremes":
+            from repro.extremes import run_extremes
+
+            store = Store(results_dir(args.tier, args.results))
+            df = run_extremes(args.tier, solvers, args.timeout, args.expr)
+            store.write_table("extremes", df)
+            print(df[["extreme", "solver", "outcome", "wall_time", "detail"]].to_string(index=False, max_colwidth=70))
+            return 0
         if args.cmd == "run":
             if not pairs:
                 print("error: -k selected no claim", file=sys.stderr)

@@ -125,3 +125,10 @@ class Store:
 
     def claims(self) -> pd.DataFrame:
         return _read_table(self.claims_path)
+
+    # -- other tables (extreme scenes, work–precision) ----------------------------------------------
+    def write_table(self, name: str, df: pd.DataFrame) -> None:
+        _write_table(self.root / f"{name}.csv", df)
+
+    def table(self, name: str) -> pd.DataFrame:
+        return _read_table(self.root / f"{name}.csv")

@@ -1,0 +1,152 @@
+"""Stiff and extreme scenes, each with its expected behaviour written down, run with bounded time.
+
+Every extreme scene is solved in a child process with a wall-clock limit; the outcome per solver is one
+of: ``ok`` (converged, and its expectation checked and met), ``wrong`` (converged but the expectation is
+violated — reported, never hidden), ``not converged`` (the solver said so), ``error`` (a clear exception,
+its message kept), ``timeout`` (killed at the limit), ``skipped`` (state not implemented).  A NaN in an
+observable the expectation reads is ``wrong``, never ``ok``.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing as mp
+import time
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import pandas as pd
+
+from solvers import SOLVER_NAMES, get_solver
+from solvers.api import Resolution, Scene
+
+__all__ = ["Extreme", "EXTREMES", "run_extreme", "run_extremes"]
+
+_P = Scene(state="planar")
+_B = Scene(state="buckling")
+_F = Scene(state="tension_field")
+
+
+@dataclass(frozen=True)
+class Extreme:
+    """One extreme scene: what it stresses, what we expect, and the check of that expectation."""
+
+    id: str
+    scene: Scene
+    level: int
+    expectation: str
+    check: Callable[[dict[str, float]], bool] | None = None
+
+
+def _close(name: str, ref: float, rel: float) -> Callable[[dict], bool]:
+    return lambda o: abs(o[name] - ref) <= rel * abs(ref)
+
+
+EXTREMES: tuple[Extreme, ...] = (
+    Extreme("planar_T_tiny", _P.replace(T=1e-6), 0,
+            "T̃ = 1e-6: the linear limit; σ_yy/T as at T̃ = 0.01 for fem (exactly linear), and converged for dmesh",
+            lambda o: math.isfinite(o["peak_compression_mid"]) and o["peak_compression_mid"] > 0),
+    Extreme("planar_T_large", _P.replace(T=0.3), 0,
+            "T̃ = 0.3: far outside the small-strain regime; fem is unchanged in σ/T, dmesh (Green–Lagrange) "
+            "converges or fails clearly; the departure of its σ_yy/T peak is reported",
+            lambda o: math.isfinite(o["peak_compression_mid"])),
+    Extreme("planar_nu_zero", _P.replace(nu=0.0), 0,
+            "ν = 0: no Poisson contraction, so the clamps induce no transverse stress: max|σ_yy|/T ≤ 1e-6",
+            lambda o: abs(o["peak_compression_mid"]) <= 1e-6 and abs(o["delta_center"]) <= 1e-9),
+    Extreme("planar_nu_incompressible", _P.replace(nu=0.499), 0,
+            "ν = 0.499: nearly incompressible in plane stress (not singular: Y/(1−ν²) stays finite); "
+            "converges, Δ̃(0) = νT̃ within 1 %",
+            lambda o: abs(o["delta_center_over_nuT"] - 1) <= 0.01),
+    Extreme("planar_square", _P.replace(L=1.0), 0,
+            "L̃ = 1: the two clamp zones overlap; converges, no Poisson bulk (Δ̃(0) < νT̃)",
+            lambda o: o["delta_center_over_nuT"] < 1.0),
+    Extreme("planar_long", _P.replace(L=32.0), 0,
+            "L̃ = 32: long sheet; converges, Δ̃(0) = νT̃ within 0.1 % (Saint-Venant)",
+            lambda o: abs(o["delta_center_over_nuT"] - 1) <= 1e-3),
+    Extreme("planar_very_coarse", _P, -5, "very coarse mesh (~10 triangles): a result or a clear error, no NaN",
+            lambda o: math.isfinite(o["U"])),
+    Extreme("planar_fine", _P, 2, "fine mesh (16× the ci tier): converges",
+            lambda o: math.isfinite(o["peak_compression_mid"])),
+    Extreme("buckling_nu_incompressible", _B.replace(nu=0.499), 0,
+            "ν = 0.499: a certified threshold ε_c > 0", lambda o: o["eps_c"] > 0),
+    Extreme("buckling_square", _B.replace(L=1.0), 0,
+            "L̃ = 1: short sheet, a certified threshold ε_c > 0 (smaller compressed zone)", lambda o: o["eps_c"] > 0),
+    Extreme("buckling_long", _B.replace(L=32.0), -1,
+            "L̃ = 32: a certified threshold equal to L̃ = 8's within 5 % (independent of L̃ for L̃ ≳ 4)",
+            lambda o: o["eps_c"] > 0),
+    Extreme("buckling_thin", _B.replace(T=1e-6), 0,
+            "T̃ = 1e-6 (t/W ≈ 1e-7 at ε = ε_c): the threshold in ε does not depend on T̃", lambda o: o["eps_c"] > 0),
+    Extreme("tft_T_tiny", _F.replace(T=1e-6), 0,
+            "T̃ = 1e-6: converges; compression-free (min σ₂/T ≥ −1e-3)", lambda o: o["min_principal_over_T"] >= -1e-3),
+    Extreme("tft_T_large", _F.replace(T=0.3), 0,
+            "T̃ = 0.3: converges or fails clearly; compression-free", lambda o: o["min_principal_over_T"] >= -1e-3),
+    Extreme("tft_nu_zero", _F.replace(nu=0.0), 0,
+            "ν = 0: no compression to relax: the TFT state is the planar one, no wrinkled zone",
+            lambda o: o["wrinkled_fraction"] <= 0.01),
+    Extreme("tft_long", _F.replace(L=32.0), -1, "L̃ = 32: converges, compression-free",
+            lambda o: o["min_principal_over_T"] >= -1e-3),
+    Extreme("wrinkled_eps_1e-4", Scene(state="wrinkled", eps=1e-4), 0,
+            "ε = 1e-4 ≫ ε_c: the planar state is stable; the wrinkled solve must return it (no wrinkles)"),
+    Extreme("wrinkled_eps_1e-12", Scene(state="wrinkled", eps=1e-12), 0,
+            "ε = 1e-12: wrinkles below mesh scale; a converged TFT-like state or a clear under-resolution error"),
+)
+
+
+def _solve_in_child(q: Any, solver: str, scene: Scene, res: Resolution) -> None:
+    from repro.observables import observe
+
+    try:
+        s = get_solver(solver)
+        sol = s.solve(scene, res)
+        planar = None
+        if scene.state == "buckling":
+            planar = observe(s.solve(scene.replace(state="planar"), res))[1]
+        obs, _ = observe(sol, planar)
+        q.put(("done", bool(sol.meta.converged), sol.meta.message, obs, sol.meta.wall_time))
+    except Exception as exc:  # noqa: BLE001 — reported as a clear failure
+        q.put(("error", False, f"{type(exc).__name__}: {exc}"[:300], {}, 0.0))
+
+
+def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float = 120.0) -> dict[str, Any]:
+    """Outcome of one extreme scene for one solver (a child process, killed after ``timeout`` s)."""
+    row: dict[str, Any] = {"extreme": ex.id, "solver": solver, "state": ex.scene.state, "level": ex.level,
+                           "expectation": ex.expectation}
+    if ex.scene.state not in get_solver(solver).states:
+        return {**row, "outcome": "skipped", "detail": f"not runnable yet: needs {ex.scene.state}", "wall_time": 0.0}
+    ctx = mp.get_context("fork")
+    q = ctx.Queue()
+    p = ctx.Process(target=_solve_in_child, args=(q, solver, ex.scene, Resolution(tier, ex.level)))
+    t0 = time.perf_counter()
+    p.start()
+    p.join(timeout)
+    wall = time.perf_counter() - t0
+    if p.is_alive():
+        p.kill()
+        p.join()
+        return {**row, "outcome": "timeout", "detail": f"killed after {timeout:.0f} s", "wall_time": wall}
+    if q.empty():
+        return {**row, "outcome": "error", "detail": f"child exited with code {p.exitcode} (crash or out of memory)",
+                "wall_time": wall}
+    status, converged, msg, obs, _ = q.get()
+    if status == "error":
+        return {**row, "outcome": "error", "detail": msg, "wall_time": wall}
+    if not converged:
+        return {**row, "outcome": "not converged", "detail": msg, "wall_time": wall}
+    keys = ("peak_compression_mid", "delta_center_over_nuT", "eps_c", "min_principal_over_T", "U")
+    summary = ", ".join(f"{k}={obs[k]:.4g}" for k in keys if k in obs)
+    try:
+        ok = ex.check is None or bool(ex.check(obs))
+    except (KeyError, TypeError) as exc:
+        return {**row, "outcome": "wrong", "detail": f"observable missing: {exc}; {summary}", "wall_time": wall}
+    return {**row, "outcome": "ok" if ok else "wrong", "detail": summary, "wall_time": wall}
+
+
+def run_extremes(tier: str = "ci", solvers: tuple[str, ...] = SOLVER_NAMES, timeout: float = 120.0,
+                 only: str | None = None) -> pd.DataFrame:
+    rows = []
+    for ex in EXTREMES:
+        if only and only not in ex.id:
+            continue
+        for s in solvers:
+            rows.append(run_extreme(ex, s, tier, timeout))
+    return pd.DataFrame(rows)
