@@ -4,6 +4,7 @@
     python -m repro run [--tier ci] [-k EXPR] [--solver fem] [--jobs 2] [--report]
     python -m repro report [--tier ci]             Markdown + HTML from the stored results
     python -m repro extremes [--tier ci]           the stiff / extreme scenes, bounded in time
+    python -m repro bench [--tier ci]              error against run time (work–precision)
 
 ``-k`` selects claim × solver pairs named ``<solver>-<claim id>`` the way ``pytest -k`` does.
 """
@@ -24,7 +25,7 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m repro", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
-    for name in ("list", "run", "report", "extremes"):
+    for name in ("list", "run", "report", "extremes", "bench"):
         q = sub.add_parser(name)
         q.add_argument("-k", dest="expr", default=None, help="pytest-style selection, e.g. 'threshold and fem'")
         q.add_argument("--tier", default="ci", choices=tuple(TIERS), help="resolution tier (default: ci)")
@@ -70,6 +71,14 @@ def main(argv: list[str] | None = None) -> int:
             df = run_extremes(args.tier, solvers, args.timeout, args.expr)
             store.write_table("extremes", df)
             print(df[["extreme", "solver", "outcome", "wall_time", "detail"]].to_string(index=False, max_colwidth=70))
+            return 0
+        if args.cmd == "bench":
+            from repro.workprecision import work_precision
+
+            store = Store(results_dir(args.tier, args.results))
+            df = work_precision(store, args.tier, solvers)
+            store.write_table("work_precision", df)
+            print(df.to_string(index=False))
             return 0
         if args.cmd == "run":
             if not pairs:

@@ -155,6 +155,14 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     md.append("\n## Figures\n")
     for cap, p in figs:
         md.append(f"![{cap}](figures/{p.name})\n\n*{cap}*\n")
+    wp = store.table("work_precision")
+    if not wp.empty:
+        from repro.workprecision import time_to
+
+        md.append("## Error against run time (`python -m repro bench`)\n")
+        md.append("Reference: Richardson extrapolation of the three finest levels; see the work–precision figures.\n")
+        tt = time_to(wp, 1e-2).merge(time_to(wp, 1e-3), on=["solver", "state", "observable"])
+        md.append(_md_table(tt))
     ext = store.table("extremes")
     if not ext.empty:
         md.append("## Stiff and extreme scenes (`python -m repro extremes`)\n")

@@ -1,0 +1,35 @@
+"""Work–precision: relative error against wall time, one panel per state, every solver × observable."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import pyplot, save  # noqa: E402
+
+CAPTION = ("Error against run time: relative error (against the Richardson extrapolation of the three finest "
+           "levels) of each headline observable, per solver and state, over the refinement ladder.")
+
+
+def make(store, out: Path) -> Path | None:
+    df = store.table("work_precision")
+    if df.empty:
+        return None
+    plt = pyplot()
+    states = list(dict.fromkeys(df.state))
+    fig, axes = plt.subplots(1, len(states), figsize=(5 * len(states), 4), squeeze=False)
+    for ax, st in zip(axes[0], states):
+        for (solver, obs), g in df[df.state == st].groupby(["solver", "observable"]):
+            g = g.sort_values("wall_time")
+            ax.loglog(g.wall_time, g.rel_error.clip(lower=1e-12), "o-" if solver == "fem" else "s--",
+                      label=f"{solver}: {obs}")
+        ax.axhline(1e-2, color="gray", lw=0.5)
+        ax.axhline(1e-3, color="gray", lw=0.5)
+        ax.set_title(st)
+        ax.set_xlabel("wall time [s]")
+        ax.set_ylabel("relative error")
+        ax.legend(fontsize=7)
+    path = save(fig, out, "work_precision.png")
+    plt.close(fig)
+    return path
