@@ -13,7 +13,8 @@ Fits:
     the resolution ladder (ρ₀, 4ρ₀, 16ρ₀; App. A).
 ``combine`` relates the observable on ``scenes`` (a) to the same observable on ``reference`` (b):
 ``ratio`` a/b, ``gain_fraction`` (b − a)/|b|.  ``refuted`` records a finding of ours that contradicts the
-claim: its test is then a strict xfail whose reason is that finding.  The registry validates itself on
+claim, for the solvers in ``refuted_by``: their tests are then strict xfails whose reason is that finding
+(and turn red the day the finding no longer holds).  The registry validates itself on
 import (``validate``).
 """
 
@@ -68,6 +69,7 @@ class Claim:
     companions: tuple[str, ...] = ()
     observables: tuple[str, ...] = ()
     refuted: str = ""
+    refuted_by: tuple[str, ...] = ()
     note: str = ""
     extra: dict = field(default_factory=dict, compare=False)
 
@@ -82,7 +84,11 @@ CLAIMS: tuple[Claim, ...] = (
           "(the text measures it on the midline; Fig. 3B's caption averages over the width).",
           "plane", "peak_compression_mid", "value", 0.005, 0.0005,
           "the paper quotes one significant figure (0.005 covers [0.0045, 0.0055])",
-          ("planar",), companions=("peak_compression_avg",)),
+          ("planar",), companions=("peak_compression_avg",),
+          refuted="the midline peak is ≈ 0.0075–0.0078 T in both solvers, 1.5× the paper's value; the width "
+                  "average (≈ 0.004–0.0044 T) is the nearer one — so the paper's number is the width average of "
+                  "Fig. 3B's caption, not the midline of §III's text — but it too rounds to 0.004, not 0.005",
+          refuted_by=("fem", "dmesh")),
     Claim("plane_poisson_contraction", "Fig. 6D caption",
           "In the bulk the planar state contracts by the Poisson value: Δ̃_plane(0) = ν T̃.",
           "plane", "delta_center_over_nuT", "value", 1.0, 0.01,
@@ -92,7 +98,11 @@ CLAIMS: tuple[Claim, ...] = (
           "σ/T, Δ̃/T̃ and U/T̃² of the planar state do not depend on T̃.",
           "plane_T_sweep", "peak_compression_mid", "spread", 0.0, 1e-3,
           "linear (Hookean, small-strain) planar theory: exact; 1e-3 is the resolution of the paper's plots",
-          ("planar",), companions=("delta_center_over_T", "U_over_T2", "x_star_mid")),
+          ("planar",), companions=("delta_center_over_T", "U_over_T2", "x_star_mid"),
+          refuted="exact in small-strain elasticity (fem), but not in the Green–Lagrange sheet the paper simulated "
+                  "(dmesh, Surface Evolver's linear_elastic): between T̃ = 1e-4 and 1e-2 the peak compression "
+                  "σ_yy/T changes by ≈ 6 %, an O(T̃) geometric effect with a large coefficient",
+          refuted_by=("dmesh",)),
     Claim("threshold_eps_c", "Eq. 5",
           "The planar state loses stability at ε_c ≈ 1e-6 (L̃ = 8, ν = 0.4).",
           "buckling", "eps_c", "value", 1e-6, 0.5e-6,
@@ -292,6 +302,8 @@ def validate(claims: tuple[Claim, ...]) -> None:
             raise ValueError(f"{where}: a {c.fit} claim needs a single scene, the set has {n}")
         if not (c.tolerance >= 0 and c.tolerance_why and c.source and c.statement):
             raise ValueError(f"{where}: tolerance ≥ 0 with a justification, source and statement are required")
+        if bool(c.refuted) != bool(c.refuted_by) or not set(c.refuted_by) <= set(c.solvers):
+            raise ValueError(f"{where}: a refutation needs both the finding and the solvers it holds for")
         if not set(c.solvers) <= {"fem", "dmesh"}:
             raise ValueError(f"{where}: unknown solver in {c.solvers}")
 

@@ -26,7 +26,7 @@ from scipy.optimize import brentq, minimize_scalar
 from solvers.api import Solution
 
 __all__ = ["observe", "inplane_observables", "buckling_observables", "TAUT_THRESHOLD", "N_S",
-           "COMPRESSED_ZONE_FRACTION"]
+           "COMPRESSED_ZONE_FRACTION", "PEAK_WINDOW"]
 
 N_S = 801            # samples along the half length, s ∈ [0, L̃/2]
 N_Y = 32             # Gauss–Legendre points across the width for ⟨·⟩_y
@@ -73,8 +73,26 @@ def _first_crossing(f: Callable[[np.ndarray], np.ndarray], s: np.ndarray, values
     return float(brentq(lambda t: float(f(np.array([t]))[0]) - level, s[i], s[i + 1], xtol=1e-12))
 
 
+PEAK_WINDOW = 0.1  # half-width (in W) of the least-squares quadratic fitted around the minimum
+
+
 def _argmin_refined(f: Callable[[np.ndarray], np.ndarray], s: np.ndarray, values: np.ndarray) -> tuple[float, float]:
+    """Location and value of the minimum of a sampled profile.
+
+    NOTE: a finite-element stress jumps between elements, so the raw minimum of the samples picks up
+    the jumps (mesh-scale noise).  Both solvers' profiles are therefore treated alike: a quadratic is
+    fitted by least squares to the samples within ±``PEAK_WINDOW`` of the sampled minimum, and its vertex
+    is the minimum.  The window is a tenth of the compressed bump's width (≈ 1 W), so the fit's own bias
+    (the bump's quartic term) is ≪ 1e-3 of the peak; it falls back to the raw minimum near an end.
+    """
     i = int(np.argmin(values))
+    win = np.abs(s - s[i]) <= PEAK_WINDOW
+    if win.sum() >= 5 and s[i] - PEAK_WINDOW >= s[0] and s[i] + PEAK_WINDOW <= s[-1]:
+        c2, c1, c0 = np.polyfit(s[win] - s[i], values[win], 2)
+        if c2 > 0:
+            t = -c1 / (2 * c2)
+            if abs(t) <= PEAK_WINDOW:
+                return float(s[i] + t), float(c0 - c1 * c1 / (4 * c2))
     lo, hi = s[max(i - 1, 0)], s[min(i + 1, s.size - 1)]
     if hi <= lo:
         return float(s[i]), float(values[i])

@@ -95,6 +95,29 @@ def resolution_study(obs: pd.DataFrame, state: str = "planar",
     return pd.DataFrame(rows)
 
 
+def gl_departure(obs: pd.DataFrame, names: tuple[str, ...] = ("peak_compression_mid", "x_star_mid",
+                 "delta_center_over_nuT", "U_over_T2")) -> pd.DataFrame:
+    """Planar observables against T̃ per solver on the finest stored level, and their relative departure
+    from the smallest T̃: zero for the linear fem, O(T̃) for the Green–Lagrange dmesh (measured, not
+    absorbed into any tolerance)."""
+    if obs.empty:
+        return pd.DataFrame()
+    sel = obs[(obs.state == "planar") & (obs.L == 8.0) & (obs.nu == 0.4) & (obs.status == "ok")]
+    rows = []
+    for solver, g in sel.groupby("solver"):
+        g = g[g.level == g.level.max()].sort_values("T")
+        if g["T"].nunique() < 2:
+            continue
+        base = g.iloc[0]
+        for _, r in g.iterrows():
+            row = {"solver": solver, "T̃": f"{r['T']:g}", "level": int(r.level)}
+            for n in names:
+                rel = (r[n] - base[n]) / abs(base[n]) if base[n] else math.nan
+                row[n] = f"{r[n]:.6g} ({rel:+.2e})"
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def _figures(store: Store, out: Path) -> list[tuple[str, Path]]:
     figs = []
     for script in sorted((_ROOT / "paper_figures").glob("fig_*.py")):
@@ -143,7 +166,7 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
           _md_table(table), "\n## Evidence per claim\n"]
     for c in CLAIMS:
         md.append(f"### `{c.id}` — {c.source}\n\n{c.statement}  \nTolerance: {c.tolerance:g} — {c.tolerance_why}."
-                  + (f"  \n**Refuted by our numerics:** {c.refuted}" if c.refuted else "") + "\n")
+                  + (f"  \n**Refuted by our numerics ({', '.join(c.refuted_by)}):** {c.refuted}" if c.refuted else "") + "\n")
         for _, r in claims[claims.claim == c.id].iterrows() if not claims.empty else []:
             md.append(f"- **{r.solver}**: {_MARK.get(r.verdict, r.verdict)} — {r.reason}"
                       + (f"; value {_fmt(r.value, r.uncertainty)} (fit {_fmt(r.u_fit)}, discretization {_fmt(r.u_disc)})"
@@ -152,6 +175,10 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
                       + (f"; {r.agreement}" if isinstance(r.agreement, str) and r.agreement.startswith(("agree", "DIS")) else ""))
         md.append("")
     md += ["## Resolution study (planar state, L̃ = 8, ν = 0.4, T̃ = 0.01)\n", _md_table(study)]
+    md += ["\n## Geometric nonlinearity: departure from linear elasticity against T̃\n",
+           "Each cell: value (relative departure from the smallest T̃).  `fem` solves linear plane-stress "
+           "elasticity (exactly linear in T̃); `dmesh` integrates the Green–Lagrange strain, as Surface "
+           "Evolver's `linear_elastic` does, so it departs at O(T̃).\n", _md_table(gl_departure(obs))]
     md.append("\n## Figures\n")
     for cap, p in figs:
         md.append(f"![{cap}](figures/{p.name})\n\n*{cap}*\n")

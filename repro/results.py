@@ -28,10 +28,13 @@ class ResultsCorrupt(RuntimeError):
     """A results file does not match its checksum (truncated, or edited by hand)."""
 
 
-def code_version() -> str:
-    """Hash of the sources that determine an observation: the solvers and the observables."""
+def code_version(solver: str | None = None) -> str:
+    """Hash of the sources that determine an observation: the solver's package (all solvers if None),
+    the shared interface, and the observables — so editing one solver keeps the other's rows valid."""
     h = hashlib.sha1()
-    files = sorted((_ROOT / "solvers").rglob("*.py")) + [_ROOT / "repro" / "observables.py"]
+    pkg = _ROOT / "solvers" / solver if solver else _ROOT / "solvers"
+    shared = [_ROOT / "solvers" / "api.py", _ROOT / "solvers" / "__init__.py"] if solver else []
+    files = sorted(set(pkg.rglob("*.py")) | set(shared)) + [_ROOT / "repro" / "observables.py"]
     for f in files:
         h.update(f.relative_to(_ROOT).as_posix().encode())
         h.update(f.read_bytes())

@@ -35,7 +35,8 @@ from solvers import SOLVER_NAMES, get_solver
 from solvers.api import Resolution, Scene
 
 __all__ = ["LADDER", "Job", "ClaimResult", "jobs_for", "solve_and_observe", "run_jobs", "evaluate",
-           "apply_agreement", "run", "select", "results_dir"]
+           "apply_agreement", "evaluate_claim", "run", "select", "results_dir", "versions", "claim_scenes",
+           "SMALL_STRAIN_FACTOR"]
 
 LADDER = (-2, -1, 0)
 _SCENE_COLUMNS = ("state", "L", "nu", "T", "eps", "loading", "clamp", "n_modes", "seed")
@@ -64,7 +65,17 @@ def _planar_twin(scene: Scene) -> Scene:
     return scene.replace(state="planar", eps=0.0)
 
 
-def jobs_for(claims: Iterable[Claim], solvers: Iterable[str], tier: str) -> list[Job]:
+#: T̃ of the small-strain twin scenes is the claim's T̃ times this factor (see ``small_strain_twin``).
+SMALL_STRAIN_FACTOR = 1e-4
+
+
+def claim_scenes(c: Claim, set_name: str, scale_T: float = 1.0) -> tuple[Scene, ...]:
+    """The scenes of one of a claim's scene sets, with T̃ scaled by ``scale_T`` (1: as registered)."""
+    scenes = scenes_of(c) if set_name == c.scenes else SCENE_SETS[set_name].scenes()
+    return scenes if scale_T == 1.0 else tuple(sc.replace(T=sc.T * scale_T) for sc in scenes)
+
+
+def jobs_for(claims: Iterable[Claim], solvers: Iterable[str], tier: str, scale_T: float = 1.0) -> list[Job]:
     """All (solver, scene, resolution) a set of claims needs, in a dependency-respecting order."""
     jobs: dict[tuple, Job] = {}
 
@@ -78,7 +89,7 @@ def jobs_for(claims: Iterable[Claim], solvers: Iterable[str], tier: str) -> list
         for c in claims:
             if name not in c.solvers or not set(c.needs) <= set(states):
                 continue
-            sets = [scenes_of(c)] + ([SCENE_SETS[c.reference].scenes()] if c.reference else [])
+            sets = [claim_scenes(c, n, scale_T) for n in (c.scenes, c.reference) if n]
             for scenes in sets:
                 for level in LADDER:
                     for sc in scenes:
@@ -132,24 +143,31 @@ class _Progress:
               file=sys.stderr, flush=True)
 
 
-def run_jobs(store: Store, jobs: list[Job], n_workers: int = 1, quiet: bool = False) -> None:
+def versions(solvers: Iterable[str] = SOLVER_NAMES) -> dict[str, str]:
+    """Code version per solver, computed once per run so that rows and lookups use the same one."""
+    return {s: code_version(s) for s in solvers}
+
+
+def run_jobs(store: Store, jobs: list[Job], n_workers: int = 1, quiet: bool = False,
+             version: dict[str, str] | None = None) -> None:
     """Solve every job not already in ``store``; store each as soon as it finishes."""
-    version = code_version()
+    version = version or versions({j.solver for j in jobs})
     progress = _Progress(len(jobs), quiet)
     todo = []
     for job in jobs:
-        if store.get(job.key(version)) is not None:
-            progress(job, store.get(job.key(version)), cached=True)
+        if store.get(job.key(version[job.solver])) is not None:
+            progress(job, store.get(job.key(version[job.solver])), cached=True)
         else:
             todo.append(job)
 
     def planar_profile(job: Job) -> dict | None:
         if job.scene.state != "buckling":
             return None
-        return store.profiles(Job(job.solver, _planar_twin(job.scene), job.resolution).key(version)) or None
+        twin = Job(job.solver, _planar_twin(job.scene), job.resolution)
+        return store.profiles(twin.key(version[job.solver])) or None
 
     def finish(job: Job, row: dict, prof: dict) -> None:
-        row["key"], row["code_version"] = job.key(version), version
+        row["key"], row["code_version"] = job.key(version[job.solver]), version[job.solver]
         store.put(row, prof)
         progress(job, row)
 
@@ -229,8 +247,10 @@ def _value_at_level(c: Claim, observable: str, rows: Callable[[str, int], list[d
     raise ValueError(c.fit)
 
 
-def evaluate(c: Claim, solver: str, store: Store, tier: str) -> ClaimResult:
-    """Verdict of claim ``c`` for ``solver`` from the stored observations of ``tier``."""
+def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None = None,
+             scale_T: float = 1.0) -> ClaimResult:
+    """Verdict of claim ``c`` for ``solver`` from the stored observations of ``tier``
+    (``scale_T`` ≠ 1: of its small-strain twin, every T̃ multiplied by ``scale_T``)."""
     res = ClaimResult(c.id, solver, V.SKIPPED, "", paper_value=c.paper_value, tolerance=c.tolerance)
     if solver not in c.solvers:
         res.reason = "claim not defined for this solver"
@@ -239,11 +259,11 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str) -> ClaimResult:
     if missing:
         res.reason = f"not runnable yet: needs {', '.join(missing)}"
         return res
-    version = code_version()
+    version = version or code_version(solver)
     used: list[dict] = []
 
     def rows(set_name: str, level: int) -> list[dict]:
-        scenes = scenes_of(c) if set_name == c.scenes else SCENE_SETS[set_name].scenes()
+        scenes = claim_scenes(c, set_name, scale_T)
         out = []
         for sc in scenes:
             r = store.get(Job(solver, sc, Resolution(tier, level)).key(version))
@@ -321,8 +341,17 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str) -> ClaimResult:
     return res
 
 
-def apply_agreement(results: list[ClaimResult]) -> None:
-    """Cross-solver check: disagreement beyond the error bars turns a PASS/FAIL into INCONCLUSIVE."""
+def apply_agreement(results: list[ClaimResult], twins: dict[str, ClaimResult] | None = None) -> None:
+    """Cross-solver check: disagreement beyond the error bars turns a PASS/FAIL into INCONCLUSIVE.
+
+    NOTE: the solvers integrate different kinematics (``fem`` small strain, ``dmesh`` Green–Lagrange),
+    which differ at O(T̃) by physics, not by error.  So the agreement of the *numerics* is checked where
+    the models coincide: a geometrically nonlinear solver is represented by its small-strain twin (the
+    same claim with every T̃ multiplied by ``SMALL_STRAIN_FACTOR``) when one is given in ``twins``.  Each
+    verdict itself stays at the claim's own T̃, and the departure is reported, not absorbed.  The twin's
+    value is the linear extrapolation to T̃ → 0 (``_small_strain_limit``).
+    """
+    twins = twins or {}
     by_claim: dict[str, list[ClaimResult]] = {}
     for r in results:
         by_claim.setdefault(r.claim, []).append(r)
@@ -333,14 +362,58 @@ def apply_agreement(results: list[ClaimResult]) -> None:
                 r.agreement = "n/a (one solver)" if ran else "n/a"
             continue
         a, b = ran[0], ran[1]
-        ok = V.agree(a.value, a.uncertainty, b.value, b.uncertainty)
-        text = (f"{'agree' if ok else 'DISAGREE'}: |{a.value:.4g} − {b.value:.4g}| "
-                f"{'≤' if ok else '>'} 2·√(u₁²+u₂²) = {2 * V.combine(a.uncertainty, b.uncertainty):.2g}")
-        for r in (a, b):
+        ca, cb = twins.get(a.solver, a), twins.get(b.solver, b)
+        if not (math.isfinite(ca.value) and math.isfinite(cb.value)):
+            ca, cb = a, b
+        ok = V.agree(ca.value, ca.uncertainty, cb.value, cb.uncertainty)
+        label = lambda r, c: f"{r.solver}{' (T̃ → 0 twin)' if c is not r else ''}"  # noqa: E731
+        text = (f"{'agree' if ok else 'DISAGREE'}: |{label(a, ca)} {ca.value:.4g} − {label(b, cb)} {cb.value:.4g}| "
+                f"{'≤' if ok else '>'} 2·√(u₁²+u₂²) = {2 * V.combine(ca.uncertainty, cb.uncertainty):.2g}")
+        for r, c in ((a, ca), (b, cb)):
             r.agreement = text
+            if c is not r:
+                r.evidence += (f"; geometric-nonlinearity departure at the claim's T̃: {r.value - c.value:+.3g} "
+                               f"(T̃ → 0 twin {c.value:.6g} ± {c.uncertainty:.2g})")
             if not ok and r.verdict in (V.PASS, V.FAIL):
                 r.reason = f"solvers disagree (would be {r.verdict}: {r.reason})"
                 r.verdict = V.INCONCLUSIVE
+
+
+def _small_strain_limit(at_T: ClaimResult, at_fT: ClaimResult, f: float = SMALL_STRAIN_FACTOR) -> ClaimResult:
+    """Linear extrapolation to T̃ → 0 from the claim at T̃ and at f·T̃: v₀ = v(fT) − f (v(T) − v(fT))/(1 − f).
+
+    It removes the O(T̃) term of the Green–Lagrange departure exactly (leaving O(f T̃²)).
+    """
+    out = ClaimResult(**asdict(at_fT))
+    if math.isfinite(at_T.value) and math.isfinite(at_fT.value):
+        g = f / (1.0 - f)
+        out.value = at_fT.value - g * (at_T.value - at_fT.value)
+        out.uncertainty = V.combine(at_fT.uncertainty, g * at_T.uncertainty, g * at_fT.uncertainty)
+    return out
+
+
+def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = SOLVER_NAMES,
+                   n_workers: int = 1, quiet: bool = False, version: dict[str, str] | None = None
+                   ) -> list[ClaimResult]:
+    """Solve what claim ``c`` needs for every solver (and the small-strain twins), then judge it.
+
+    The one function behind both ``python -m repro run`` and ``tests/test_claims.py``.  All solvers
+    capable of the claim are solved, whatever ``solvers`` says, because agreement needs both; the
+    results are returned for ``solvers`` only.
+    """
+    ver = version or versions()
+    results, twins = [], {}
+    for s in SOLVER_NAMES:
+        capable = s in c.solvers and set(c.needs) <= set(get_solver(s).states)
+        if capable:
+            run_jobs(store, jobs_for([c], [s], tier), n_workers, quiet, ver)
+        results.append(evaluate(c, s, store, tier, ver[s]))
+        if capable and not getattr(get_solver(s), "small_strain", True):
+            run_jobs(store, jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR), n_workers, quiet, ver)
+            twins[s] = _small_strain_limit(results[-1], evaluate(c, s, store, tier, ver[s], SMALL_STRAIN_FACTOR))
+    apply_agreement(results, twins)
+    wanted = set(solvers)
+    return [r for r in results if r.solver in wanted]
 
 
 def select(expr: str | None, claims: Iterable[Claim] = CLAIMS, solvers: Iterable[str] = SOLVER_NAMES
@@ -356,14 +429,10 @@ def run(expr: str | None = None, tier: str = "ci", solvers: Iterable[str] = SOLV
     """Run the selected claims on ``tier``: solve what is missing, evaluate, store and return the table."""
     pairs = select(expr, CLAIMS, tuple(solvers))
     store = Store(results_dir(tier, base))
-    for s in dict.fromkeys(s for _, s in pairs):
-        run_jobs(store, jobs_for([c for c, s2 in pairs if s2 == s], [s], tier), n_workers, quiet)
-    results = [evaluate(c, s, store, tier) for c, s in pairs]
-    # agreement needs both solvers: evaluate the twin of every selected claim even if not selected
-    twins = {(c.id, s) for c, s in pairs}
-    extra = [evaluate(c, s, store, tier) for c in {c for c, _ in pairs} for s in SOLVER_NAMES
-             if (c.id, s) not in twins and _complete(store, c, s, tier)]
-    apply_agreement(results + extra)
+    ver = versions()
+    results: list[ClaimResult] = []
+    for c in dict.fromkeys(c for c, _ in pairs):
+        results += evaluate_claim(c, store, tier, [s for c2, s in pairs if c2 is c], n_workers, quiet, ver)
     df = pd.DataFrame([asdict(r) for r in results])
     old = store.claims()
     if not old.empty:
@@ -371,12 +440,3 @@ def run(expr: str | None = None, tier: str = "ci", solvers: Iterable[str] = SOLV
         df = pd.concat([old[keep], df], ignore_index=True)
     store.write_claims(df)
     return df
-
-
-def _complete(store: Store, c: Claim, solver: str, tier: str) -> bool:
-    """Whether every observation the claim needs from ``solver`` is already stored."""
-    version = code_version()
-    try:
-        return all(store.get(j.key(version)) is not None for j in jobs_for([c], [solver], tier))
-    except Exception:  # noqa: BLE001
-        return False

@@ -12,8 +12,12 @@ follows, where ``tol`` is the claim's tolerance:
   (fewer than 3 points, less than half a decade), or the uncertainty is not finite;
 * SKIPPED if the solver does not implement a state the claim needs ("not runnable yet: needs …") —
   "could not check" is never a pass;
-* after both solvers ran: if their values differ by more than 2·sqrt(u₁² + u₂²), the solvers disagree
-  and a PASS or FAIL of either becomes INCONCLUSIVE.
+* after both solvers ran: if their values differ by more than 2·sqrt(u₁² + u₂²) + 1e-7·max|value| (the
+  last term: the convergence tolerance of the nonlinear solves), the solvers disagree and a PASS or FAIL
+  of either becomes INCONCLUSIVE.  A geometrically nonlinear solver (dmesh, Green–Lagrange) enters this
+  comparison through its small-strain limit — the claim re-run with every T̃ × 1e-4 and extrapolated
+  linearly to T̃ → 0 — because the two models differ at O(T̃) by physics; its verdict stays at the
+  claim's own T̃ and the departure is reported beside it.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ __all__ = ["PASS", "FAIL", "INCONCLUSIVE", "SKIPPED", "RULES", "Decision", "deci
 
 PASS, FAIL, INCONCLUSIVE, SKIPPED = "pass", "fail", "inconclusive", "skipped"
 COVERAGE = 2.0  # half-width of the uncertainty interval, in standard uncertainties
+AGREEMENT_FLOOR = 1e-7  # relative; the nonlinear solves converge to ‖∇U‖ ≤ 1e-10 of the load
 
 RULES = __doc__.split("follows, where ``tol`` is the claim's tolerance:", 1)[1].strip()
 
@@ -66,9 +71,10 @@ def decide(kind: str, value: float, uncertainty: float, paper_value: float, tole
 
 
 def agree(v1: float, u1: float, v2: float, u2: float) -> bool:
-    """Two solvers agree if |v₁ − v₂| ≤ 2·sqrt(u₁² + u₂²)."""
+    """Two solvers agree if |v₁ − v₂| ≤ 2·sqrt(u₁² + u₂²) + 1e-7·max(|v₁|, |v₂|)."""
     if not all(math.isfinite(v) for v in (v1, u1, v2, u2)):
         return False
-    # NOTE: a round-off floor, so that two exact solvers (u = 0) agreeing to 1e-12 are not "disagreeing".
-    floor = 1e-9 * max(abs(v1), abs(v2))
+    # NOTE: a floor at the nonlinear solves' convergence tolerance, so that two solvers with u ≈ 0 that
+    # agree to 1e-9 are not "disagreeing".
+    floor = AGREEMENT_FLOOR * max(abs(v1), abs(v2))
     return abs(v1 - v2) <= COVERAGE * combine(u1, u2) + floor

@@ -16,8 +16,8 @@ import math
 import pandas as pd
 
 from repro.fit import richardson
-from repro.results import Store, code_version
-from repro.run import Job, run_jobs
+from repro.results import Store
+from repro.run import Job, run_jobs, versions
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import Resolution, Scene
 
@@ -33,7 +33,7 @@ LEVELS = (-3, -2, -1, 0, 1)
 
 def work_precision(store: Store, tier: str = "ci", solvers: tuple[str, ...] = SOLVER_NAMES,
                    levels: tuple[int, ...] = LEVELS, quiet: bool = False) -> pd.DataFrame:
-    version = code_version()
+    version = versions(solvers)
     rows = []
     for name in solvers:
         states = [s for s in HEADLINE if s in get_solver(name).states]
@@ -44,9 +44,9 @@ def work_precision(store: Store, tier: str = "ci", solvers: tuple[str, ...] = SO
                 if st == "buckling":
                     jobs.append(Job(name, sc.replace(state="planar"), Resolution(tier, lv)))
                 jobs.append(Job(name, sc, Resolution(tier, lv)))
-        run_jobs(store, jobs, quiet=quiet)
+        run_jobs(store, jobs, quiet=quiet, version=version)
         for st in states:
-            recs = [store.get(Job(name, Scene(state=st), Resolution(tier, lv)).key(version)) for lv in levels]
+            recs = [store.get(Job(name, Scene(state=st), Resolution(tier, lv)).key(version[name])) for lv in levels]
             recs = [r for r in recs if r is not None and r.get("status") == "ok"]
             for obs in HEADLINE[st]:
                 vals = [float(r.get(obs, math.nan)) for r in recs]

@@ -1,3 +1,6 @@
 """Finite-element solver built on scikit-fem.  States are modules named in ``STATE_MODULES``."""
 
-STATE_MODULES: dict[str, str] = {"planar": "planar"}
+STATE_MODULES: dict[str, str] = {"planar": "planar", "buckling": "buckling", "tension_field": "tension_field"}
+
+#: Small-strain (linear kinematics) plane-stress and plate models throughout.
+SMALL_STRAIN = True

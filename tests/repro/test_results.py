@@ -56,7 +56,7 @@ def test_atomic_write_keeps_old_file_on_failure(tmp_path, monkeypatch):
 def _use_fake(monkeypatch, fake):
     monkeypatch.setattr(R, "get_solver", lambda name: fake)
     # the version hashes the solver sources; pin it so that edits elsewhere cannot change it mid-test
-    monkeypatch.setattr(R, "code_version", lambda: "pinned")
+    monkeypatch.setattr(R, "code_version", lambda solver=None: "pinned")
 
 
 def test_failure_in_one_scene_is_isolated(tmp_path, monkeypatch):
@@ -114,7 +114,7 @@ def test_kill_and_resume(tmp_path):
         from tests.repro.fakes import FakeSolver
         fake = FakeSolver(delay=0.3, marker_dir={str(markers)!r})
         R.get_solver = lambda name: fake
-        R.code_version = lambda: "pinned"
+        R.code_version = lambda solver=None: "pinned"
         R.run_jobs(Store({str(tmp_path / 'res')!r}), R.jobs_for([by_id("plane_linear_in_load")], ["fem"], "ci"), quiet=True)
     """))
     proc = subprocess.Popen([sys.executable, str(script)], cwd=ROOT)
@@ -129,7 +129,7 @@ def test_kill_and_resume(tmp_path):
 
     fake = FakeSolver()
     orig = R2.get_solver, R2.code_version
-    R2.get_solver, R2.code_version = (lambda name: fake), (lambda: "pinned")
+    R2.get_solver, R2.code_version = (lambda name: fake), (lambda solver=None: "pinned")
     try:
         store = Store(tmp_path / "res")
         R2.run_jobs(store, R2.jobs_for([by_id("plane_linear_in_load")], ["fem"], "ci"), quiet=True)

@@ -37,7 +37,8 @@ def test_larger_uncertainty_never_turns_inconclusive_into_pass(v, u, tol):
 def test_agree():
     assert V.agree(1.0, 0.1, 1.25, 0.1)
     assert not V.agree(1.0, 0.01, 1.3, 0.01)
-    assert V.agree(1.0, 0.0, 1.0 + 1e-12, 0.0)
+    assert V.agree(1.0, 0.0, 1.0 + 1e-8, 0.0)
+    assert not V.agree(1.0, 0.0, 1.0 + 1e-6, 0.0)
     assert not V.agree(1.0, math.nan, 1.0, 0.1)
 
 

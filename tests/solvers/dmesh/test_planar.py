@@ -192,7 +192,8 @@ def test_midline_transverse_stress_changes_sign_near_the_clamp() -> None:
     syy = sol.sample_stress(4.0 - d, 0 * d)[1] / 0.01
     assert syy[1] > 0
     first_neg = d[np.argmax(syy < 0)]
-    print(f"\nci tier: x* = {first_neg:.3f}, x_max = {d[np.argmin(syy)]:.3f}, peak compression/T = {-syy.min():.4e}")
+    x_max = d[np.argmin(syy)]
+    print(f"\nci tier: x* = {first_neg:.3f}, x_max = {x_max:.3f}, peak compression/T = {-syy.min():.4e}")
     assert 0.1 < first_neg < 2.0
     assert syy.min() < 0
 

@@ -28,7 +28,8 @@ def irregular_mesh(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     rng = np.random.default_rng(seed)
     s = np.linspace(0.0, 1.0, 6)[1:-1] + rng.uniform(-0.05, 0.05, 4)
     boundary = np.concatenate(
-        [[[0, 0], [1, 0], [1, 1], [0, 1]], np.c_[s, 0 * s], np.c_[s, 1 + 0 * s], np.c_[0 * s, s], np.c_[1 + 0 * s, s]]
+        [[[0, 0], [1, 0], [1, 1], [0, 1]], np.c_[s, 0 * s], np.c_[s, 1 + 0 * s],
+         np.c_[0 * s, s], np.c_[1 + 0 * s, s]]
     )
     pts = np.concatenate([boundary, rng.uniform(0.1, 0.9, (n, 2))])
     tri = Delaunay(pts).simplices
@@ -67,7 +68,9 @@ def test_gradient_matches_finite_differences(seed: int) -> None:
     for i in range(g.size):
         e = np.zeros(g.size)
         e[i] = h
-        gfd[i] = (stretching_energy(ref, u.ravel() + e, Y, NU) - stretching_energy(ref, u.ravel() - e, Y, NU)) / (2 * h)
+        ep = stretching_energy(ref, u.ravel() + e, Y, NU)
+        em = stretching_energy(ref, u.ravel() - e, Y, NU)
+        gfd[i] = (ep - em) / (2 * h)
     assert np.max(np.abs(g - gfd)) < 1e-7 * np.max(np.abs(g))
 
 
@@ -114,7 +117,8 @@ def test_hessian_pattern_reuse_gives_the_same_matrix() -> None:
     ref = reference_triangles(pts, tri)
     u = 0.05 * np.random.default_rng(6).standard_normal((pts.shape[0], 3))
     pat = hessian_pattern(ref, (0, 1, 2))
-    assert abs(stretching_hessian(ref, u, Y, NU, pattern=pat) - stretching_hessian(ref, u, Y, NU)).max() == 0.0
+    K_cached = stretching_hessian(ref, u, Y, NU, pattern=pat)
+    assert abs(K_cached - stretching_hessian(ref, u, Y, NU)).max() == 0.0
 
 
 @settings(max_examples=30, deadline=None)
@@ -145,7 +149,9 @@ def test_energy_is_invariant_under_rigid_motions(rot: list[float], shift: list[f
     grad_u=st.lists(st.floats(-0.3, 0.3), min_size=6, max_size=6),
     seed=st.integers(0, 2**16),
 )
-def test_patch_uniform_deformation_gives_uniform_stress_and_no_interior_force(grad_u: list[float], seed: int) -> None:
+def test_patch_uniform_deformation_gives_uniform_stress_and_no_interior_force(
+    grad_u: list[float], seed: int
+) -> None:
     """Patch test: u = H X (any 3×2 H) on an irregular mesh ⇒ S uniform, = S(E(H)), and interior forces 0."""
     pts, tri = irregular_mesh(12, seed % 11)
     ref = reference_triangles(pts, tri)

@@ -1,10 +1,11 @@
 """Known-answer tests of the fem planar state (solvers/fem/planar.py, solvers/fem/mesh.py).
 
-* uniform uniaxial stretch with sliding grips: σ = T e_x ⊗ e_x, Δ̃ = ν T̃ (exact; P2 holds it to round-off);
-* a manufactured solution of plane-stress elasticity: observed L2 / H1 rates of P2 (3 / 2);
+* uniform uniaxial stretch with sliding grips: σ = T e_x ⊗ e_x, Δ̃ = ν T̃ (exact; P2/P3 hold it to round-off);
+* a manufactured solution of plane-stress elasticity: observed L2 / H1 rates of P2 (3 / 2) and P3 (4 / 3);
 * the clamp condition u_y = 0 on x = ±L̃/2 forces ε_yy = 0 there, i.e. σ_yy = ν σ_xx on the clamp;
 * linearity in T̃ (hypothesis), Clapeyron's theorem U = −E under load control;
-* quarter domain with symmetry conditions = full sheet; load control = rescaled displacement control.
+* quarter domain with symmetry conditions = full sheet; load control = rescaled displacement control;
+* sample_stress is Hooke's law of the (finite-differenced) sample_displacement.
 """
 
 from __future__ import annotations
@@ -13,16 +14,19 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from skfem import Basis, ElementTriP2, ElementVector, Functional, LinearForm, condense, solve
+from skfem import Basis, ElementTriP2, ElementTriP3, ElementVector, Functional, LinearForm, condense, solve
 
 from solvers import get_solver
 from solvers.api import Resolution, Scene, SceneError
-from solvers.fem.mesh import DEFAULT_GRADING, UNIFORM, ribbon_mesh
+from solvers.fem.mesh import DEFAULT_GRADING, UNIFORM, Grading, graded_nodes, ribbon_mesh
 from solvers.fem.planar import plane_stress_stiffness, solve_planar
 
 COARSE = Resolution("ci", -2)  # ~680 triangles on the L̃ = 8 sheet: the cheapest honest mesh
 LOADINGS = pytest.mark.parametrize("loading", ["load", "displacement"])
 QUARTER = pytest.mark.parametrize("quarter", [True, False], ids=["quarter", "full"])
+ELEMENTS = pytest.mark.parametrize("element", ["P2", "P3"])
+#: Expected (L2, H1) convergence rates of Lagrange P_k: k + 1 and k.
+RATES = {"P2": (3.0, 2.0), "P3": (4.0, 3.0)}
 
 rng = np.random.default_rng(20261212)
 
@@ -39,18 +43,22 @@ def random_sheet_points(L: float, n: int = 400) -> tuple[np.ndarray, np.ndarray]
 
 @LOADINGS
 @QUARTER
+@ELEMENTS
 @pytest.mark.parametrize("nu", [0.0, 0.4, 0.49])
-def test_sliding_grips_give_uniform_uniaxial_stress(loading: str, quarter: bool, nu: float) -> None:
+def test_sliding_grips_give_uniform_uniaxial_stress(
+    loading: str, quarter: bool, element: str, nu: float
+) -> None:
     """Sliding grips: σ = T e_x⊗e_x, u = (T x, −ν T y) exactly, so Δ̃ = ν T̃ and E = ½ T̃² L̃ W²."""
     T, L = 0.013, 5.0
     scene = Scene(L=L, nu=nu, T=T, loading=loading, clamp="sliding")
-    sol = solve_planar(scene, COARSE, quarter=quarter)
+    sol = solve_planar(scene, COARSE, quarter=quarter, element=element)
     assert sol.meta.converged and sol.meta.residual < 1e-10
     x, y = random_sheet_points(L)
     s = sol.sample_stress(x, y)
-    np.testing.assert_allclose(s, np.array([[T], [0.0], [0.0]]) * np.ones_like(x), rtol=0, atol=1e-12 * T)
+    # Round-off level: the condition number of K times machine epsilon (P3 reaches ~1e-12 relative).
+    np.testing.assert_allclose(s, np.array([[T], [0.0], [0.0]]) * np.ones_like(x), rtol=0, atol=1e-10 * T)
     u = sol.sample_displacement(x, y)
-    np.testing.assert_allclose(u, np.array([T * x, -nu * T * y, 0 * x]), rtol=0, atol=1e-12 * T * L)
+    np.testing.assert_allclose(u, np.array([T * x, -nu * T * y, 0 * x]), rtol=0, atol=1e-10 * T * L)
     np.testing.assert_allclose(sol.scalars["Delta_center"], nu * T, rtol=1e-10, atol=1e-15)
     np.testing.assert_allclose(sol.realized_tension, T, rtol=1e-10)
     E = 0.5 * T**2 * L
@@ -86,10 +94,11 @@ def body_force(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return -(0.5 * (1 - nu) * lap + 0.5 * (1 + nu) * grad_div) / (1 - nu * nu)
 
 
-def mms_errors(n_triangles: int, grading) -> tuple[float, float, float]:
+def mms_errors(n_triangles: int, grading, element: str = "P2") -> tuple[float, float, float]:
     """(h, ‖u_h − u‖_L2, |u_h − u|_H1) on the quarter mesh of an L̃ = 2 sheet, Dirichlet data from u."""
     grid = ribbon_mesh(2.0, n_triangles, quarter=True, grading=grading)
-    basis = Basis(grid.mesh, ElementVector(ElementTriP2()), intorder=4)
+    elem_cls = {"P2": ElementTriP2, "P3": ElementTriP3}[element]
+    basis = Basis(grid.mesh, ElementVector(elem_cls()), intorder=6)
     K = plane_stress_stiffness.assemble(basis, nu=NU_MMS)
 
     @LinearForm
@@ -115,23 +124,25 @@ def mms_errors(n_triangles: int, grading) -> tuple[float, float, float]:
         e = w.uh.grad - grad_u_exact(*w.x)
         return (e**2).sum(axis=(0, 1))
 
-    fine = Basis(grid.mesh, basis.elem, intorder=6)
+    fine = Basis(grid.mesh, basis.elem, intorder=8)
     uh_f = fine.interpolate(uh)
     h = float(grid.mesh.params().max())
     return h, float(np.sqrt(l2.assemble(fine, uh=uh_f))), float(np.sqrt(h1.assemble(fine, uh=uh_f)))
 
 
+@ELEMENTS
 @pytest.mark.parametrize("grading", [UNIFORM, DEFAULT_GRADING], ids=["uniform", "graded"])
-def test_manufactured_solution_convergence_rate(grading) -> None:
-    """P2 on shape-regular refinements: ‖e‖_L2 = O(h³), |e|_H1 = O(h²) (scikit-fem's convention)."""
-    rateL2, rateH1, eps = 3.0, 2.0, 0.1
-    data = np.array([mms_errors(n, grading) for n in (256, 1024, 4096, 16384)])
+def test_manufactured_solution_convergence_rate(grading, element: str) -> None:
+    """P_k on shape-regular refinements: ‖e‖_L2 = O(h^(k+1)), |e|_H1 = O(h^k) (as scikit-fem tests)."""
+    (rateL2, rateH1), eps = RATES[element], 0.1
+    sizes = (256, 1024, 4096, 16384) if element == "P2" else (128, 512, 2048, 8192)
+    data = np.array([mms_errors(n, grading, element) for n in sizes])
     hs, l2, h1 = data.T
     pL2 = np.polyfit(np.log(hs), np.log(l2), 1)[0]
     pH1 = np.polyfit(np.log(hs), np.log(h1), 1)[0]
     assert abs(pL2 - rateL2) < eps * rateL2, f"observed L2 rate: {pL2:.3f}"
     assert abs(pH1 - rateH1) < eps * rateH1, f"observed H1 rate: {pH1:.3f}"
-    print(f"observed L2 rate: {pL2:.3f}, observed H1 rate: {pH1:.3f}")
+    print(f"{element}: observed L2 rate: {pL2:.3f}, observed H1 rate: {pH1:.3f}")
 
 
 # --- boundary conditions and energy identities ------------------------------------------------------
@@ -195,17 +206,20 @@ def test_planar_state_is_linear_in_T(loading: str, T: float) -> None:
 
 
 @LOADINGS
+@ELEMENTS
 @pytest.mark.parametrize("clamp", ["clamped", "sliding"])
-def test_quarter_domain_reproduces_full_sheet(loading: str, clamp: str) -> None:
+def test_quarter_domain_reproduces_full_sheet(loading: str, element: str, clamp: str) -> None:
     """The full mesh is the mirror of the quarter mesh, so the two solves agree to round-off."""
     scene = Scene(L=8.0, nu=0.4, T=0.01, loading=loading, clamp=clamp)
-    q = solve_planar(scene, COARSE, quarter=True)
-    f = solve_planar(scene, COARSE, quarter=False)
+    q = solve_planar(scene, COARSE, quarter=True, element=element)
+    f = solve_planar(scene, COARSE, quarter=False, element=element)
     assert q.meta.converged and f.meta.converged
     x, y = random_sheet_points(scene.L)
     T = scene.T
     np.testing.assert_allclose(q.sample_stress(x, y), f.sample_stress(x, y), rtol=0, atol=1e-10 * T)
-    np.testing.assert_allclose(q.sample_displacement(x, y), f.sample_displacement(x, y), rtol=0, atol=1e-10 * T)
+    np.testing.assert_allclose(
+        q.sample_displacement(x, y), f.sample_displacement(x, y), rtol=0, atol=1e-10 * T
+    )
     np.testing.assert_allclose(q.energy, f.energy, rtol=1e-9)
     np.testing.assert_allclose(q.realized_tension, f.realized_tension, rtol=1e-9)
     np.testing.assert_allclose(q.scalars["Delta_center"], f.scalars["Delta_center"], rtol=1e-9)
@@ -214,7 +228,9 @@ def test_quarter_domain_reproduces_full_sheet(loading: str, clamp: str) -> None:
     x, y = x[:-5], y[:-5]
     for sx, sy in ((-1, 1), (1, -1)):
         parity = np.array([[1.0], [1.0], [sx * sy]])
-        np.testing.assert_allclose(f.sample_stress(sx * x, sy * y), parity * f.sample_stress(x, y), atol=1e-10 * T)
+        np.testing.assert_allclose(
+            f.sample_stress(sx * x, sy * y), parity * f.sample_stress(x, y), rtol=0, atol=1e-10 * T
+        )
 
 
 @pytest.mark.parametrize("clamp", ["clamped", "sliding"])
@@ -258,9 +274,45 @@ def test_solution_record_is_complete() -> None:
 
 
 def test_mesh_budget_and_grading() -> None:
-    """The quarter mesh holds a quarter of the full-sheet budget (±2 %), graded towards the corner."""
+    """The quarter mesh holds a quarter of the full-sheet budget (±2 %); cells shrink towards the
+    refined edges (monotone spacing) and the spacing law h ∝ (s + c)^q is reproduced for q = 1."""
     for n in (2_000, 40_000):
-        g = ribbon_mesh(8.0, n)
-        assert abs(g.n_triangles - n / 4) < 0.02 * n / 4 + 4
-        dx, dy = np.diff(g.xs), np.diff(g.ys)
-        assert dx[-1] < dx[0] and dy[-1] < dy[0]  # finest at the clamp x = L̃/2 and the edge y = 1/2
+        for grading in (DEFAULT_GRADING, UNIFORM, Grading(q_y=1.0, c_y=0.02)):
+            g = ribbon_mesh(8.0, n, grading=grading)
+            assert abs(g.n_triangles - n / 4) < 0.02 * n / 4 + 4
+            dx, dy = np.diff(g.xs), np.diff(g.ys)
+            assert np.all(dx > 0) and np.all(dy > 0)
+            assert np.all(np.diff(dx) <= 1e-12) and np.all(np.diff(dy) <= 1e-12)  # finest at x = L̃/2, y = ½
+    s = graded_nodes(1.0, 50, c=0.01, q=1.0)
+    h = np.diff(s)
+    np.testing.assert_allclose(h[1:] / h[:-1], h[1] / h[0], rtol=1e-9)  # geometric for q = 1
+    np.testing.assert_allclose(graded_nodes(1.0, 50, c=0.01, q=1.0, growth=1e-9), s, atol=1e-6)
+
+
+@QUARTER
+@ELEMENTS
+def test_sampled_stress_is_hookes_law_of_sampled_displacement(quarter: bool, element: str) -> None:
+    """sample_stress = σ(sym ∇u) of sample_displacement (central differences, away from mesh lines),
+    including the mirrored quadrants of a quarter solve."""
+    scene = Scene(L=8.0, nu=0.4, T=0.01, loading="load")
+    sol = solve_planar(scene, COARSE, quarter=quarter, element=element)
+    x, y = random_sheet_points(scene.L, 300)
+    x, y = 0.98 * x[:-5], 0.98 * y[:-5]
+    h = 1e-6
+    u = sol.sample_displacement
+    ux = (u(x + h, y) - u(x - h, y))[:2] / (2 * h)
+    uy = (u(x, y + h) - u(x, y - h))[:2] / (2 * h)
+    # Drop the few points whose difference stencil straddles an element edge (the gradient jumps there).
+    same = np.ones_like(x, dtype=bool)
+    grid = sol.sample_stress.__self__.grid
+    for dx_, dy_ in ((h, 0), (-h, 0), (0, h), (0, -h)):
+        xx, yy = (x + dx_, y + dy_) if not grid.quarter else (np.abs(x + dx_), np.abs(y + dy_))
+        x0, y0 = (x, y) if not grid.quarter else (np.abs(x), np.abs(y))
+        same &= grid.locate(xx, yy) == grid.locate(x0, y0)
+    assert same.mean() > 0.9
+    nu = scene.nu
+    exx, eyy, exy = ux[0], uy[1], 0.5 * (uy[0] + ux[1])
+    expected = np.array([exx + nu * eyy, eyy + nu * exx, (1 - nu) * exy]) / (1 - nu**2)
+    np.testing.assert_allclose(
+        sol.sample_stress(x, y)[:, same], expected[:, same], rtol=0, atol=1e-7 * scene.T
+    )

@@ -1,0 +1,456 @@
+r"""Discrete Kirchhoff bending energy of a triangulated sheet: per-triangle quadratic-patch curvature.
+
+Model
+-----
+The continuum energy is Koiter's bending energy with the flat reference metric (Kirchhoff plate/shell,
+small strain; Ciarlet, *Mathematical Elasticity III*, Sec. 4.1):
+
+    E_b = (B/2) ∫ [ ν (tr b)² + (1 − ν) b:b ] dA₀ = (B/2) ∫ [ (tr b)² − 2(1 − ν) det b ] dA₀,      (B1)
+
+    b_ij = n · ∂_i ∂_j r      (second fundamental form in the reference coordinates X, Y),
+
+with r(X, Y) the deformed position and n the unit normal.  For an isometric deformation (a cylinder)
+tr b = 2H, det b = K and dA₀ = dA, so (B1) is exactly (B/2)∫[(2H)² − 2(1−ν)K] dA and a cylinder of
+curvature κ stores Bκ²/2 per unit area.  For a small-slope graph r = (X, Y, ζ) (the paper's Eq. 2 and
+its Mongé approximation, Part II Sec. II) b_ij = ∂_i∂_jζ + O(|∇ζ|²) and (B1) is the Föppl–von Kármán
+bending energy including the Gaussian (free-edge) term.
+
+Discretization (rotation-free triangle, after Oñate & Zárate, "Rotation-free triangular plate and shell
+elements", Int. J. Numer. Meth. Eng. 47, 557 (2000), and Flores & Oñate's BST shell triangle)
+--------------------------------------------------------------------------------------------------------
+Each triangle τ carries a constant b^τ: the vertex positions of a patch around τ are fitted by a
+quadratic polynomial in the reference coordinates and
+
+    b^τ_ij = n_τ · q^τ_ij ,   q^τ_ij = Σ_k c^τ_{ij,k} r_k                                      (B2)
+
+where n_τ is the unit normal of the deformed triangle τ and c^τ_{ij,k} the second-derivative weights of
+the fit (they depend on the reference mesh only).  The energy is E_b = Σ_τ (B/2) A₀^τ Q(b^τ) with Q the
+integrand of (B1).
+
+* Interior triangle: the patch is its 3 vertices and the 3 vertices opposite its edges in the edge
+  neighbours (6 points, exact interpolation; Oñate & Zárate's BPT patch).  The fit is exact for
+  quadratic fields, whatever the mesh orientation (unlike a hinge energy, which is exact for cylinders
+  only along lattice directions).
+* Clamped edge (ζ = 0, ∂ₓζ = 0 on x = x_c): the missing neighbour is replaced by a ghost point, the
+  mirror image of the triangle's own opposite vertex.  ζ is extended *evenly* (exact to O((x−x_c)³) for
+  a clamped field ζ = (x−x_c)² g(y) + …) and the in-plane displacement *oddly* about the clamp value
+  (exact for fields linear in x − x_c); a slope ∂ₓζ ≠ 0 at the clamp then shows as a kink that costs
+  O(1/h) curvature, so ∂ₓζ = 0 is enforced in the limit (the classical mirror-ghost treatment).
+* Free edge (no neighbour, not clamped): the natural boundary conditions are those of (B1) itself, so no
+  condition is imposed; the missing sixth point is replaced by a least-squares quadratic fit over the
+  triangle's vertex 1-ring (all vertices sharing a triangle with one of its vertices, ~10 points;
+  exact for quadratics, O(h) accurate second derivatives on an O(h)-wide boundary strip).
+
+NOTE (departure from the paper): the paper used Surface Evolver's ``star_perp_sq_mean_curvature`` and
+``star_gauss_curvature`` (vertex mean and Gaussian curvatures).  The vertex cotangent Laplacian has no
+consistent meaning at free-edge vertices (there it measures the edge slope ∂ₙζ/h, which would penalize
+the free edge like a symmetry line), so we use the patch-fit curvature, which treats free edges with
+their own natural conditions and carries the Poisson (Gaussian-curvature) term per triangle.
+
+Convergence (tests/solvers/dmesh/test_bending.py, test_buckling.py)
+-------------------------------------------------------------------
+Energies of smooth fields (cylinders in any orientation, sphere cap, harmonic saddle, clamped fields)
+converge at second order, and so do plate-buckling eigenvalues with free edges or with clamps alone.
+NOTE: with clamped *and* free edges together (the ribbon's set-up) the wide-column eigenvalue converges at
+first order only, although the energy of the interpolated exact mode converges at second order; the
+cause is not identified (it is not the mesh anisotropy, the corners, or the size of the free-edge fit).
+
+Derivatives
+-----------
+With m_ij = ∂E_τ/∂b_ij and w = Σ_ij m_ij q_ij, the gradient is ∂E_τ/∂r_k = Σ_ij m_ij c_{ij,k} n_τ (all
+patch points) plus, for the triangle's own vertices, the normal variation: with N = e₁ × e₂
+(e₁ = r₁ − r₀, e₂ = r₂ − r₀), δn = P δN, P = (I − n nᵀ)/|N|, so ∂/∂r₁ = e₂ × Pw, ∂/∂r₂ = Pw × e₁,
+∂/∂r₀ = −(both).  The Hessian is the complex-step derivative of this analytic gradient
+(Martins, Sturdza & Alonso, ACM TOMS 29, 245 (2003)): exact to round-off, no subtractive cancellation.
+
+Conventions follow :mod:`solvers.dmesh.stretching`: the state is the displacement u = r − (X, Y, 0),
+shape (n, 3), dofs numbered ``3·vertex + component``.  Since the fit is exact for linear fields,
+Σ_k c_{ij,k} X_k = 0 and q is formed from u directly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import scipy.sparse as sp
+
+__all__ = [
+    "BendingStencil",
+    "bending_stencil",
+    "curvature",
+    "bending_energy_density",
+    "bending_energy",
+    "bending_gradient",
+    "bending_hessian",
+]
+
+#: Components of the symmetric 2 × 2 tensors stored per triangle: (xx, xy, yy).
+_VOIGT = ((0, 0), (0, 1), (1, 1))
+
+
+@dataclass(frozen=True)
+class StencilGroup:
+    """Triangles whose patches have the same number K of contributing vertices.
+
+    Attributes
+    ----------
+    faces : ndarray of int, shape (F,)
+        Triangle indices.
+    vertices : ndarray of int, shape (F, K)
+        Contributing vertices; slots 0, 1, 2 are the triangle's own vertices (counter-clockwise).
+    coef : ndarray, shape (F, 3, K, 3)
+        c[f, ij, k, α]: weight of u_{vertices[f,k], α} in q_ij,α (ij ∈ xx, xy, yy).  Per component because
+        a ghost point mirrors ζ evenly and the in-plane displacement oddly.
+    """
+
+    faces: np.ndarray
+    vertices: np.ndarray
+    coef: np.ndarray
+
+
+@dataclass(frozen=True)
+class BendingStencil:
+    """Reference-mesh data of the bending energy (B2).
+
+    Attributes
+    ----------
+    points : ndarray, shape (n, 2)
+        Reference positions.
+    triangles : ndarray of int, shape (m, 3)
+        Counter-clockwise triangles.
+    area : ndarray, shape (m,)
+        Reference areas A₀.
+    groups : tuple of StencilGroup
+        Triangles grouped by patch size.
+    kind : ndarray of int8, shape (m,)
+        0 interior (6-point patch), 1 clamp ghost (6-point patch with mirror point), 2 free-edge
+        least-squares fit.
+    clamps : tuple of float
+        x positions of the clamped edges.
+    """
+
+    points: np.ndarray
+    triangles: np.ndarray
+    area: np.ndarray
+    groups: tuple[StencilGroup, ...]
+    kind: np.ndarray
+    clamps: tuple[float, ...]
+
+    @property
+    def n_vertices(self) -> int:
+        return int(self.points.shape[0])
+
+    @property
+    def n_triangles(self) -> int:
+        return int(self.triangles.shape[0])
+
+
+def _second_derivative_weights(P: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares quadratic-fit weights of (∂xx, ∂xy, ∂yy) at points P (N, 2) about centre c.
+
+    Returns the weights (3, N) and the condition number of the scaled Vandermonde matrix.
+    """
+    d = P - c[None, :]
+    s = float(np.sqrt(np.mean(np.sum(d * d, axis=1))))
+    x, y = d[:, 0] / s, d[:, 1] / s
+    V = np.column_stack([np.ones_like(x), x, y, x * x, x * y, y * y])
+    sv = np.linalg.svd(V, compute_uv=False)
+    cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else np.inf
+    Vp = np.linalg.pinv(V)  # (6, N)
+    w = np.stack([2.0 * Vp[3], Vp[4], 2.0 * Vp[5]]) / (s * s)
+    return w, cond
+
+
+def bending_stencil(
+    points: np.ndarray, triangles: np.ndarray, clamps: Sequence[float] = (), tol: float = 1e-9
+) -> BendingStencil:
+    """Build the patch-fit stencil (B2) of every triangle.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        Reference vertex positions.
+    triangles : array_like of int, shape (m, 3)
+        Counter-clockwise triangles.
+    clamps : sequence of float
+        x positions of clamped boundary lines (the sheet's short edges x = ±L̃/2); their boundary edges get
+        mirror ghosts, all other boundary edges are free.
+    tol : float
+        Distance below which a vertex counts as lying on a clamp line.
+
+    Returns
+    -------
+    BendingStencil
+    """
+    pts = np.ascontiguousarray(points, dtype=float)[:, :2]
+    tri = np.ascontiguousarray(triangles, dtype=np.int64)
+    n, m = pts.shape[0], tri.shape[0]
+    P = pts[tri]
+    area = 0.5 * ((P[:, 1, 0] - P[:, 0, 0]) * (P[:, 2, 1] - P[:, 0, 1])
+                  - (P[:, 1, 1] - P[:, 0, 1]) * (P[:, 2, 0] - P[:, 0, 0]))
+    if np.any(area <= 0):
+        raise ValueError("triangles must be counter-clockwise and non-degenerate")
+    clamps = tuple(float(c) for c in clamps)
+    on_clamp = np.full(n, -1, dtype=np.int64)
+    for ci, xc in enumerate(clamps):
+        on_clamp[np.abs(pts[:, 0] - xc) < tol] = ci
+
+    # Edge → (triangle, local opposite vertex).  Edge opposite local vertex i is (v_{i+1}, v_{i+2}).
+    e_a = tri[:, [1, 2, 0]].ravel()
+    e_b = tri[:, [2, 0, 1]].ravel()
+    key = np.minimum(e_a, e_b) * n + np.maximum(e_a, e_b)
+    order = np.argsort(key, kind="stable")
+    ks = key[order]
+    same = ks[1:] == ks[:-1]
+    nbr = np.full(3 * m, -1, dtype=np.int64)  # flat (face, local) → neighbouring flat slot
+    i0 = order[:-1][same]
+    i1 = order[1:][same]
+    nbr[i0] = i1
+    nbr[i1] = i0
+    opp_vertex = np.where(nbr >= 0, tri.ravel()[np.where(nbr >= 0, nbr, 0)], -1).reshape(m, 3)
+    # the vertex of the neighbour opposite the shared edge: slot nbr → (face g, local j) → tri[g, j]
+
+    # vertex 1-rings (vertices sharing a triangle), for the least-squares fits at free edges
+    rows = np.repeat(tri, 3, axis=1).ravel()
+    cols = np.tile(tri, (1, 3)).ravel()
+    adj = sp.csr_matrix((np.ones(rows.size), (rows, cols)), shape=(n, n))
+    adj.sum_duplicates()
+
+    # clamp vertex nearest (in y) to a given point, for each clamp (for the odd in-plane mirror)
+    clamp_vertices = [np.flatnonzero(on_clamp == ci) for ci in range(len(clamps))]
+
+    def nearest_clamp_vertex(ci: int, y: float) -> int:
+        cv = clamp_vertices[ci]
+        return int(cv[np.argmin(np.abs(pts[cv, 1] - y))])
+
+    kind = np.zeros(m, dtype=np.int8)
+    per_face: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # (vertices (K,), coef (3, K, 3))
+    even = np.array([-1.0, -1.0, 1.0])  # ghost: odd in-plane (u_g = 2u_c − u_m), even ζ (ζ_g = ζ_m)
+
+    # Interior triangles (three neighbours, six distinct patch vertices): one batched 6-point fit.
+    verts6 = np.concatenate([tri, opp_vertex], axis=1)
+    srt = np.sort(verts6, axis=1)
+    interior = np.all(opp_vertex >= 0, axis=1) & np.all(srt[:, 1:] != srt[:, :-1], axis=1)
+    fi = np.flatnonzero(interior)
+    groups = []
+    if fi.size:
+        Pp = pts[verts6[fi]]  # (F, 6, 2)
+        c = P[fi].mean(axis=1)
+        d = Pp - c[:, None, :]
+        s = np.sqrt(np.mean(np.sum(d * d, axis=2), axis=1))
+        x, y = d[..., 0] / s[:, None], d[..., 1] / s[:, None]
+        V = np.stack([np.ones_like(x), x, y, x * x, x * y, y * y], axis=-1)  # (F, 6, 6)
+        sv = np.linalg.svd(V, compute_uv=False)
+        cond = sv[:, 0] / sv[:, -1]
+        if not np.all(cond < 1e8):
+            raise ValueError(f"singular 6-point patch fit (max cond {np.max(cond):.3g})")
+        Vi = np.linalg.inv(V)
+        w = np.stack([2.0 * Vi[:, 3], Vi[:, 4], 2.0 * Vi[:, 5]], axis=1) / (s * s)[:, None, None]
+        groups.append(StencilGroup(faces=fi, vertices=verts6[fi],
+                                   coef=np.repeat(w[..., None], 3, axis=3)))
+
+    for f in np.flatnonzero(~interior):
+        own = tri[f]
+        # points of the fit: position, and {vertex: per-component factor (3,)}
+        fit_pts: list[np.ndarray] = []
+        fit_map: list[dict[int, np.ndarray]] = []
+
+        def add_real(v: int) -> None:
+            fit_pts.append(pts[v])
+            fit_map.append({int(v): np.ones(3)})
+
+        def add_ghost(v: int, ci: int) -> None:
+            xc = clamps[ci]
+            fit_pts.append(np.array([2.0 * xc - pts[v, 0], pts[v, 1]]))
+            cv = nearest_clamp_vertex(ci, pts[v, 1])
+            fit_map.append({int(v): even.copy(), cv: np.array([2.0, 2.0, 0.0])})
+
+        for v in own:
+            add_real(v)
+        free_edge = False
+        for i in range(3):
+            if opp_vertex[f, i] >= 0:
+                add_real(opp_vertex[f, i])
+                continue
+            a, b = own[(i + 1) % 3], own[(i + 2) % 3]
+            if on_clamp[a] >= 0 and on_clamp[a] == on_clamp[b]:
+                add_ghost(own[i], int(on_clamp[a]))
+                kind[f] = max(kind[f], 1)
+            else:
+                free_edge = True
+        if free_edge:
+            kind[f] = 2
+            ring = np.unique(adj[own].indices)
+            have = set(int(v) for v in own) | set(int(v) for v in opp_vertex[f] if v >= 0)
+            for v in ring:
+                if int(v) not in have:
+                    add_real(int(v))
+            touched = sorted({int(on_clamp[v]) for v in own if on_clamp[v] >= 0})
+            for ci in touched:  # corner triangles: also mirror the ring across the clamp
+                for v in ring:
+                    if on_clamp[v] < 0:
+                        add_ghost(int(v), ci)
+        wf, cond1 = _second_derivative_weights(np.array(fit_pts), P[f].mean(axis=0))
+        if not cond1 < 1e8:
+            raise ValueError(f"quadratic patch fit of triangle {f} is singular (cond {cond1:.3g})")
+        acc: dict[int, np.ndarray] = {int(v): np.zeros((3, 3)) for v in own}
+        for p, mp in enumerate(fit_map):
+            for v, fac in mp.items():
+                acc.setdefault(v, np.zeros((3, 3)))
+                acc[v] += wf[:, p, None] * fac[None, :]
+        verts = np.array(list(acc.keys()), dtype=np.int64)  # own vertices first (dict order)
+        per_face[int(f)] = (verts, np.stack([acc[int(v)] for v in verts], axis=1))  # coef (3, K, 3)
+
+    rest = np.array(sorted(per_face), dtype=np.int64)
+    sizes = np.array([per_face[int(f)][0].size for f in rest], dtype=np.int64)
+    for K in np.unique(sizes):
+        fs = rest[sizes == K]
+        groups.append(
+            StencilGroup(
+                faces=fs,
+                vertices=np.stack([per_face[int(f)][0] for f in fs]),
+                coef=np.stack([per_face[int(f)][1] for f in fs]),
+            )
+        )
+    return BendingStencil(points=pts, triangles=tri, area=area, groups=tuple(groups), kind=kind,
+                          clamps=clamps)
+
+
+def _as_displacement(st: BendingStencil, u: np.ndarray) -> np.ndarray:
+    u = np.asarray(u)
+    if u.ndim == 1:
+        u = u.reshape(-1, 3)
+    if u.shape != (st.n_vertices, 3):
+        raise ValueError(f"displacement must have shape ({st.n_vertices}, 3), got {u.shape}")
+    return u
+
+
+def _local(st: BendingStencil, g: StencilGroup, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Patch displacements (F, K, 3) and reference positions of the own vertices (F, 3, 3)."""
+    X = np.zeros((g.faces.size, 3, 3))
+    X[:, :, :2] = st.points[g.vertices[:, :3]]
+    return u[g.vertices], X
+
+
+def _group_terms(
+    coef: np.ndarray, Ul: np.ndarray, Xown: np.ndarray, area: np.ndarray, B: float, nu: float, grad: bool
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Curvature b (F, 3), energies (F,), and optionally the local gradient (F, K, 3).  Complex-safe."""
+    q = np.einsum("fcka,fka->fca", coef, Ul)  # (F, 3 ij, 3 α)
+    r = Xown + Ul[:, :3]
+    e1 = r[:, 1] - r[:, 0]
+    e2 = r[:, 2] - r[:, 0]
+    N = np.cross(e1, e2)
+    nn = np.sqrt(np.sum(N * N, axis=1))  # no conjugate: analytic, so the complex step works
+    nrm = N / nn[:, None]
+    b = np.einsum("fca,fa->fc", q, nrm)
+    trb = b[:, 0] + b[:, 2]
+    bb = b[:, 0] ** 2 + 2.0 * b[:, 1] ** 2 + b[:, 2] ** 2
+    energy = 0.5 * B * area * (nu * trb * trb + (1.0 - nu) * bb)
+    if not grad:
+        return b, energy, None
+    mcoef = B * area
+    mb = np.stack(
+        [mcoef * (nu * trb + (1.0 - nu) * b[:, 0]),
+         mcoef * (2.0 * (1.0 - nu) * b[:, 1]),
+         mcoef * (nu * trb + (1.0 - nu) * b[:, 2])], axis=1)  # ∂E/∂b_ij, ij ∈ (xx, xy, yy)
+    G = np.einsum("fc,fcka,fa->fka", mb, coef, nrm)
+    w = np.einsum("fc,fca->fa", mb, q)
+    Pw = (w - nrm * np.sum(nrm * w, axis=1)[:, None]) / nn[:, None]
+    g1 = np.cross(e2, Pw)
+    g2 = np.cross(Pw, e1)
+    G[:, 1] += g1
+    G[:, 2] += g2
+    G[:, 0] -= g1 + g2
+    return b, energy, G
+
+
+def curvature(st: BendingStencil, u: np.ndarray) -> np.ndarray:
+    """Per-triangle second fundamental form b^τ (B2) as (b_xx, b_xy, b_yy), shape (m, 3), units 1/W."""
+    u = _as_displacement(st, u)
+    out = np.empty((st.n_triangles, 3))
+    for g in st.groups:
+        Ul, X = _local(st, g, u)
+        b, _, _ = _group_terms(g.coef, Ul, X, st.area[g.faces], 1.0, 0.0, grad=False)
+        out[g.faces] = b
+    return out
+
+
+def bending_energy_density(st: BendingStencil, u: np.ndarray, B: float, nu: float) -> np.ndarray:
+    """Per-triangle energies (B/2) A₀ [ν (tr b)² + (1−ν) b:b], shape (m,), units of Y W² (B in Y W²)."""
+    u = _as_displacement(st, u)
+    out = np.empty(st.n_triangles)
+    for g in st.groups:
+        Ul, X = _local(st, g, u)
+        _, e, _ = _group_terms(g.coef, Ul, X, st.area[g.faces], B, nu, grad=False)
+        out[g.faces] = e
+    return out
+
+
+def bending_energy(st: BendingStencil, u: np.ndarray, B: float, nu: float) -> float:
+    """Total discrete bending energy E_b = Σ_τ (B/2) A₀ Q(b^τ) (Eq. B1–B2)."""
+    return float(np.sum(bending_energy_density(st, u, B, nu)))
+
+
+def bending_gradient(st: BendingStencil, u: np.ndarray, B: float, nu: float) -> np.ndarray:
+    """Analytic gradient ∂E_b/∂u, shape (n, 3) (see the module docstring)."""
+    u = _as_displacement(st, u)
+    out = np.zeros((st.n_vertices, 3))
+    for g in st.groups:
+        Ul, X = _local(st, g, u)
+        _, _, G = _group_terms(g.coef, Ul, X, st.area[g.faces], B, nu, grad=True)
+        for a in range(3):
+            out[:, a] += np.bincount(g.vertices.ravel(), weights=G[:, :, a].ravel(), minlength=st.n_vertices)
+    return out
+
+
+def bending_hessian(
+    st: BendingStencil, u: np.ndarray, B: float, nu: float, components: tuple[int, ...] = (0, 1, 2)
+) -> sp.csr_matrix:
+    """Hessian ∂²E_b/∂u∂u restricted to ``components`` (dof = k·vertex + slot), sparse CSR, symmetric.
+
+    Computed as the complex-step derivative of the analytic gradient, one step per (patch slot,
+    component): H[:, (k, α)] = Im ∇E_b(u + i h e_{kα}) / h with h = 1e-30 (exact to round-off).
+
+    Parameters
+    ----------
+    st : BendingStencil
+    u : ndarray, shape (n, 3)
+        Displacement at which to evaluate.
+    B, nu : float
+        Bending modulus (units of Y W²) and Poisson ratio.
+    components : tuple of int
+        Displacement components that are dofs, e.g. ``(2,)`` for the out-of-plane block.
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix, shape (k n, k n)
+    """
+    u = _as_displacement(st, u).astype(float)
+    comps = tuple(int(c) for c in components)
+    kc = len(comps)
+    h = 1e-30
+    rows_all, cols_all, vals_all = [], [], []
+    for g in st.groups:
+        Ul, X = _local(st, g, u)
+        F, K = g.vertices.shape
+        area = st.area[g.faces]
+        Hl = np.empty((F, K, kc, K, kc))
+        for k in range(K):
+            for jb, beta in enumerate(comps):
+                Uc = Ul.astype(complex)
+                Uc[:, k, beta] += 1j * h
+                _, _, Gc = _group_terms(g.coef, Uc, X, area, B, nu, grad=True)
+                Hl[:, :, :, k, jb] = Gc.imag[:, :, list(comps)] / h
+        dof = (kc * g.vertices[:, :, None] + np.arange(kc)[None, None, :]).reshape(F, K * kc)
+        rows_all.append(np.repeat(dof, K * kc, axis=1).ravel())
+        cols_all.append(np.tile(dof, (1, K * kc)).ravel())
+        vals_all.append(Hl.reshape(F, K * kc, K * kc).ravel())
+    nd = kc * st.n_vertices
+    Hm = sp.coo_matrix(
+        (np.concatenate(vals_all), (np.concatenate(rows_all), np.concatenate(cols_all))), shape=(nd, nd)
+    ).tocsr()
+    Hm.sum_duplicates()
+    return (0.5 * (Hm + Hm.T)).tocsr()

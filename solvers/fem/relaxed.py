@@ -1,0 +1,181 @@
+"""Relaxed (tension-field) small-strain membrane energy: Pipkin's relaxation of plane-stress Hooke.
+
+Model (Xin & Davidovitch, Part II, Sec. II.B "asymptotic compression-free stress field", Eq. 8; the
+ε = 0 limit of Sec. IV).  A sheet with stretching modulus Y and no bending rigidity wastes any
+compression into free, arbitrarily fine out-of-plane undulations.  Its energy density, as a function of
+the in-plane small strain ε = sym ∇u with principal values e₁ ≥ e₂ and principal directions n₁, n₂, is
+the Pipkin relaxation of the plane-stress Hookean density (Pipkin, IMA J. Appl. Math. 36, 85 (1986);
+Steigmann, Proc. R. Soc. A 429, 141 (1990))::
+
+    taut      e₂ > −ν e₁             w = Y/(2(1−ν²)) (e₁² + e₂² + 2ν e₁ e₂)     (Hooke, σ₁, σ₂ > 0)
+    wrinkled  e₁ > 0,  e₂ ≤ −ν e₁     w = ½ Y e₁²                                (σ = Y e₁ n₁⊗n₁)
+    slack     e₁ ≤ 0                  w = 0                                      (σ = 0)
+
+The density is convex, C¹ (the stress σ = ∂w/∂ε is continuous across the regime boundaries) but not
+C²; it is positively homogeneous of degree 2 (w(λε) = λ² w(ε), λ ≥ 0) and isotropic.
+
+Conventions (all functions are vectorized over trailing axes, e.g. (n_elements, n_quadrature)):
+
+* strain ``gamma``: array (3, ...) of *engineering* components (ε_xx, ε_yy, γ_xy = 2 ε_xy), so that
+  the stress is the plain gradient σ = ∂w/∂γ = (σ_xx, σ_yy, σ_xy) and the tangent the plain Hessian
+  D = ∂²w/∂γ², (3, 3, ...), with the bilinear form δγᵀ D δγ = δε : C : δε.
+* stresses are thickness-integrated, in units of Y when ``Y = 1`` (the project's units, ``solvers.api``).
+
+The tangent returned in the wrinkled regime is the Hessian of ½ Y e₁², i.e.
+D = Y [P₁⊗P₁ + e₁/(2(e₁ − e₂)) S⊗S] with P₁ = n₁⊗n₁, S = n₁⊗n₂ + n₂⊗n₁ (second-order perturbation
+of the largest eigenvalue).  On a regime boundary the one-sided Hessian of the regime the classifier
+picks is returned: an element of the B-subdifferential (Clarke generalized Hessian), which is what a
+semismooth Newton method needs.  In the wrinkled regime D has no stiffness along n₂⊗n₂ and in the
+slack regime D = 0: the tangent is rank deficient there; a regularization, if any, is the caller's
+business (``solvers.fem.tension_field`` adds it to the Newton matrix only, never to the energy).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "SLACK",
+    "WRINKLED",
+    "TAUT",
+    "REGIME_NAMES",
+    "principal_strains",
+    "classify",
+    "hooke_energy",
+    "hooke_stress",
+    "hooke_tangent",
+    "energy",
+    "stress",
+    "tangent",
+    "elastic_strain",
+]
+
+#: Regime codes (used in zone maps).
+SLACK, WRINKLED, TAUT = 0, 1, 2
+REGIME_NAMES = {SLACK: "slack", WRINKLED: "wrinkled", TAUT: "taut"}
+
+
+def principal_strains(gamma: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Principal strains e₁ ≥ e₂ and the direction n₁ = (cos θ, sin θ) of e₁.
+
+    Parameters
+    ----------
+    gamma : ndarray, shape (3, ...)
+        Engineering strain (ε_xx, ε_yy, γ_xy = 2 ε_xy).
+
+    Returns
+    -------
+    e1, e2, c, s : ndarray, shape (...)
+        e₁,₂ = m ± R with m = (ε_xx + ε_yy)/2, R = √(((ε_xx − ε_yy)/2)² + ε_xy²); n₁ = (c, s) with
+        θ = ½ atan2(2 ε_xy, ε_xx − ε_yy) (n₁ = x̂ for an isotropic strain).
+    """
+    exx, eyy, exy = gamma[0], gamma[1], 0.5 * gamma[2]
+    m = 0.5 * (exx + eyy)
+    R = np.hypot(0.5 * (exx - eyy), exy)
+    theta = 0.5 * np.arctan2(2.0 * exy, exx - eyy)
+    return m + R, m - R, np.cos(theta), np.sin(theta)
+
+
+def classify(gamma: np.ndarray, nu: float) -> np.ndarray:
+    """Regime of each strain: ``TAUT`` if e₂ > −ν e₁, else ``WRINKLED`` if e₁ > 0, else ``SLACK``.
+
+    Returns an int8 array of shape (...).
+    """
+    e1, e2, _, _ = principal_strains(gamma)
+    reg = np.full(e1.shape, SLACK, dtype=np.int8)
+    reg[e1 > 0.0] = WRINKLED
+    reg[e2 > -nu * e1] = TAUT
+    return reg
+
+
+def _hooke_matrix(nu: float, Y: float) -> np.ndarray:
+    """Plane-stress Hooke matrix (3, 3) in engineering Voigt form: σ = D γ."""
+    f = Y / (1.0 - nu * nu)
+    return f * np.array([[1.0, nu, 0.0], [nu, 1.0, 0.0], [0.0, 0.0, 0.5 * (1.0 - nu)]])
+
+
+def hooke_energy(gamma: np.ndarray, nu: float, Y: float = 1.0) -> np.ndarray:
+    """Plane-stress Hookean density w = Y/(2(1−ν²)) [ε_xx² + ε_yy² + 2ν ε_xx ε_yy + (1−ν)/2 γ_xy²]."""
+    D = _hooke_matrix(nu, Y)
+    return 0.5 * np.einsum("i...,ij,j...->...", gamma, D, gamma)
+
+
+def hooke_stress(gamma: np.ndarray, nu: float, Y: float = 1.0) -> np.ndarray:
+    """Plane-stress Hookean stress σ = D γ, shape (3, ...)."""
+    return np.einsum("ij,j...->i...", _hooke_matrix(nu, Y), gamma)
+
+
+def hooke_tangent(gamma: np.ndarray, nu: float, Y: float = 1.0) -> np.ndarray:
+    """Plane-stress Hooke matrix broadcast to shape (3, 3, ...)."""
+    D = _hooke_matrix(nu, Y)
+    return np.broadcast_to(D.reshape((3, 3) + (1,) * (gamma.ndim - 1)), (3, 3) + gamma.shape[1:]).copy()
+
+
+def energy(gamma: np.ndarray, nu: float, Y: float = 1.0) -> np.ndarray:
+    """Relaxed energy density w(ε) (Pipkin), shape (...); see the module docstring."""
+    e1, _, _, _ = principal_strains(gamma)
+    reg = classify(gamma, nu)
+    w = np.where(reg == TAUT, hooke_energy(gamma, nu, Y), 0.0)
+    return np.where(reg == WRINKLED, 0.5 * Y * e1 * e1, w)
+
+
+def stress(gamma: np.ndarray, nu: float, Y: float = 1.0) -> np.ndarray:
+    """Relaxed stress σ = ∂w/∂γ = (σ_xx, σ_yy, σ_xy), shape (3, ...).
+
+    Taut: Hooke.  Wrinkled: σ = Y e₁ n₁⊗n₁ (uniaxial tension along n₁).  Slack: 0.
+    """
+    e1, _, c, s = principal_strains(gamma)
+    reg = classify(gamma, nu)
+    sig = np.where(reg == TAUT, hooke_stress(gamma, nu, Y), 0.0)
+    uni = Y * e1 * np.stack([c * c, s * s, c * s])
+    return np.where(reg == WRINKLED, uni, sig)
+
+
+def tangent(gamma: np.ndarray, nu: float, Y: float = 1.0, blend: float = 0.0) -> np.ndarray:
+    """Generalized tangent D = ∂²w/∂γ² (one element of the Clarke generalized Hessian), (3, 3, ...).
+
+    Wrinkled: D = Y [p₁p₁ᵀ + e₁/(2(e₁ − e₂)) ssᵀ] with the Voigt vectors p₁ = (c², s², cs) of n₁⊗n₁
+    and s = (−2cs, 2cs, c² − s²) of n₁⊗n₂ + n₂⊗n₁ (n₂ = (−s, c)); positive semi-definite, rank 2.
+
+    ``blend`` = κ > 0 returns instead, for e₁ > 0 and |e₂ + ν e₁| < κ e₁ (a band around the
+    taut/wrinkled boundary), the convex combination θ D_taut + (1 − θ) D_wrinkled with
+    θ = (1 + (e₂ + ν e₁)/(κ e₁))/2.  On the boundary itself this is an element of the Clarke
+    generalized Hessian (the convex hull of the two one-sided Hessians); inside the band it is an
+    approximation used only to stop semismooth Newton from chattering between the two regimes
+    (``solvers.fem.tension_field`` drives κ → 0 before declaring convergence).  κ = 0: exact.
+    """
+    e1, e2, c, s = principal_strains(gamma)
+    reg = classify(gamma, nu)
+    D = np.where(reg == TAUT, hooke_tangent(gamma, nu, Y), 0.0)
+    p1 = np.stack([c * c, s * s, c * s])
+    sv = np.stack([-2.0 * c * s, 2.0 * c * s, c * c - s * s])
+    # In the wrinkled regime e₁ − e₂ ≥ (1 + ν) e₁ > 0, so the ratio is bounded by 1/(1+ν); the
+    # guard only protects the (discarded) other regimes from 0/0.
+    gap = np.where(reg == WRINKLED, e1 - e2, 1.0)
+    ratio = np.where(reg == WRINKLED, e1 / (2.0 * gap), 0.0)
+    Dw = Y * (np.einsum("i...,j...->ij...", p1, p1) + ratio * np.einsum("i...,j...->ij...", sv, sv))
+    D = np.where(reg == WRINKLED, Dw, D)
+    if blend > 0.0:
+        a = e2 + nu * e1
+        band = (e1 > 0.0) & (np.abs(a) < blend * e1)
+        if np.any(band):
+            theta = 0.5 * (1.0 + a / (blend * np.where(band, e1, 1.0)))
+            # Dw evaluated in the band: its ratio e₁/(2(e₁ − e₂)) is finite since e₁ − e₂ > 0 there
+            ratio_b = np.where(band, e1 / (2.0 * np.where(band, e1 - e2, 1.0)), 0.0)
+            Dwb = Y * (np.einsum("i...,j...->ij...", p1, p1)
+                       + ratio_b * np.einsum("i...,j...->ij...", sv, sv))
+            Db = theta * hooke_tangent(gamma, nu, Y) + (1.0 - theta) * Dwb
+            D = np.where(band, Db, D)
+    return D
+
+
+def elastic_strain(gamma: np.ndarray, nu: float, Y: float = 1.0) -> np.ndarray:
+    """Elastic (Hookean) part of the strain, ε_el = Hooke⁻¹(σ), engineering form (3, ...).
+
+    Taut: ε_el = ε.  Wrinkled: ε_el = e₁ (n₁⊗n₁ − ν n₂⊗n₂).  Slack: 0.  The remainder
+    ε − ε_el is the strain taken up by wrinkles (negative semi-definite); its yy component is
+    −½ ⟨(∂_yζ)²⟩, the transverse length wasted per unit length (Eq. 9 and Eq. 12 of the paper).
+    """
+    sig = stress(gamma, nu, Y)
+    sxx, syy, sxy = sig
+    return np.stack([(sxx - nu * syy) / Y, (syy - nu * sxx) / Y, 2.0 * (1.0 + nu) * sxy / Y])

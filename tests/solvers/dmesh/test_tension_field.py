@@ -1,0 +1,186 @@
+"""Tension-field (ε = 0) state of the dmesh solver (solvers.dmesh.tension_field) and its minimizer.
+
+Known answers: a sheet without compression (ν = 0, or sliding grips) must stay exactly flat and equal to
+the planar state; a sheet with transverse compression must not fall back to the flat saddle (energy below
+U_plane by far more than round-off, folds grown far beyond the seeded perturbation); the minimizer must
+find the minima of a double well from its saddle, where the gradient vanishes and only the
+negative-curvature step can move.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from solvers.api import Resolution, Scene
+from solvers.dmesh.planar import planar_mesh, solve_planar
+from solvers.dmesh.stretching import hessian_pattern, second_piola_kirchhoff
+from solvers.dmesh.tension_field import build_tension_field_problem, confinement_density, solve_tension_field
+from solvers.dmesh.tft_hessian import negative_stress_part, tension_field_hessian
+from solvers.dmesh.tft_minimize import nc_newton_minimize
+
+NU = 0.4
+FOLDING = Resolution("ci", -1)  # ≈ 2.7k triangles, h ≈ 0.08: fine enough for the planar saddle to be unstable
+TFT_SCENE = Scene(state="tension_field", T=0.01, nu=NU, L=8.0)
+
+
+@pytest.fixture(scope="module")
+def folded():
+    return solve_tension_field(TFT_SCENE, FOLDING)
+
+
+# ---------------------------------------------------------------- modified Hessian
+def test_negative_stress_part_is_the_negative_spectral_part() -> None:
+    rng = np.random.default_rng(3)
+    A = rng.standard_normal((200, 2, 2))
+    S = A + A.transpose(0, 2, 1)
+    S[:5] = 0.0  # degenerate (zero / isotropic) tensors
+    S[5:10] = -np.eye(2)
+    Sm = negative_stress_part(S)
+    for s, sm in zip(S, Sm):
+        w, V = np.linalg.eigh(s)
+        np.testing.assert_allclose(sm, (V * np.minimum(w, 0.0)) @ V.T, atol=1e-13)
+
+
+def test_element_hessians_match_stretching_hessian_and_modification_is_psd() -> None:
+    pts, tri = planar_mesh(8.0, 120, symmetric=False)
+    problem = build_tension_field_problem(pts, tri, TFT_SCENE)
+    rng = np.random.default_rng(0)
+    q = 0.02 * rng.standard_normal(problem.n_unknowns)
+    K, Kp = problem.hessians(q)
+    K_ref, Kp_ref = tension_field_hessian(problem.ref, problem.displacement(q), 1.0, NU,
+                                          hessian_pattern(problem.ref, (0, 1, 2)))
+    K_ref = problem.PT @ K_ref @ problem.P
+    Kp_ref = problem.PT @ Kp_ref @ problem.P
+    assert abs(K - K_ref).max() <= 1e-13 * abs(K_ref).max()
+    assert abs(Kp - Kp_ref).max() <= 1e-13 * abs(Kp_ref).max()
+    wK = np.linalg.eigvalsh(K.toarray())
+    wKp = np.linalg.eigvalsh(Kp.toarray())
+    assert wK.min() < -1e-6 * wK.max()  # the random state is genuinely indefinite ...
+    assert wKp.min() >= -1e-12 * wKp.max()  # ... and K⁺ is positive semidefinite
+
+
+# ---------------------------------------------------------------- minimizer on a known answer
+def test_minimizer_leaves_a_saddle_by_negative_curvature_on_a_double_well() -> None:
+    """U = (x² − 1)² + y² from the saddle (0, 0): ∇U = 0 there, the minima are (±1, 0), U = 0."""
+
+    def U(q):
+        return float((q[0] ** 2 - 1.0) ** 2 + q[1] ** 2)
+
+    def g(q):
+        return np.array([4.0 * q[0] * (q[0] ** 2 - 1.0), 2.0 * q[1]])
+
+    def H(q):
+        K = sp.csr_matrix(np.diag([12.0 * q[0] ** 2 - 4.0, 2.0]))
+        Kp = sp.csr_matrix(np.diag([max(12.0 * q[0] ** 2 - 4.0, 0.0), 2.0]))
+        return K, Kp
+
+    res = nc_newton_minimize(U, g, H, np.zeros(2), np.ones(2), force_scale=1.0, nc_tol=1e-8,
+                             nc_length=0.1, rtol=1e-10)
+    assert res.converged, res.message
+    assert res.n_nc_steps >= 1
+    np.testing.assert_allclose(abs(res.q[0]), 1.0, atol=1e-9)
+    assert abs(res.q[1]) < 1e-9
+    E = np.array([1.0] + [h["energy"] for h in res.history])
+    assert np.all(np.diff(E) < 0.0)
+
+
+# ---------------------------------------------------------------- no compression: stays flat
+@pytest.mark.parametrize(
+    "scene",
+    [TFT_SCENE.replace(nu=0.0), TFT_SCENE.replace(clamp="sliding"), TFT_SCENE.replace(loading="displacement", nu=0.0)],
+    ids=["nu0", "sliding", "nu0-displacement"],
+)
+def test_sheet_without_compression_stays_flat_and_equals_planar(scene: Scene) -> None:
+    sol = solve_tension_field(scene, FOLDING)
+    pts, tri = sol.points, sol.triangles
+    planar = solve_planar(scene.replace(state="planar"), FOLDING, symmetric=False, mesh=(pts, tri))
+    assert sol.meta.converged, sol.meta.message
+    assert sol.meta.extra["lambda_min"] >= -sol.meta.extra["nc_tol"]
+    h = FOLDING.h(scene.L)
+    # the seeded ζ₀ = 10⁻³ h ξ must have decayed, not grown
+    assert sol.scalars["max_abs_zeta"] < 1e-3 * h
+    assert abs(sol.energy - planar.energy) <= 1e-9 * abs(planar.energy)
+    x = np.linspace(-3.9, 3.9, 31)
+    y = np.linspace(-0.45, 0.45, 7)
+    X, Yg = (a.ravel() for a in np.meshgrid(x, y))
+    np.testing.assert_allclose(sol.sample_displacement(X, Yg)[:2], planar.sample_displacement(X, Yg)[:2],
+                               atol=1e-6 * scene.T * scene.L)
+    assert sol.scalars["phi2_direct_center"] < 1e-9
+
+
+# ---------------------------------------------------------------- compression: folds
+def test_compressed_sheet_does_not_fall_back_to_the_flat_saddle(folded) -> None:
+    sol = folded
+    h = FOLDING.h(TFT_SCENE.L)
+    U_plane = sol.scalars["U_plane"]
+    assert sol.meta.converged, sol.meta.message
+    assert sol.meta.extra["lambda_min"] >= -sol.meta.extra["nc_tol"]
+    # strictly below the planar saddle by far more than round-off (~1e-16 |U|)
+    assert U_plane - sol.energy > 1e-8 * abs(U_plane)
+    # folds grew far beyond the seeded ζ₀ = 10⁻³ h ξ (a fall-back would shrink them)
+    assert sol.scalars["max_abs_zeta"] > 1e-1 * h * np.sqrt(TFT_SCENE.T)
+    assert sol.scalars["phi2_direct_center"] > 0.0
+    # load control: the clamp reaction equals the dead load at equilibrium
+    assert abs(sol.realized_tension - TFT_SCENE.T) <= 1e-6 * TFT_SCENE.T
+
+
+def test_folding_reduces_compression(folded) -> None:
+    """Area-weighted compression ⟨max(−s_min, 0)⟩ is strictly reduced below the planar state's on the same
+    mesh (a fall-back to the flat saddle would leave it equal).  NOTE: that it vanishes (compression-free
+    TFT stress) is a limit under refinement — on this CI mesh folds cannot form within ~14 h of the clamps
+    (they need k_y/k_x > (σ_xx/|σ_yy|)^½); the refinement is measured in
+    benchmarks/RESULTS_tension_field_dmesh.md, not asserted here."""
+    sol = folded
+    planar = solve_planar(TFT_SCENE.replace(state="planar"), FOLDING, symmetric=False,
+                          mesh=(sol.points, sol.triangles))
+    problem = build_tension_field_problem(sol.points, sol.triangles, TFT_SCENE)
+    X = sol.points
+    u = planar.sample_displacement(X[:, 0], X[:, 1]).T
+    S = second_piola_kirchhoff(problem.ref, u, 1.0, NU)
+    mean = 0.5 * (S[:, 0, 0] + S[:, 1, 1])
+    s_min = mean - np.sqrt((0.5 * (S[:, 0, 0] - S[:, 1, 1])) ** 2 + S[:, 0, 1] ** 2)
+    w = problem.ref.area / problem.ref.area.sum()
+    planar_compression = float(np.sum(w * np.maximum(-s_min, 0.0)) / TFT_SCENE.T)
+    assert planar_compression - sol.scalars["mean_abs_compression_over_T"] > 1e-3 * planar_compression
+
+
+def test_energy_decreases_monotonically(folded) -> None:
+    E = np.array(folded.meta.extra["energy_history"])
+    assert E.size >= 2
+    assert np.all(np.diff(E) <= 0.0)
+
+
+def test_exact_planar_start_needs_the_negative_curvature_step() -> None:
+    """From ζ ≡ 0 the ζ-gradient vanishes identically: only the negative-curvature step can leave."""
+    sol = solve_tension_field(TFT_SCENE, FOLDING, amplitude=0.0)
+    assert sol.meta.extra["n_negative_curvature_steps"] >= 1
+    assert sol.meta.extra["step_kinds"][0] == "negative_curvature"
+    assert sol.scalars["U_plane"] - sol.energy > 1e-8 * abs(sol.scalars["U_plane"])
+
+
+def test_confinement_density_of_a_uniform_fold() -> None:
+    """ζ = s·y on a flat sheet with no in-plane strain: wasted length √(1+s²) − 1 per unit width."""
+    pts, tri = planar_mesh(2.0, 200, symmetric=False)
+    problem = build_tension_field_problem(pts, tri, TFT_SCENE.replace(L=2.0))
+    u = np.zeros((pts.shape[0], 3))
+    s = 0.07
+    u[:, 2] = s * pts[:, 1]
+    w_arc, w9 = confinement_density(problem.ref, u)
+    np.testing.assert_allclose(w_arc, np.sqrt(1.0 + s * s) - 1.0, rtol=1e-12)
+    np.testing.assert_allclose(w9, 0.5 * s * s, rtol=1e-12)
+
+
+@pytest.mark.slow
+def test_macro_observables_are_seed_independent() -> None:
+    """Two seeds at ci level 0: the energy gain U_plane − U and Φ²(0) agree to 10 % (the mesh-to-mesh
+    drift between levels −1 and 0 is larger than that, benchmarks/RESULTS_tension_field_dmesh.md)."""
+    res = Resolution("ci", 0)
+    a = solve_tension_field(TFT_SCENE, res)
+    b = solve_tension_field(TFT_SCENE.replace(seed=1), res)
+    gain_a = a.scalars["U_plane"] - a.energy
+    gain_b = b.scalars["U_plane"] - b.energy
+    assert abs(gain_a - gain_b) <= 0.1 * max(gain_a, gain_b)
+    pa, pb = a.scalars["phi2_direct_center"], b.scalars["phi2_direct_center"]
+    assert abs(pa - pb) <= 0.1 * max(pa, pb)
