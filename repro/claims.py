@@ -38,7 +38,7 @@ OBSERVABLES = frozenset({
     "taut_fraction", "wrinkled_fraction", "slack_fraction", "phi2_foot_exponent", "phiprime2_exponent",
     "phi2_direct_center", "slaving_mismatch", "strain_gap_over_nuT",
     "eps_c", "eps_c2", "mode_gap", "t_over_W_c", "mode_peak_distance", "mode_wavelength",
-    "mode_wavelength_spectral", "mode_in_compressed_fraction",
+    "mode_wavelength_spectral", "mode_in_compressed_fraction", "mode_half_wavelength",
     # wrinkled state (not runnable yet)
     "wrinkle_wavelength", "wrinkle_amplitude", "amplitude_ratio", "amplitude_ratio_over_phi",
     "wrinkle_half_width_fraction", "wrinkle_length_fraction", "residual_stress_times_lambda2_over_B",
@@ -112,7 +112,10 @@ CLAIMS: tuple[Claim, ...] = (
           "ε_c is independent of L̃ for L̃ ≳ 4.",
           "buckling_L_sweep", "eps_c", "spread", 0.0, 0.05,
           "'independent' read as within 5 % over L̃ ∈ [4, 16]; the paper shows no curve",
-          ("buckling",), subset=(4.0, 16.0)),
+          ("buckling",), subset=(4.0, 16.0),
+          refuted="ε_c at L̃ = 4 lies ≈ 12 % above the long-sheet value in both solvers; ε_c is independent of L̃ "
+                  "within ≈ 1 % only from L̃ ≈ 6 on (L̃ = 6–16)",
+          refuted_by=("fem", "dmesh")),
     Claim("threshold_tension_scaling", "§I; Fig. 9B",
           "The threshold tension scales as T̃_c ∝ (t/W)².",
           "buckling_T_sweep", "T", "power_law", 2.0, 0.05,
@@ -121,20 +124,29 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("threshold_wavelength", "§I; §II.A; Fig. 9",
           "The buckling mode has transverse wavelength λ_c ≈ W/3 (independent of t and L).",
           "buckling", "mode_wavelength", "value", 1.0 / 3.0, 0.05,
-          "'≈ W/3' read as ±15 %; λ is 2 × the mean spacing of the zero crossings of ζ(x_peak, y)",
-          ("buckling",), companions=("mode_wavelength_spectral",)),
+          "'≈ W/3' read as ±15 %; λ = 2|y⁺ − y⁻|, the zero crossings of ζ(x_peak, y) around its peak",
+          ("buckling",), companions=("mode_wavelength_spectral", "mode_half_wavelength"),
+          refuted="the threshold mode's transverse period is ≈ 0.15 W (≈ W/7) in both solvers, by zero crossings and "
+                  "by its spectrum (half-period |y⁺ − y⁻| ≈ 0.075 W); W/3 matches neither reading",
+          refuted_by=("fem", "dmesh")),
     Claim("threshold_mode_localized", "§I; Fig. 9",
           "The buckling mode lives in the transversely compressed zones of the planar state.",
           "buckling", "mode_in_compressed_fraction", "greater", 0.9, 0.0,
           "'lives in' read as ≥ 90 % of ∫ζ² inside the zones where −σ_yy(s,0) ≥ 10 % of its peak",
-          ("buckling", "planar")),
+          ("buckling", "planar"),
+          refuted="≈ 83 % of ∫ζ² lies inside the compressed zones, which cover ≈ 38 % of the L̃ = 8 sheet: the mode is "
+                  "concentrated there (≈ 2×) but its tail reaches ≈ 1 W beyond them — short of our 90 % reading",
+          refuted_by=("fem", "dmesh")),
     Claim("phase_diagram", "Fig. 9 (caption's ε^(1/2) is a typo for ε^(1/4))",
           "The threshold is a vertical line ε = ε_c in the (ε⁻¹, T̃) plane: ε_c does not depend on T̃ "
           "(planar above it; localized λ ≈ W/3 just below — threshold_wavelength; whole-length "
           "λ ∝ ε^(1/4) far below — wrinkle_wavelength_eps, wrinkle_whole_length).",
           "buckling_T_sweep", "eps_c", "spread", 0.0, 0.02,
-          "a vertical line within 2 %: the O(T̃) Green–Lagrange change of the prestress is ≤ 1 % at T̃ ≤ 0.01",
-          ("buckling",)),
+          "a vertical line read as ε_c constant within 2 % over T̃ ∈ [1e-4, 1e-2]",
+          ("buckling",),
+          refuted="vertical in small-strain elasticity (fem; and dmesh's T̃ → 0 limit agrees), but in the "
+                  "Green–Lagrange sheet the paper simulated ε_c moves by ≈ 8 % between T̃ = 1e-4 and 1e-2",
+          refuted_by=("dmesh",)),
     # ---- Tension field theory (ε = 0) --------------------------------------------------------------
     Claim("tft_compression_free", "§II.B; Eq. 8",
           "The TFT principal stresses are non-negative everywhere.",

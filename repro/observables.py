@@ -159,6 +159,9 @@ def inplane_observables(sol: Solution) -> tuple[dict[str, float], dict[str, np.n
     out["taut_fraction"] = float(np.mean(s2 > tol))
     out["wrinkled_fraction"] = float(np.mean((s1 > tol) & (s2 <= tol)))
     out["slack_fraction"] = float(np.mean(s1 <= tol))
+    if sc.state == "tension_field":  # the zones map: 0 slack, 1 wrinkled, 2 taut, on the sampling grid
+        prof["zone_grid"] = np.where(s2 > tol, 2, np.where(s1 > tol, 1, 0)).reshape(X.shape).astype(np.int8)
+        prof["zone_grid_extent"] = np.array([-sc.L / 2, sc.L / 2, -0.5, 0.5])
     if sc.state == "tension_field":
         _foot_observables(sc.nu * sc.T, s, prof["phi2_slaving"], out, prof)
     for k, v in sol.profiles.items():
@@ -232,14 +235,24 @@ def buckling_observables(sol: Solution, planar_profile: dict[str, np.ndarray] | 
     for name, Zr in (("mode_parity_x", Z[::-1, :]), ("mode_parity_y", Z[:, ::-1])):
         c = float(np.sum(Z * Zr) / norm)
         out[name] = 1.0 if c > 0.99 else (-1.0 if c < -0.99 else 0.0)
-    # transverse wavelength at the peak: 2 × mean spacing of the zero crossings of ζ(x_p, y)
+    # transverse wavelength at the peak (§V's definition, for a mode): the zero crossings y⁻ < y_p < y⁺ of
+    # ζ(x_p, y) nearest to the peak bound one half-wave, so λ = 2 |y⁺ − y⁻|
     yy = np.linspace(-0.5, 0.5, 2001)
     zy = sp.sample_mode(0, np.full_like(yy, x_p), yy)
     sgn = np.sign(zy)
     idx = np.nonzero(sgn[:-1] * sgn[1:] < 0)[0]
     zeros = yy[idx] - zy[idx] * (yy[idx + 1] - yy[idx]) / (zy[idx + 1] - zy[idx])
+    # a sample exactly at a node (e.g. y = 0 of a mode odd in y) is a zero too
+    exact = np.nonzero((sgn == 0) & (np.abs(zy) < 1e-12))[0]
+    exact = exact[(exact > 0) & (exact < yy.size - 1)]
+    exact = exact[sgn[exact - 1] * sgn[exact + 1] < 0]
+    zeros = np.sort(np.concatenate([zeros, yy[exact]]))
+    y_p = float(yy[int(np.argmax(np.abs(zy)))])
+    below, above = zeros[zeros < y_p], zeros[zeros > y_p]
     out["mode_zero_crossings"] = float(zeros.size)
-    out["mode_wavelength"] = float(2.0 * np.mean(np.diff(zeros))) if zeros.size >= 2 else math.nan
+    out["mode_peak_y"] = y_p
+    out["mode_half_wavelength"] = float(above.min() - below.max()) if below.size and above.size else math.nan
+    out["mode_wavelength"] = 2.0 * out["mode_half_wavelength"]
     # spectral estimate: dominant wavenumber of ζ(x_p, y) (zero-padded FFT)
     spec = np.abs(np.fft.rfft(zy - zy.mean(), n=16 * yy.size))
     k = np.fft.rfftfreq(16 * yy.size, d=yy[1] - yy[0])

@@ -61,6 +61,12 @@ class Job:
                 + (f" eps={sc.eps:.3g}" if sc.eps else "") + f" [{self.resolution.key()}]")
 
 
+def resolution_for(solver: str, scene: Scene, tier: str, level: int) -> Resolution:
+    """The resolution a ladder level means for this solver and state (its ``LADDER_SHIFT`` applied)."""
+    shift = getattr(get_solver(solver), "ladder_shift", {}).get(scene.state, 0)
+    return Resolution(tier, level + shift)
+
+
 def _planar_twin(scene: Scene) -> Scene:
     return scene.replace(state="planar", eps=0.0)
 
@@ -93,7 +99,7 @@ def jobs_for(claims: Iterable[Claim], solvers: Iterable[str], tier: str, scale_T
             for scenes in sets:
                 for level in LADDER:
                     for sc in scenes:
-                        add(Job(name, sc, Resolution(tier, level)))
+                        add(Job(name, sc, resolution_for(name, sc, tier, level)))
     # cheap first: coarse levels, then by state
     return sorted(jobs.values(), key=lambda j: (j.resolution.level, j.scene.state != "planar"))
 
@@ -266,7 +272,7 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None
         scenes = claim_scenes(c, set_name, scale_T)
         out = []
         for sc in scenes:
-            r = store.get(Job(solver, sc, Resolution(tier, level)).key(version))
+            r = store.get(Job(solver, sc, resolution_for(solver, sc, tier, level)).key(version))
             if r is None:
                 raise _Missing(f"no stored observation for {sc.state} L={sc.L:g} T={sc.T:g} at level {level}")
             out.append(r)

@@ -21,9 +21,11 @@ SOLVER_NAMES = ("fem", "dmesh")
 class StateDispatchSolver:
     """Dispatch ``solve`` to ``<package>.<STATE_MODULES[state]>.solve``; record wall time."""
 
-    def __init__(self, name: str, package: str, state_modules: dict[str, str], small_strain: bool = True) -> None:
+    def __init__(self, name: str, package: str, state_modules: dict[str, str], small_strain: bool = True,
+                 ladder_shift: dict[str, int] | None = None) -> None:
         self.name = name
         self.small_strain = small_strain
+        self.ladder_shift = dict(ladder_shift or {})
         self._package = package
         self._state_modules = dict(state_modules)
         self.states = tuple(state_modules)
@@ -47,4 +49,5 @@ def get_solver(name: str) -> StateDispatchSolver:
     if name not in SOLVER_NAMES:
         raise ValueError(f"solver must be one of {SOLVER_NAMES}, got {name!r}")
     pkg = importlib.import_module(f"solvers.{name}")
-    return StateDispatchSolver(name, f"solvers.{name}", pkg.STATE_MODULES, getattr(pkg, "SMALL_STRAIN", True))
+    return StateDispatchSolver(name, f"solvers.{name}", pkg.STATE_MODULES, getattr(pkg, "SMALL_STRAIN", True),
+                               getattr(pkg, "LADDER_SHIFT", None))

@@ -5,3 +5,8 @@ STATE_MODULES: dict[str, str] = {"planar": "planar", "buckling": "buckling", "te
 #: The discrete energy integrates the Green–Lagrange strain (geometrically nonlinear, like Surface
 #: Evolver's ``linear_elastic``): it departs from small-strain elasticity at O(T̃).
 SMALL_STRAIN = False
+
+#: Refinement levels this solver needs above a tier's ladder to be in the asymptotic range: the
+#: buckling mode's half-wave (≈ 0.075 W) spans only ~3 mesh points at ci level 0
+#: (benchmarks/RESULTS_buckling_dmesh.md), so dmesh buckling runs one level finer.
+LADDER_SHIFT = {"buckling": 1}
