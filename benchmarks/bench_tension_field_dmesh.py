@@ -109,7 +109,8 @@ def speed() -> None:
     """About 32k triangles (the brief's size; Surface Evolver: 13–21 min per load there)."""
     n = 32_000
     mesh = planar_mesh(SCENE.L, n, symmetric=False)
-    # a Resolution whose nominal h matches this mesh sets the perturbation and κ
+    # NOTE: Resolution("ci", 1) (43k-triangle budget) only sets ζ₀ = a₀h and κ = 10⁻⁶T̃/h²; its nominal h
+    # is 14 % below this mesh's, which makes κ 30 % stricter and ζ₀ 14 % smaller — immaterial here.
     t = time.perf_counter()
     row = run(SCENE, Resolution("ci", 1), mesh=mesh)
     print(f"speed: {row['n_tri']} triangles, {time.perf_counter() - t:.1f} s, converged={row['converged']}",

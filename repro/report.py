@@ -174,7 +174,12 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
                       + (f"; {r.evidence}" if isinstance(r.evidence, str) and r.evidence else "")
                       + (f"; {r.agreement}" if isinstance(r.agreement, str) and r.agreement.startswith(("agree", "DIS")) else ""))
         md.append("")
-    md += ["## Resolution study (planar state, L̃ = 8, ν = 0.4, T̃ = 0.01)\n", _md_table(study)]
+    md += ["## Resolution study (default scene, L̃ = 8, ν = 0.4, T̃ = 0.01)\n",
+           "Values on the claim ladder, the observed order of convergence p = log₂(|f₂−f₁|/|f₃−f₂|) and the "
+           "grid-convergence-index error of the finest level.\n", "### Planar state\n", _md_table(study),
+           "### Buckling threshold\n", _md_table(resolution_study(obs, "buckling", ("eps_c", "mode_wavelength"))),
+           "### Tension field\n",
+           _md_table(resolution_study(obs, "tension_field", ("x_star_mid", "U", "delta_center", "min_principal_over_T")))]
     md += ["\n## Geometric nonlinearity: departure from linear elasticity against T̃\n",
            "Each cell: value (relative departure from the smallest T̃).  `fem` solves linear plane-stress "
            "elasticity (exactly linear in T̃); `dmesh` integrates the Green–Lagrange strain, as Surface "

@@ -119,8 +119,15 @@ class Store:
         with np.load(path) as z:
             return {k: z[k] for k in z.files}
 
-    def observations(self) -> pd.DataFrame:
-        return self._obs.copy()
+    def observations(self, latest: bool = True) -> pd.DataFrame:
+        """The observation table; with ``latest``, only the newest row per solver × scene × resolution
+        (rows of older code versions stay on disk for provenance but are not mixed into figures)."""
+        df = self._obs.copy()
+        if latest and not df.empty:
+            cols = [c for c in ("solver", "state", "L", "nu", "T", "eps", "loading", "clamp", "n_modes", "seed",
+                                "tier", "level") if c in df]
+            df = df.drop_duplicates(subset=cols, keep="last")
+        return df
 
     # -- claims -------------------------------------------------------------------------------------
     def write_claims(self, df: pd.DataFrame) -> None:

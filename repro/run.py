@@ -75,9 +75,10 @@ def _planar_twin(scene: Scene) -> Scene:
 SMALL_STRAIN_FACTOR = 1e-4
 
 
-def claim_scenes(c: Claim, set_name: str, scale_T: float = 1.0) -> tuple[Scene, ...]:
-    """The scenes of one of a claim's scene sets, with T̃ scaled by ``scale_T`` (1: as registered)."""
-    scenes = scenes_of(c) if set_name == c.scenes else SCENE_SETS[set_name].scenes()
+def claim_scenes(c: Claim, set_name: str, scale_T: float = 1.0, whole: bool = False) -> tuple[Scene, ...]:
+    """The scenes of one of a claim's scene sets, with T̃ scaled by ``scale_T`` (1: as registered);
+    restricted to the claim's ``subset`` unless ``whole`` (the solves cover the whole set, for figures)."""
+    scenes = scenes_of(c) if set_name == c.scenes and not whole else SCENE_SETS[set_name].scenes()
     return scenes if scale_T == 1.0 else tuple(sc.replace(T=sc.T * scale_T) for sc in scenes)
 
 
@@ -95,7 +96,7 @@ def jobs_for(claims: Iterable[Claim], solvers: Iterable[str], tier: str, scale_T
         for c in claims:
             if name not in c.solvers or not set(c.needs) <= set(states):
                 continue
-            sets = [claim_scenes(c, n, scale_T) for n in (c.scenes, c.reference) if n]
+            sets = [claim_scenes(c, n, scale_T, whole=True) for n in (c.scenes, c.reference) if n]
             for scenes in sets:
                 for level in LADDER:
                     for sc in scenes:
@@ -414,7 +415,10 @@ def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = S
         if capable:
             run_jobs(store, jobs_for([c], [s], tier), n_workers, quiet, ver)
         results.append(evaluate(c, s, store, tier, ver[s]))
-        if capable and not getattr(get_solver(s), "small_strain", True):
+        # NOTE: no twin for tension-field claims: a dmesh TFT solve costs as much at T̃·1e-4 as at T̃ (tens of
+        # seconds), and the small-strain limit of the relaxed sheet is itself what tft_contraction_exponent
+        # asks about; there the solvers are compared at the claim's T̃ as they are.
+        if capable and not getattr(get_solver(s), "small_strain", True) and "tension_field" not in c.needs:
             run_jobs(store, jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR), n_workers, quiet, ver)
             twins[s] = _small_strain_limit(results[-1], evaluate(c, s, store, tier, ver[s], SMALL_STRAIN_FACTOR))
     apply_agreement(results, twins)

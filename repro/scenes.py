@@ -63,7 +63,8 @@ SCENE_SETS: dict[str, SceneSet] = _sets(
     SceneSet("buckling_nu_sweep", BUCKLING, "nu", (0.0, 0.2, 0.3, 0.4, 0.49)),
     SceneSet("buckling_T_sweep", BUCKLING, "T", (1e-4, 1e-3, 1e-2)),
     SceneSet("tft", TFT),
-    SceneSet("tft_T_sweep", TFT, "T", (0.0025, 0.005, 0.01, 0.02, 0.04)),
+    # three loads over 1.2 decades: a TFT solve of the 3D mesh costs tens of seconds each (dmesh)
+    SceneSet("tft_T_sweep", TFT, "T", (0.0025, 0.01, 0.04)),
     SceneSet("wrinkle_eps_sweep", WRINKLED, "eps",
              tuple(f * EPS_C_PAPER for f in (9.3e-4, 0.0037, 0.015))),
     SceneSet("wrinkle_T_sweep", WRINKLED, "T", (0.0025, 0.005, 0.01, 0.02, 0.04)),

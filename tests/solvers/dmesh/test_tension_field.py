@@ -174,8 +174,10 @@ def test_confinement_density_of_a_uniform_fold() -> None:
 
 @pytest.mark.slow
 def test_macro_observables_are_seed_independent() -> None:
-    """Two seeds at ci level 0: the energy gain U_plane − U and Φ²(0) agree to 10 % (the mesh-to-mesh
-    drift between levels −1 and 0 is larger than that, benchmarks/RESULTS_tension_field_dmesh.md)."""
+    """Two seeds at ci level 0: the energy gain U_plane − U and Φ²(0) agree to 10 %, a bound set below the
+    mesh-to-mesh drift between levels −1 and 0 (×4 in Φ²(0), benchmarks/RESULTS_tension_field_dmesh.md) so
+    that seed noise could not hide inside the discretization error.  (Measured: the seeds end in the same
+    mesh-scale zigzag state up to ζ → −ζ, so the agreement is far better than the bound.)"""
     res = Resolution("ci", 0)
     a = solve_tension_field(TFT_SCENE, res)
     b = solve_tension_field(TFT_SCENE.replace(seed=1), res)

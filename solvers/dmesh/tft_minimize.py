@@ -1,0 +1,333 @@
+r"""Negative-curvature Newton method for the non-convex, degenerate zero-bending (TFT) energy.
+
+Problem: minimize U(q) whose exact Hessian K(q) is indefinite at the planar saddle (geometric stiffness
+g Sg with S_yy < 0) and nearly singular at the folded minimum (mesh-scale folds can slide at almost no
+cost).  Method (Nocedal & Wright, *Numerical Optimization*, §3.4 "Newton's method with Hessian
+modification" and §4.5/§6 negative-curvature directions; Moré & Sorensen, Math. Prog. Study 1984):
+
+* **Newton step** with the PSD tension-field Hessian K⁺ (:mod:`solvers.dmesh.tft_hessian`, Eq. H2) and a
+  Levenberg–Marquardt regularization,
+
+      (K⁺ + μ D) p = −g,      D = diag(K⁺),                                                 (M1)
+
+  followed by an Armijo backtracking line search on U (every accepted step strictly decreases U).
+  μ adapts: ÷4 after a full step (α = 1), ×4 after a damped one, within [μ_min, μ_max].
+  When the residual stalls and λ_min(K, M) is negative but above −κ (a weakly unstable fold mode that K⁺
+  cannot see), the method switches to inertia-correcting Newton on the exact Hessian (Nocedal & Wright
+  Alg. 3.3), (K + τM) p = −g with τ = 2|λ_min| (×4 whenever the Cholesky factorization reports K + τM
+  indefinite, ÷2 after full steps down to that floor).
+  NOTE: the regularization μD is what makes (M1) solvable where K⁺ is singular (z-modes varying only
+  across the folds, in the wrinkled zone where S₊ ≈ σ_xx e_x e_x); it only changes the path, not the
+  stationary point.
+* **Negative-curvature step** when the gradient criterion is met, when Newton cannot decrease U, or when
+  the residual has not halved for ``stall_steps`` steps (a slow drift along clamped negative curvature): the
+  lowest eigenpair of the mass-weighted pencil K d = λ M d (M: lumped vertex areas) is found by LOBPCG
+  (Knyazev 2001) preconditioned with the factor of (M1).  If λ < −κ, the step q + α d (sign with
+  g·d ≤ 0) is taken with the curvilinear sufficient decrease U(q + αd) ≤ U(q) + c₁(α g·d + ½ α² λ);
+  α starts where max|α d| equals ``nc_length`` and is halved/doubled.  This is how the method leaves the
+  exactly planar saddle (g = 0) and why a plain descent that "falls back to the flat saddle" cannot stop
+  there: a stationary point is accepted only if λ_min ≥ −κ.
+
+Convergence: ‖g‖₂ ≤ rtol · force_scale **and** λ_min(K, M) ≥ −κ (second-order check).  Iterations and
+wall time are bounded; the result says honestly which criterion failed.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+__all__ = ["NCNewtonResult", "nc_newton_minimize", "lowest_eigenpair", "SPDFactor"]
+
+
+class SPDFactor:
+    """Sparse Cholesky of a symmetric positive definite matrix with a fixed pattern.
+
+    CHOLMOD (optional scikit-sparse) with its symbolic analysis reused; SuperLU (scipy) otherwise.
+    ``factor`` raises ``np.linalg.LinAlgError`` if the matrix is found not positive definite.
+    """
+
+    def __init__(self) -> None:
+        try:
+            from sksparse.cholmod import analyze  # optional dependency, imported where needed
+
+            self._analyze = analyze
+            self.name = "cholmod"
+        except Exception:  # pragma: no cover - depends on the environment
+            self._analyze = None
+            self.name = "superlu"
+        self._symbolic = None
+        self._key: tuple[int, int] | None = None
+
+    def factor(self, A: sp.spmatrix) -> Callable[[np.ndarray], np.ndarray]:
+        A = sp.csc_matrix(A)
+        A.sort_indices()
+        if self._analyze is not None:
+            from sksparse.cholmod import CholmodNotPositiveDefiniteError
+
+            key = (A.shape[0], A.nnz)
+            if self._symbolic is None or self._key != key:
+                self._symbolic = self._analyze(A)
+                self._key = key
+            try:
+                f = self._symbolic.cholesky(A)
+            except CholmodNotPositiveDefiniteError as exc:
+                raise np.linalg.LinAlgError(str(exc)) from None
+            return f
+        lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                       options={"SymmetricMode": True})
+        if np.any(lu.U.diagonal() <= 0.0):
+            raise np.linalg.LinAlgError("matrix is not positive definite")
+        return lu.solve
+
+
+def lowest_eigenpair(
+    K: sp.spmatrix,
+    mass: np.ndarray,
+    precond: Callable[[np.ndarray], np.ndarray],
+    rng: np.random.Generator,
+    k: int = 3,
+    tol: float = 1e-6,
+    maxiter: int = 150,
+    X0: np.ndarray | None = None,
+) -> tuple[float, np.ndarray, dict]:
+    """Lowest eigenpair of K d = λ M d, M = diag(mass), by preconditioned LOBPCG (block size k).
+
+    Returns
+    -------
+    lam : float
+    d : ndarray, shape (n,), M-normalized (dᵀ M d = 1)
+    info : dict (block size, iterations bound, residual norm ‖K d − λ M d‖ / ‖M d‖)
+    """
+    n = K.shape[0]
+    X = rng.standard_normal((n, k)) if X0 is None else np.column_stack([X0, rng.standard_normal((n, k - 1))])
+    B = sp.diags(mass)
+
+    def apply(R: np.ndarray) -> np.ndarray:
+        R = np.asarray(R)
+        if R.ndim == 1:
+            return precond(R)
+        return np.column_stack([precond(R[:, j]) for j in range(R.shape[1])])
+
+    Mop = spla.LinearOperator((n, n), matvec=apply, matmat=apply, dtype=float)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # LOBPCG warns when it stops at maxiter; we report the residual
+        lam, V = spla.lobpcg(K, X, B=B, M=Mop, largest=False, tol=tol, maxiter=maxiter)
+    j = int(np.argmin(lam))
+    d = V[:, j]
+    d = d / np.sqrt(float(d @ (mass * d)))
+    r = K @ d - lam[j] * (mass * d)
+    res = float(np.linalg.norm(r) / np.linalg.norm(mass * d))
+    return float(lam[j]), d, {"block": k, "residual": res}
+
+
+@dataclass(frozen=True)
+class NCNewtonResult:
+    """Outcome of :func:`nc_newton_minimize`.
+
+    ``residual`` = ‖g‖₂ / force_scale; ``lambda_min`` the last computed λ_min(K, M) (NaN if never
+    computed); ``history`` one dict per step with kind "newton" or "negative_curvature".
+    """
+
+    q: np.ndarray
+    energy: float
+    converged: bool
+    iterations: int
+    residual: float
+    lambda_min: float
+    n_nc_steps: int
+    message: str
+    history: tuple[dict, ...] = field(default_factory=tuple)
+    timings: dict[str, float] = field(default_factory=dict)
+
+
+def nc_newton_minimize(
+    energy: Callable[[np.ndarray], float],
+    gradient: Callable[[np.ndarray], np.ndarray],
+    hessians: Callable[[np.ndarray], tuple[sp.spmatrix, sp.spmatrix]],
+    q0: np.ndarray,
+    mass: np.ndarray,
+    *,
+    force_scale: float,
+    nc_tol: float,
+    nc_length: float,
+    rtol: float = 1e-8,
+    max_iter: int = 300,
+    time_limit: float = 120.0,
+    mu0: float = 1e-3,
+    mu_min: float = 1e-10,
+    mu_max: float = 1e4,
+    c1: float = 1e-4,
+    max_backtracks: int = 40,
+    seed: int = 0,
+    stall_steps: int = 8,
+) -> NCNewtonResult:
+    """Minimize U by modified Newton (M1) with negative-curvature steps; see the module docstring.
+
+    Parameters
+    ----------
+    energy, gradient : callable
+        U(q) and ∇U(q).
+    hessians : callable
+        q → (K, K⁺): exact Hessian and its PSD modification on one sparsity pattern.
+    q0 : ndarray, shape (n,)
+    mass : ndarray, shape (n,)
+        Lumped mass (reference vertex area per dof) of the eigen check K d = λ M d.
+    force_scale : float
+        Load magnitude of the gradient criterion ‖g‖ ≤ rtol · force_scale.
+    nc_tol : float
+        κ: λ_min ≥ −κ counts as "no negative curvature".
+    nc_length : float
+        Initial max-norm length of a negative-curvature step.
+    max_iter, time_limit : int, float
+        Bounds on steps (of both kinds) and wall time (s).
+    stall_steps : int
+        A negative-curvature check is also made when the residual has not halved for this many steps.
+    """
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    timings = {"hessian": 0.0, "factor": 0.0, "energy_grad": 0.0, "eigen": 0.0}
+    chol = SPDFactor()
+    q = np.array(q0, float)
+    U = float(energy(q))
+    g = np.asarray(gradient(q), float)
+    tol = rtol * force_scale
+    mu = mu0
+    history: list[dict] = []
+    n_nc = 0
+    lam_min = float("nan")
+    converged = False
+    message = "max_iter reached"
+    X_prev: np.ndarray | None = None
+    it = 0
+    r_best, it_best, it_last_nc = float(np.linalg.norm(g)), 0, -stall_steps
+    tau: float | None = None  # shift of the inertia-correcting phase (None: tension-field Hessian K⁺)
+    tau_floor = 0.0
+    tau_max = 1e3 * nc_tol
+    while it < max_iter:
+        if time.perf_counter() - t0 > time_limit:
+            message = f"time limit {time_limit:.0f} s reached"
+            break
+        t = time.perf_counter()
+        K, Kp = hessians(q)
+        timings["hessian"] += time.perf_counter() - t
+        Dg = Kp.diagonal()
+        Dg = np.maximum(Dg, 1e-12 * float(np.mean(np.abs(Dg))))
+        t = time.perf_counter()
+        solve = None
+        while solve is None and tau is not None:
+            try:  # inertia-correcting Newton on the exact Hessian: K + τM must be positive definite
+                solve = chol.factor(K + sp.diags(tau * mass))
+            except np.linalg.LinAlgError:
+                tau = 4.0 * tau
+                if tau > tau_max:
+                    tau = None
+        while solve is None:
+            try:
+                solve = chol.factor(Kp + sp.diags(mu * Dg))
+            except np.linalg.LinAlgError:
+                mu = min(10.0 * mu, mu_max)
+        timings["factor"] += time.perf_counter() - t
+        gnorm = float(np.linalg.norm(g))
+        # Stall: no halving of the residual over ``stall_steps`` Newton steps — the signature of a slow
+        # escape along a direction of negative curvature that K⁺ has clamped away.
+        stalled = it - it_best >= stall_steps and it - it_last_nc >= stall_steps
+        take_nc = gnorm <= tol or stalled
+        if not take_nc:
+            p = -solve(g)
+            slope = float(g @ p)
+            t = time.perf_counter()
+            alpha, accepted = 1.0, False
+            for _ in range(max_backtracks):
+                U_try = float(energy(q + alpha * p))
+                if np.isfinite(U_try) and U_try <= U + c1 * alpha * slope:
+                    accepted = True
+                    break
+                alpha *= 0.5
+            timings["energy_grad"] += time.perf_counter() - t
+            if accepted and slope < 0.0:
+                q = q + alpha * p
+                U = U_try
+                g = np.asarray(gradient(q), float)
+                mode = "newton" if tau is None else "shifted_newton"
+                if tau is None:
+                    mu = max(mu / 4.0, mu_min) if alpha == 1.0 else min(mu * 4.0, mu_max)
+                else:
+                    tau = max(0.5 * tau, tau_floor) if alpha == 1.0 else 4.0 * tau
+                    if tau > tau_max:
+                        tau = None
+                it += 1
+                r_now = float(np.linalg.norm(g))
+                if r_now <= 0.5 * r_best:
+                    r_best, it_best = r_now, it
+                history.append({"kind": mode, "energy": U, "residual": float(np.linalg.norm(g)) / force_scale,
+                                "alpha": alpha, "mu": mu})
+                continue
+            # Newton could not decrease U (round-off level or a flat direction): look for negative curvature.
+            take_nc = True
+        # ---- second-order check / negative-curvature step
+        t = time.perf_counter()
+        lam, d, info = lowest_eigenpair(K, mass, solve, rng, X0=X_prev)
+        timings["eigen"] += time.perf_counter() - t
+        X_prev = d
+        lam_min = lam
+        it_last_nc = it
+        if lam >= -nc_tol:
+            if stalled and gnorm > tol:
+                # A slow drift along curvature too weak for a negative-curvature step (|λ| < κ), or a
+                # genuinely slow approach: switch to inertia-correcting Newton on the exact Hessian,
+                # (K + τM) p = −g with τ just above −λ_min, which amplifies a weakly unstable mode by
+                # ≈ τ/(τ − |λ|) per step instead of 1 + |λ|/c⁺.
+                tau_floor = 2.0 * max(-lam, 0.0) + 1e-3 * nc_tol
+                tau = tau_floor
+                continue
+            if gnorm <= tol:
+                converged = True
+                message = "converged (gradient criterion and λ_min ≥ −κ)"
+            else:
+                message = f"line search failed at step {it + 1} with no negative curvature (λ_min = {lam:.3e})"
+            break
+        gd = float(g @ d)
+        if gd > 0.0:
+            d = -d
+            gd = -gd
+        alpha = nc_length / float(np.max(np.abs(d)))
+        t = time.perf_counter()
+        accepted = False
+        for _ in range(max_backtracks):
+            U_try = float(energy(q + alpha * d))
+            if np.isfinite(U_try) and U_try <= U + c1 * (alpha * gd + 0.5 * alpha * alpha * lam):
+                accepted = True
+                break
+            alpha *= 0.5
+        if accepted:  # expand while the decrease keeps improving (the flat saddle is far from the folds)
+            for _ in range(20):
+                U_big = float(energy(q + 2.0 * alpha * d))
+                if not U_big < U_try:
+                    break
+                alpha, U_try = 2.0 * alpha, U_big
+        timings["energy_grad"] += time.perf_counter() - t
+        if not accepted:
+            message = f"negative-curvature step failed at step {it + 1} (λ_min = {lam:.3e})"
+            break
+        q = q + alpha * d
+        U = U_try
+        g = np.asarray(gradient(q), float)
+        n_nc += 1
+        it += 1
+        r_best, it_best = float(np.linalg.norm(g)), it
+        tau = None  # back to the tension-field Hessian after a large move
+        history.append({"kind": "negative_curvature", "energy": U, "residual": float(np.linalg.norm(g)) / force_scale,
+                        "alpha": alpha, "lambda": lam, "eig_residual": info["residual"]})
+    timings["total"] = time.perf_counter() - t0
+    return NCNewtonResult(
+        q=q, energy=U, converged=converged, iterations=it, residual=float(np.linalg.norm(g)) / force_scale,
+        lambda_min=lam_min, n_nc_steps=n_nc, message=message, history=tuple(history), timings=timings,
+    )
