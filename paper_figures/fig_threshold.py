@@ -16,19 +16,22 @@ def make(store, out: Path) -> Path | None:
     obs = store.observations()
     if obs.empty or "eps_c" not in obs:
         return None
-    b = obs[(obs.state == "buckling") & (obs.nu == 0.4) & (obs["T"] == 0.01) & (obs.status == "ok")]
+    ok = obs[(obs.state == "buckling") & (obs.nu == 0.4) & (obs.status == "ok")]
+    b = ok[ok["T"] == 0.01]
     if b.empty:
         return None
     plt = pyplot()
     fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(15, 4))
-    for solver, g in b.groupby("solver"):
-        g = g[g.level == g.level.max()].sort_values("L")
-        a1.plot(g.L, g.eps_c, "o-", label=solver)
+    for T, style, tag in ((0.01, "o-", "T̃ = 0.01"), (1e-6, "s--", "T̃ = 1e-6 (small-strain limit)")):
+        for solver, g in ok[ok["T"] == T].groupby("solver"):
+            g = g[g.level == g.level.max()].sort_values("L")
+            if g.L.nunique() > 2:
+                a1.plot(g.L, g.eps_c, style, label=f"{solver}, {tag}")
     a1.axhline(1e-6, ls="--", color="gray")
     a1.set_xlabel("L̃")
     a1.set_ylabel("ε_c")
     a1.set_xscale("log")
-    a1.legend()
+    a1.legend(fontsize=7)
     for _, r in default_rows(store, "buckling").iterrows():
         p = store.profiles(r.key)
         if p:
