@@ -5,6 +5,7 @@
     python -m repro report [--tier ci]             Markdown + HTML from the stored results
     python -m repro extremes [--tier ci]           the stiff / extreme scenes, bounded in time
     python -m repro bench [--tier ci]              error against run time (work–precision)
+    python -m repro all [--tier ci]                run + bench + extremes + report (the main job)
 
 ``-k`` selects claim × solver pairs named ``<solver>-<claim id>`` the way ``pytest -k`` does.
 """
@@ -25,19 +26,19 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m repro", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
-    for name in ("list", "run", "report", "extremes", "bench"):
+    for name in ("list", "run", "report", "extremes", "bench", "all"):
         q = sub.add_parser(name)
         q.add_argument("-k", dest="expr", default=None, help="pytest-style selection, e.g. 'threshold and fem'")
         q.add_argument("--tier", default="ci", choices=tuple(TIERS), help="resolution tier (default: ci)")
         q.add_argument("--results", default="results", help="results folder (default: ./results)")
         q.add_argument("--solver", action="append", choices=SOLVER_NAMES, help="restrict to a solver (repeatable)")
-        if name == "run":
+        if name in ("run", "all"):
             q.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
             q.add_argument("--report", action="store_true", help="write the report afterwards")
             q.add_argument("--quiet", action="store_true", help="no progress lines")
-        if name == "extremes":
-            q.add_argument("--timeout", type=float, default=120.0, help="seconds per scene and solver")
-        if name in ("run", "report"):
+        if name in ("extremes", "all"):
+            q.add_argument("--timeout", type=float, default=60.0, help="seconds per scene and solver (default 60)")
+        if name in ("run", "report", "all"):
             q.add_argument("--out", default=None, help="report folder (default: ./report/<tier>)")
     return p
 
@@ -64,22 +65,28 @@ def main(argv: list[str] | None = None) -> int:
     from repro.run import results_dir, run
 
     try:
-        if args.cmd == "extremes":
-            from repro.extremes import run_extremes
-
-            store = Store(results_dir(args.tier, args.results))
-            df = run_extremes(args.tier, solvers, args.timeout, args.expr)
-            store.write_table("extremes", df)
-            print(df[["extreme", "solver", "outcome", "wall_time", "detail"]].to_string(index=False, max_colwidth=70))
-            return 0
-        if args.cmd == "bench":
+        if args.cmd == "all":
+            args.report = True
+            df = run(args.expr, args.tier, solvers, args.results, args.jobs, args.quiet)
+            print(df[["claim", "solver", "verdict", "value", "uncertainty", "wall_time"]].to_string(index=False))
+        if args.cmd in ("bench", "all"):
             from repro.workprecision import work_precision
 
             store = Store(results_dir(args.tier, args.results))
-            df = work_precision(store, args.tier, solvers)
+            df = work_precision(store, args.tier, solvers, quiet=getattr(args, "quiet", False))
             store.write_table("work_precision", df)
-            print(df.to_string(index=False))
-            return 0
+            print(df.to_string(index=False, max_rows=40))
+            if args.cmd == "bench":
+                return 0
+        if args.cmd in ("extremes", "all"):
+            from repro.extremes import run_extremes
+
+            store = Store(results_dir(args.tier, args.results))
+            df = run_extremes(args.tier, solvers, args.timeout, args.expr if args.cmd == "extremes" else None)
+            store.write_table("extremes", df)
+            print(df[["extreme", "solver", "outcome", "wall_time", "detail"]].to_string(index=False, max_colwidth=70))
+            if args.cmd == "extremes":
+                return 0
         if args.cmd == "run":
             if not pairs:
                 print("error: -k selected no claim", file=sys.stderr)

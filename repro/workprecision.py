@@ -28,25 +28,28 @@ HEADLINE: dict[str, tuple[str, ...]] = {
     "buckling": ("eps_c", "mode_wavelength"),
     "tension_field": ("x_star_mid", "U", "delta_center", "min_principal_over_T"),
 }
-LEVELS = (-3, -2, -1, 0, 1)
+#: Refinement ladder per state on the chosen tier (a tension-field solve at ci+1 costs minutes).
+LEVELS: dict[str, tuple[int, ...]] = {"planar": (-3, -2, -1, 0, 1), "buckling": (-2, -1, 0, 1),
+                                      "tension_field": (-3, -2, -1, 0)}
 
 
 def work_precision(store: Store, tier: str = "ci", solvers: tuple[str, ...] = SOLVER_NAMES,
-                   levels: tuple[int, ...] = LEVELS, quiet: bool = False) -> pd.DataFrame:
+                   levels: dict[str, tuple[int, ...]] | None = None, quiet: bool = False) -> pd.DataFrame:
     version = versions(solvers)
+    levels = levels or LEVELS
     rows = []
     for name in solvers:
         states = [s for s in HEADLINE if s in get_solver(name).states]
         jobs = []
         for st in states:
-            for lv in levels:
+            for lv in levels[st]:
                 sc = Scene(state=st)
                 if st == "buckling":
                     jobs.append(Job(name, sc.replace(state="planar"), Resolution(tier, lv)))
                 jobs.append(Job(name, sc, Resolution(tier, lv)))
         run_jobs(store, jobs, quiet=quiet, version=version)
         for st in states:
-            recs = [store.get(Job(name, Scene(state=st), Resolution(tier, lv)).key(version[name])) for lv in levels]
+            recs = [store.get(Job(name, Scene(state=st), Resolution(tier, lv)).key(version[name])) for lv in levels[st]]
             recs = [r for r in recs if r is not None and r.get("status") == "ok"]
             for obs in HEADLINE[st]:
                 vals = [float(r.get(obs, math.nan)) for r in recs]
