@@ -1,6 +1,10 @@
 """Benchmark (not a test) of the FEM tension-field state: macro-observables, cost, and their spread.
 
 Run:  flock /tmp/ribbon-heavy.lock python benchmarks/bench_tension_field_fem.py [--finest LEVEL]
+      [--budget SECONDS] [--skip-extras]
+
+``tf.solve`` (continuation on the smoothed density, planar initial guess) at each level; ``--budget``
+overrides the default wall-time bound (``tf.default_time_budget``) for the levels above 0.
 
 Prints, for the paper's scene (L̃ = 8, ν = 0.4, T̃ = 0.01, load control, clamped):
   1. a refinement table (ci tier, levels −3 … finest): converged?, Newton iterations, residual, wall
@@ -27,8 +31,9 @@ KEYS = ("x_star", "U", "compression_violation", "Delta_0", "Phi2_slaving_0", "Ph
 
 def row(sol, wall: float) -> str:
     s, m = sol.scalars, sol.meta
-    return (f"| {sol.resolution.key()} | {m.extra['n_triangles']} | {m.converged} | {m.iterations}"
-            f"+{m.extra['sequence_iterations']} | {m.residual:.1e} | {wall:.1f} | {s['x_star']:.5f} | "
+    its = "+".join(str(st["iterations"]) for st in m.extra["stages"]) or str(m.iterations)
+    return (f"| {sol.resolution.key()} | {m.extra['n_triangles']} | {m.converged} | {m.iterations} ({its})"
+            f" | {m.residual:.1e} | {wall:.1f} | {s['x_star']:.5f} | "
             f"{s['U']:.9e} | {s['compression_violation']:.1e} | {s['Delta_0']:.5f} | "
             f"{s['Phi2_slaving_0']:.5f} | "
             f"{s['Phi2_strain_0']:.5f} | {s['x_star_plane']:.5f} | {s['U_plane']:.9e} |")
@@ -37,16 +42,19 @@ def row(sol, wall: float) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--finest", type=int, default=-1)
+    ap.add_argument("--budget", type=float, default=None)
+    ap.add_argument("--skip-extras", action="store_true")
     args = ap.parse_args()
     scene = Scene(state="tension_field")
-    print("## Refinement (ci tier; iterations = this level + coarser levels of mesh sequencing)\n")
-    print("| res | triangles | converged | Newton its | residual | wall s | x*_TFT | U_TFT | viol/T | "
+    print("## Refinement (ci tier; Newton iterations: total (per continuation stage η = 1e-1 … 1e-6))\n")
+    print("| res | triangles | converged | Newton its | exact residual | wall s | x*_TFT | U_TFT | viol/T | "
           "Δ̃(0) | Φ²(0) slaving | Φ²(0) strain | x*_plane | U_plane |")
     print("|" + "---|" * 14)
     sols = {}
     for lev in range(-3, args.finest + 1):
         t = time.perf_counter()
-        sol = tf.solve_tension_field(scene, Resolution("ci", lev), initial="sequenced")
+        budget = args.budget if (args.budget is not None and lev > 0) else None
+        sol = tf.solve_tension_field(scene, Resolution("ci", lev), time_budget=budget)
         sols[lev] = sol
         print(row(sol, time.perf_counter() - t), flush=True)
     fin = sols[args.finest]
@@ -55,6 +63,21 @@ def main() -> None:
         d = {k: abs(sol.scalars[k] - fin.scalars[k]) / abs(fin.scalars[k])
              for k in ("x_star", "U", "Delta_0")}
         print(f"  level {lev:+d}: " + ", ".join(f"{k} {v:.1e}" for k, v in d.items()))
+    levs = sorted(sols)
+    print("\nObserved order in h from successive differences d_k = |X(k+1) − X(k)|, p = log2(d_k / d_{k+1}):")
+    for k in ("x_star", "U", "Delta_0", "Phi2_slaving_0", "Phi2_strain_0"):
+        d = [abs(sols[b].scalars[k] - sols[a].scalars[k]) for a, b in zip(levs[:-1], levs[1:])]
+        p = [np.log2(d[i] / d[i + 1]) if d[i + 1] > 0 else float("nan") for i in range(len(d) - 1)]
+        print(f"  {k}: differences " + ", ".join(f"{v:.2e}" for v in d) + "; orders "
+              + ", ".join(f"{v:.2f}" for v in p))
+    print("\n## Schedule independence at the finest level (continuation η = 1e-1, 1e-3, 1e-5, 1e-7)\n")
+    alt = tf.solve_tension_field(scene, Resolution("ci", args.finest), etas=(1e-1, 1e-3, 1e-5, 1e-7),
+                                 time_budget=args.budget if args.finest > 0 else None)
+    print(f"  converged={alt.meta.converged} its={alt.meta.iterations} res={alt.meta.residual:.1e} "
+          + " ".join(f"{k}: rel diff {abs(alt.scalars[k] - fin.scalars[k]) / abs(fin.scalars[k]):.1e}"
+                     for k in ("x_star", "U", "Delta_0", "Phi2_strain_0")))
+    if args.skip_extras:
+        return
     print("\n## Profiles at the finest level: Φ² foot near the end of the wrinkled zone (right half)\n")
     x, P2s = fin.profiles["Phi2_strain"]
     _, P2d = fin.profiles["Phi2_slaving"]

@@ -28,6 +28,22 @@ picks is returned: an element of the B-subdifferential (Clarke generalized Hessi
 semismooth Newton method needs.  In the wrinkled regime D has no stiffness along n₂⊗n₂ and in the
 slack regime D = 0: the tangent is rank deficient there; a regularization, if any, is the caller's
 business (``solvers.fem.tension_field`` adds it to the Newton matrix only, never to the energy).
+
+Smoothed density (a numerical device for continuation, not a physical model).  With
+a = (1+ν) e₁ and s = e₂ + ν e₁ the relaxed density is exactly
+
+    w = Y/(2(1+ν)²) (a)₊² + Y/(2(1−ν²)) (s)₊²
+
+(taut: the sum is Hooke; wrinkled: s ≤ 0 leaves ½ Y e₁²; slack: a, s ≤ 0).  ``smoothed_energy``
+replaces (t)₊² by the C^∞ softplus square φ_h(t) = h² softplus(t/h)², softplus(x) = ln(1 + eˣ), of
+width h (a strain).  φ_h is convex and non-decreasing, φ_h → (t)₊² as h → 0 with
+φ_h(t) − (t)₊² = O(h²) and φ_h′(t) − 2 t₊ = O(h), both exponentially small for |t| ≫ h, so w_h → w
+and σ_h → σ uniformly, with an error O(h) in the stress.
+NOTE: the (1+ν) inside the first term is deliberate: it makes ∂w_h/∂e₁ = ∂w_h/∂e₂ at e₁ = e₂ (both
+equal Y φ_h′((1+ν)m)/(2(1+ν)) there), so that w_h is C¹ — in fact C² with bounded divided difference
+(f₁ − f₂)/(e₁ − e₂) — across isotropic strains; smoothing ½Y(e₁)₊² with the same width h would leave a
+cone-like kink of size O(h) at isotropic strains.  It also makes w_h convex: its Hessian is
+Σ φ_h″ ∇(·)∇(·)ᵀ ≥ 0 plus Y/(2(1+ν)) (φ_h′(a) − φ_h′(s)) ∇²R with R = (e₁ − e₂)/2 convex and a ≥ s.
 """
 
 from __future__ import annotations
@@ -48,6 +64,10 @@ __all__ = [
     "stress",
     "tangent",
     "elastic_strain",
+    "softplus_square",
+    "smoothed_energy",
+    "smoothed_stress",
+    "smoothed_tangent",
 ]
 
 #: Regime codes (used in zone maps).
@@ -179,3 +199,89 @@ def elastic_strain(gamma: np.ndarray, nu: float, Y: float = 1.0) -> np.ndarray:
     sig = stress(gamma, nu, Y)
     sxx, syy, sxy = sig
     return np.stack([(sxx - nu * syy) / Y, (syy - nu * sxx) / Y, 2.0 * (1.0 + nu) * sxy / Y])
+
+
+# ------------------------------------------------------------------------------------ smoothed density
+def softplus_square(t: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """φ_h(t) = h² softplus(t/h)² and its first two derivatives (see the module docstring).
+
+    Parameters
+    ----------
+    t : ndarray
+        Argument (a strain combination).
+    h : float
+        Smoothing width (same units as t), h > 0.
+
+    Returns
+    -------
+    phi, dphi, d2phi : ndarray, shape of t
+        φ_h = h² sp², φ_h′ = 2 h sp σ, φ_h″ = 2 (σ² + sp σ (1 − σ)), with sp = ln(1 + e^{t/h}) and
+        σ = 1/(1 + e^{−t/h}) the logistic function (computed without overflow).
+    """
+    from scipy.special import expit  # scipy is a core dependency; imported here to keep the module light
+
+    x = np.asarray(t, dtype=float) / h
+    sp_ = np.logaddexp(0.0, x)
+    sg = expit(x)
+    return h * h * sp_ * sp_, 2.0 * h * sp_ * sg, 2.0 * (sg * sg + sp_ * sg * (1.0 - sg))
+
+
+def _smoothed_parts(gamma: np.ndarray, nu: float, h: float, Y: float) -> dict[str, np.ndarray]:
+    """Spectral derivatives f, f₁, f₂, f₁₁, f₁₂, f₂₂ and (f₁ − f₂)/(e₁ − e₂) of the smoothed density."""
+    e1, e2, c, s = principal_strains(gamma)
+    a = (1.0 + nu) * e1
+    t = e2 + nu * e1
+    pa, dpa, d2pa = softplus_square(a, h)
+    pt, dpt, d2pt = softplus_square(t, h)
+    k = 1.0 / (2.0 * (1.0 - nu * nu))
+    # divided difference (φ′(a) − φ′(t))/(a − t), a − t = e₁ − e₂ ≥ 0; φ″ at the midpoint when a ≈ t
+    gap = a - t
+    close = gap < 1e-6 * h
+    dd = np.where(close, softplus_square(0.5 * (a + t), h)[2], (dpa - dpt) / np.where(close, 1.0, gap))
+    return {
+        "f": Y * (pa / (2.0 * (1.0 + nu) ** 2) + k * pt),
+        "f1": Y * (dpa / (2.0 * (1.0 + nu)) + k * nu * dpt),
+        "f2": Y * k * dpt,
+        "f11": Y * (0.5 * d2pa + k * nu * nu * d2pt),
+        "f12": Y * k * nu * d2pt,
+        "f22": Y * k * d2pt,
+        "ratio": Y * dd / (2.0 * (1.0 + nu)),  # (f₁ − f₂)/(e₁ − e₂)
+        "c": c,
+        "s": s,
+    }
+
+
+def smoothed_energy(gamma: np.ndarray, nu: float, h: float, Y: float = 1.0) -> np.ndarray:
+    """Smoothed relaxed density w_h = Y/(2(1+ν)²) φ_h((1+ν)e₁) + Y/(2(1−ν²)) φ_h(e₂ + νe₁), shape (...).
+
+    See the module docstring; w_h → ``energy`` as h → 0.  ``h`` is the smoothing width (a strain).
+    """
+    return _smoothed_parts(gamma, nu, h, Y)["f"]
+
+
+def smoothed_stress(gamma: np.ndarray, nu: float, h: float, Y: float = 1.0) -> np.ndarray:
+    """σ_h = ∂w_h/∂γ = f₁ n₁⊗n₁ + f₂ n₂⊗n₂ (Voigt (σ_xx, σ_yy, σ_xy)), shape (3, ...)."""
+    d = _smoothed_parts(gamma, nu, h, Y)
+    c, s = d["c"], d["s"]
+    p1 = np.stack([c * c, s * s, c * s])
+    p2 = np.stack([s * s, c * c, -c * s])
+    return d["f1"] * p1 + d["f2"] * p2
+
+
+def smoothed_tangent(gamma: np.ndarray, nu: float, h: float, Y: float = 1.0) -> np.ndarray:
+    """D_h = ∂²w_h/∂γ², shape (3, 3, ...), symmetric positive semi-definite.
+
+    D_h = Σ_ij f_ij p_i p_jᵀ + (f₁ − f₂)/(2(e₁ − e₂)) s sᵀ with p₁, p₂ the Voigt vectors of n₁⊗n₁,
+    n₂⊗n₂ and s that of n₁⊗n₂ + n₂⊗n₁ (the spectral-function Hessian; cf. ``tangent``).
+    """
+    d = _smoothed_parts(gamma, nu, h, Y)
+    c, s = d["c"], d["s"]
+    p1 = np.stack([c * c, s * s, c * s])
+    p2 = np.stack([s * s, c * c, -c * s])
+    sv = np.stack([-2.0 * c * s, 2.0 * c * s, c * c - s * s])
+
+    def outer(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return np.einsum("i...,j...->ij...", u, v)
+
+    return (d["f11"] * outer(p1, p1) + d["f12"] * (outer(p1, p2) + outer(p2, p1)) + d["f22"] * outer(p2, p2)
+            + 0.5 * d["ratio"] * outer(sv, sv))

@@ -14,25 +14,35 @@ towards the clamps and the free edges (symmetric under x → −x and y → −y
 the regime (taut / wrinkled / slack) is classified per quadrature point.  A rigid grip is one reduced
 unknown a (u_x = ±a on the two clamps).
 
-Solver: semismooth Newton on the convex C¹ enthalpy with the generalized (Clarke) Hessian of
-``relaxed.tangent``, plus a line search that finds a point of the convex one-dimensional function
-φ(α) = U(q + α d) with |φ′(α)| ≤ ¼|φ′(0)| (safeguarded regula falsi on φ′, which is monotone).  The
-Newton *matrix* is regularized by δ·D_Hooke at the wrinkled/slack quadrature points (δ = 1e-6 by
-default) because the tangent has no stiffness along n₂⊗n₂ there (and none at all when slack).
-NOTE: the regularization changes only the search direction, never the energy or the residual, so a
-converged iterate is a minimizer of the unregularized problem; tests check that the observables do
-not depend on δ.  Convergence: ‖Pᵀ∇U‖₂ ≤ rtol · ‖R‖₂, R being the nodal reaction forces on the
-clamps of the Hookean (planar) solution on the same mesh (a force scale ≈ T̃ on that mesh).
+Solver (default, ``continuation``): the exact relaxed density is C¹ but not C², and on the ribbon the
+planar bulk is marginal (e₂ ≈ −ν e₁), so quadrature points near the free edges sit on the
+taut/wrinkled boundary; semismooth Newton on it stalls at residuals ~1e-5 on meshes ≳ 3000 triangles.
+Instead, Newton minimizes the smoothed enthalpy U_h (``relaxed.smoothed_energy``, the C^∞ softplus
+square of width h = η T̃ in place of (·)₊²) for η = 1e-1, 1e-2, …, 1e-6, each stage warm started from
+the previous one; U_h is convex with a Lipschitz Hessian, so each stage converges quadratically in a
+few iterations.  Convergence is then judged on the *exact* relaxed enthalpy (a few semismooth steps on
+it follow if needed): ‖Pᵀ∇U‖₂ ≤ rtol · ‖R‖₂ with rtol = 1e-10, R being the nodal reaction forces on the
+clamps of the Hookean (planar) solution on the same mesh (a force scale ≈ T̃ on that mesh).  The
+returned displacement, energy, stress (``sample_stress``: the exact relaxed stress) and scalars are
+those of the exact density at the final iterate.  Each Newton step uses the line search
+``_line_search`` (a point of the convex φ(α) = U(q + αd) with |φ′(α)| ≤ ¼|φ′(0)|) and CHOLMOD when
+scikit-sparse is installed.  The Newton matrix is regularized by δ·D_Hooke at the wrinkled/slack
+quadrature points, δ = 1e-12 for the continuation (NOTE: δ = 1e-6 stalls it: the soft mode of the
+wrinkled zone has curvature ~1e-6·Hooke) and δ = 1e-6 for ``method="newton"`` (plain semismooth
+Newton on the exact density, the earlier method, kept for comparison).  The regularization changes
+only the search direction, never the energy or the residual.
+
+Cost bound: every solve stops after ``default_time_budget(n_triangles)`` wall seconds (5 ms per
+triangle, clipped to [10, 60] s) and then returns converged = False with the reason in
+``meta.message``; measured runs on the shared 2-core machine are in
+benchmarks/RESULTS_tension_field_fem.md (ci 0: ≈ 40 s, converged).
+NOTE: a wall-time bound makes the iteration count of an *unconverged* solve machine dependent;
+converged solves do not depend on it.
 
 The initial guess is the planar (Hookean) solution, computed on the same mesh (it also gives the
 planar reference values U_plane, x*_plane reported in ``scalars``), or, with mesh sequencing, the
 solution on the next coarser mesh; ``scene.seed ≠ 0`` adds a seeded random smooth transverse
 contraction to it, to probe non-uniqueness of the displacement.
-
-Known limitation (measured, see benchmarks/RESULTS_tension_field_fem.md): on the ribbon, Newton reaches
-rtol = 1e-10 on the coarse meshes (≲ 700 triangles) but stalls at residuals ~1e-5–1e-4 on finer
-ones: quadrature points near the free edges sit on the taut/wrinkled boundary (the planar bulk is
-marginal, e₂ ≈ −ν e₁) and flip regime between iterations.  Such solves return converged = False.
 
 Scalars (``Solution.scalars``): x_star (first zero, from the clamp, of the Hookean trial σ_yy(x, 0) =
 (ε_yy + ν ε_xx)/(1−ν²), which is the relaxed σ_yy where the midline is taut and ≤ 0 where it is
@@ -47,7 +57,7 @@ Profiles: "Delta", "Delta_plane", "Phi2_slaving", "Phi2_strain" on 401 points in
 
 from __future__ import annotations
 
-import dataclasses
+import copy
 import math
 import time
 from dataclasses import dataclass, field
@@ -66,6 +76,10 @@ __all__ = [
     "RelaxedProblem",
     "NewtonResult",
     "newton",
+    "ContinuationResult",
+    "continuation",
+    "default_time_budget",
+    "StructuredFinder",
     "PointEvaluator",
     "solve",
     "solve_tension_field",
@@ -79,8 +93,34 @@ REGULARIZATION = 1e-6
 #: NOTE: empty by default: blending the tangent over the marginal band slowed Newton down on the ribbon
 #: (the planar bulk is marginal, e₂ ≈ −ν e₁, so the band covers it and keeps it Hooke-stiff).
 BLEND_SCHEDULE: tuple[tuple[float, float], ...] = ()
+#: Continuation (default method): smoothing widths h = η·T̃ of ``relaxed.smoothed_energy``, one Newton
+#: solve per η (warm started), then a semismooth polish on the exact density if its residual > rtol.
+ETA_SCHEDULE: tuple[float, ...] = (1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
+#: Residual tolerance of the intermediate stages (the last stage and the exact check use ``rtol``).
+STAGE_RTOL = 1e-8
+#: Newton-matrix regularization of the continuation stages.  NOTE: δ = 1e-6 (the semismooth default)
+#: stalls the smoothed solves on ci−1 at ~1e-5: the soft mode of the wrinkled zone has a curvature of
+#: the order of 1e-6·Hooke, so the δ-term dominates it and the Newton step becomes too short.  The
+#: smoothed tangent is positive definite in exact arithmetic; 1e-12 only guards the factorization.
+CONTINUATION_REGULARIZATION = 1e-12
+#: Iteration bounds: per continuation stage, and of the exact-density polish.
+STAGE_MAX_ITERATIONS = 40
+POLISH_ITERATIONS = 10
 #: Mesh sequencing: solve first on coarser meshes (level − 1, …) down to this many triangles.
 SEQUENCE_BASE_TRIANGLES = 1000
+#: Cost bound of one ``solve_tension_field`` call (wall seconds, all sequencing levels together):
+#: TIME_BUDGET_PER_TRIANGLE · n_triangles, clipped to [TIME_BUDGET_MIN, TIME_BUDGET_MAX].  A solve that
+#: runs out of it stops and returns converged = False with the reason in ``meta.message``.
+#: NOTE: sized on the shared 2-core machine (≈ 0.5 s per Newton iteration on ci 0, 10.8k triangles);
+#: it bounds the cost, it does not decide convergence (that is the residual test).
+TIME_BUDGET_PER_TRIANGLE = 5e-3
+TIME_BUDGET_MIN = 10.0
+TIME_BUDGET_MAX = 60.0
+
+
+def default_time_budget(n_triangles: int) -> float:
+    """Wall-time bound (s) of a solve on ``n_triangles`` triangles (see ``TIME_BUDGET_PER_TRIANGLE``)."""
+    return min(TIME_BUDGET_MAX, max(TIME_BUDGET_MIN, TIME_BUDGET_PER_TRIANGLE * n_triangles))
 
 
 # ----------------------------------------------------------------------------------------------- mesh
@@ -144,6 +184,9 @@ class RelaxedProblem:
         Reduced external load (work conjugate of q).
     material : {"relaxed", "hooke"}
         Relaxed (tension-field) or plain Hookean density.
+    smoothing : float
+        Width h (a strain) of the smoothed relaxed density ``relaxed.smoothed_energy`` used instead of
+        the exact one when h > 0 (continuation only; h = 0: the exact relaxed density).
     """
 
     basis: Any
@@ -153,6 +196,7 @@ class RelaxedProblem:
     u0: np.ndarray
     f: np.ndarray
     material: str = "relaxed"
+    smoothing: float = 0.0
     B: np.ndarray = field(init=False, repr=False)  # (nb, 3, ne, nq) engineering strain of each basis fn
     dx: np.ndarray = field(init=False, repr=False)  # (ne, nq) quadrature weights × Jacobians
     PT: sp.csr_matrix = field(init=False, repr=False)  # Pᵀ
@@ -176,11 +220,15 @@ class RelaxedProblem:
     def _w(self, gam: np.ndarray) -> np.ndarray:
         if self.material == "hooke":
             return relaxed.hooke_energy(gam, self.nu, self.Y)
+        if self.smoothing > 0.0:
+            return relaxed.smoothed_energy(gam, self.nu, self.smoothing, self.Y)
         return relaxed.energy(gam, self.nu, self.Y)
 
     def _sigma(self, gam: np.ndarray) -> np.ndarray:
         if self.material == "hooke":
             return relaxed.hooke_stress(gam, self.nu, self.Y)
+        if self.smoothing > 0.0:
+            return relaxed.smoothed_stress(gam, self.nu, self.smoothing, self.Y)
         return relaxed.stress(gam, self.nu, self.Y)
 
     # -- energy and derivatives
@@ -208,7 +256,10 @@ class RelaxedProblem:
         if self.material == "hooke":
             D = relaxed.hooke_tangent(gam, self.nu, self.Y)
         else:
-            D = relaxed.tangent(gam, self.nu, self.Y, blend)
+            if self.smoothing > 0.0:
+                D = relaxed.smoothed_tangent(gam, self.nu, self.smoothing, self.Y)
+            else:
+                D = relaxed.tangent(gam, self.nu, self.Y, blend)
             if regularization > 0.0:
                 soft = relaxed.classify(gam, self.nu) != relaxed.TAUT
                 D = D + regularization * soft * relaxed.hooke_tangent(gam, self.nu, self.Y)
@@ -221,11 +272,49 @@ class RelaxedProblem:
         K = sp.coo_matrix((Kl.ravel(), (rows, cols)), shape=(self.basis.N, self.basis.N)).tocsr()
         return (self.PT @ K @ self.P).tocsc()
 
-    def with_material(self, material: str) -> RelaxedProblem:
-        return dataclasses.replace(self, material=material)
+    def with_material(self, material: str, smoothing: float = 0.0) -> RelaxedProblem:
+        """The same discrete problem with another density (``smoothing``: see the class docstring)."""
+        # NOTE: a shallow copy, not dataclasses.replace, so that B, dx and Pᵀ are shared, not rebuilt.
+        new = copy.copy(self)
+        new.material, new.smoothing = material, float(smoothing)
+        return new
 
 
 # --------------------------------------------------------------------------------------------- newton
+class _SPDSolver:
+    """Sparse SPD solves K d = g: CHOLMOD (optional scikit-sparse) reusing its symbolic analysis while
+    the sparsity pattern is unchanged, SuperLU (scipy) otherwise.
+
+    NOTE: measured on ci 0 (44k unknowns): CHOLMOD refactorization 0.24 s versus 1.15 s for
+    ``scipy.sparse.linalg.spsolve``; the Newton matrix is SPD (convex density plus δ-regularization).
+    """
+
+    def __init__(self) -> None:
+        try:
+            from sksparse.cholmod import analyze  # optional dependency, imported where needed
+
+            self._analyze: Any = analyze
+        except ImportError:  # pragma: no cover - depends on the environment
+            self._analyze = None
+        self._symbolic: Any = None
+        self._key: tuple[int, int] | None = None
+
+    def solve(self, K: sp.spmatrix, g: np.ndarray) -> np.ndarray:
+        K = sp.csc_matrix(K)
+        K.sort_indices()
+        if self._analyze is not None:
+            from sksparse.cholmod import CholmodNotPositiveDefiniteError
+
+            key = (K.shape[0], K.nnz)
+            if self._symbolic is None or self._key != key:
+                self._symbolic, self._key = self._analyze(K), key
+            try:
+                return self._symbolic.cholesky(K)(g)
+            except CholmodNotPositiveDefiniteError as exc:
+                raise RuntimeError(f"Newton matrix not positive definite: {exc}") from None
+        return spla.spsolve(K, g)
+
+
 @dataclass
 class NewtonResult:
     """Outcome of ``newton``: the iterate and an honest account of the iterations."""
@@ -298,6 +387,8 @@ def newton(
     rtol: float = RTOL,
     max_iterations: int = MAX_ITERATIONS,
     regularization: float = REGULARIZATION,
+    deadline: float | None = None,
+    linear_solver: _SPDSolver | None = None,
 ) -> NewtonResult:
     """Semismooth Newton with line search for the convex C¹ enthalpy of ``problem``.
 
@@ -310,7 +401,13 @@ def newton(
         ‖R‖₂ of a reference nodal force vector; converged iff ‖∇U‖₂ ≤ rtol · force_scale.
     rtol, max_iterations, regularization : float, int, float
         Tolerance, iteration bound, and δ of the Newton-matrix regularization.
+    deadline : float, optional
+        ``time.perf_counter()`` value after which no new iteration is started (a cost bound: the
+        result then says converged = False and why).
+    linear_solver : _SPDSolver, optional
+        Reused between calls to keep CHOLMOD's symbolic analysis.
     """
+    solver = linear_solver or _SPDSolver()
     q = q0.copy()
     g = problem.gradient(q)
     res_hist = [float(np.linalg.norm(g)) / force_scale]
@@ -320,13 +417,16 @@ def newton(
     it = 0
     message = "converged" if converged else ""
     while not converged and it < max_iterations:
+        if deadline is not None and time.perf_counter() > deadline:
+            message = f"time budget exhausted after {it} iterations (residual {res_hist[-1]:.1e} > {rtol:.0e})"
+            break
         # blending band κ of the tangent (relaxed.tangent): wide while far from the solution, then
         # shrunk; κ = 0 (the exact generalized Hessian) once the residual is below 1e3·rtol.
         r = res_hist[-1]
         kappa = next((k for thr, k in BLEND_SCHEDULE if r > thr * rtol), 0.0)
         K = problem.hessian(q, regularization, kappa)
         try:
-            d = -spla.spsolve(K, g)
+            d = -solver.solve(K, g)
         except RuntimeError as exc:  # singular factor
             message = f"linear solve failed: {exc}"
             break
@@ -347,13 +447,153 @@ def newton(
     return NewtonResult(q, converged, it, res_hist[-1], res_hist, U_hist, steps, message)
 
 
-# ------------------------------------------------------------------------------------------- sampling
-class PointEvaluator:
-    """Values and gradients of a P2 vector field at arbitrary points of the (reference) mesh."""
+@dataclass
+class ContinuationResult:
+    """Outcome of ``continuation``: the final iterate, judged on the *exact* relaxed enthalpy.
 
-    def __init__(self, basis: Any) -> None:
+    ``residual`` is ‖Pᵀ∇U_exact‖₂ / force_scale at ``q``; ``stages`` has one record per stage
+    (η, h, iterations, final smoothed residual, exact residual, exact enthalpy, message); the
+    histories concatenate those of the stages (residual and enthalpy of the energy being minimized).
+    """
+
+    q: np.ndarray
+    converged: bool
+    iterations: int
+    residual: float
+    residual_history: list[float]
+    enthalpy_history: list[float]
+    step_history: list[float]
+    stages: list[dict[str, Any]]
+    message: str
+
+
+def continuation(
+    problem: RelaxedProblem,
+    q0: np.ndarray,
+    *,
+    force_scale: float,
+    strain_scale: float,
+    rtol: float = RTOL,
+    etas: tuple[float, ...] = ETA_SCHEDULE,
+    stage_rtol: float = STAGE_RTOL,
+    stage_max_iterations: int = STAGE_MAX_ITERATIONS,
+    polish_iterations: int = POLISH_ITERATIONS,
+    regularization: float = CONTINUATION_REGULARIZATION,
+    deadline: float | None = None,
+) -> ContinuationResult:
+    """Minimize the exact relaxed enthalpy by continuation on the smoothed density, then polish.
+
+    For η in ``etas`` (decreasing) Newton minimizes U_h, the enthalpy with the C^∞ density
+    ``relaxed.smoothed_energy`` of width h = η·``strain_scale``, warm started from the previous stage,
+    to ‖∇U_h‖ ≤ ``stage_rtol``·force_scale (``rtol`` on the last stage).  U_h is convex with a
+    Lipschitz Hessian, so Newton converges quadratically once near its minimizer; U_h decreases
+    monotonically to U as h ↓ 0 (φ_h ≥ φ_h′ ≥ (t)₊² for h ≥ h′), and the minimizer moves by O(h).
+    Convergence is then judged on the exact relaxed enthalpy: if ‖Pᵀ∇U‖ > rtol·force_scale, at most
+    ``polish_iterations`` semismooth Newton steps on the exact density follow, and the iterate of lowest
+    exact residual is returned.
+
+    Parameters
+    ----------
+    problem : RelaxedProblem
+        The exact problem (``smoothing`` = 0).
+    q0 : ndarray, shape (n,)
+        Initial guess (the planar solution in ``solve_tension_field``).
+    force_scale, strain_scale : float
+        ‖R‖₂ of the reference forces (as in ``newton``), and the strain scale e_ref (T̃ for the ribbon).
+    rtol, etas, stage_rtol, stage_max_iterations, polish_iterations, regularization, deadline
+        Tolerances, schedule and bounds (module constants); δ of the Newton matrix; wall-time bound.
+
+    References
+    ----------
+    Smoothing-plus-continuation for nonsmooth convex minimization: Chen & Mangasarian, Comput. Optim.
+    Appl. 5, 97 (1996) (the softplus "neural network" smoothing of the plus function).
+    """
+    solver = _SPDSolver()
+    q = q0.copy()
+    res_hist: list[float] = []
+    U_hist: list[float] = []
+    steps: list[float] = []
+    stages: list[dict[str, Any]] = []
+    its = 0
+    message = ""
+    for k, eta in enumerate(etas):
+        h = eta * strain_scale
+        pb = problem.with_material(problem.material, h)
+        last = k == len(etas) - 1
+        r = newton(pb, q, force_scale=force_scale, rtol=rtol if last else stage_rtol,
+                   max_iterations=stage_max_iterations, regularization=regularization,
+                   deadline=deadline, linear_solver=solver)
+        q = r.q
+        its += r.iterations
+        res_hist += r.residual_history
+        U_hist += r.enthalpy_history
+        steps += r.step_history
+        g_exact = float(np.linalg.norm(problem.gradient(q))) / force_scale
+        stages.append({"eta": eta, "h": h, "iterations": r.iterations, "residual_smoothed": r.residual,
+                       "residual_exact": g_exact, "enthalpy_exact": problem.enthalpy(q),
+                       "message": r.message})
+        if "time budget" in r.message:
+            message = f"stage η = {eta:.0e}: {r.message}"
+            break
+    residual = float(np.linalg.norm(problem.gradient(q))) / force_scale
+    if residual > rtol and not message and polish_iterations > 0:
+        r = newton(problem, q, force_scale=force_scale, rtol=rtol, max_iterations=polish_iterations,
+                   regularization=regularization, deadline=deadline, linear_solver=solver)
+        its += r.iterations
+        res_hist += r.residual_history
+        U_hist += r.enthalpy_history
+        steps += r.step_history
+        stages.append({"eta": 0.0, "h": 0.0, "iterations": r.iterations, "residual_smoothed": r.residual,
+                       "residual_exact": r.residual, "enthalpy_exact": r.enthalpy_history[-1],
+                       "message": "exact-density polish: " + r.message})
+        if r.residual < residual:
+            q, residual = r.q, r.residual
+    converged = residual <= rtol
+    if converged:
+        message = f"converged (exact-density residual {residual:.1e} ≤ {rtol:.0e} after η = {etas[-1]:.0e})"
+    elif not message:
+        message = f"not converged: exact-density residual {residual:.1e} > {rtol:.0e} after {its} iterations"
+    return ContinuationResult(q, converged, its, residual, res_hist, U_hist, steps, stages, message)
+
+
+# ------------------------------------------------------------------------------------------- sampling
+class StructuredFinder:
+    """Element containing each point, for a mesh built by ``ribbon_mesh`` (tensor grid, flipped diagonals).
+
+    NOTE: replaces skfem's generic ``element_finder`` (a k-d tree plus trial inversions), which took
+    8 s for the 2·10⁵ sampled points of ``_observables`` on the ci−1 mesh; here: two ``searchsorted``.
+    Points outside the rectangle are assigned to the nearest boundary cell (as the clamping of i, j).
+    """
+
+    def __init__(self, mesh: MeshTri) -> None:
+        self.xs = np.unique(mesh.p[0])
+        self.ys = np.unique(mesh.p[1])
+        self.nx, self.ny = self.xs.size - 1, self.ys.size - 1
+        if 2 * self.nx * self.ny != mesh.t.shape[1]:
+            raise ValueError("StructuredFinder needs a mesh from ribbon_mesh (a structured grid)")
+
+    def __call__(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        i = np.clip(np.searchsorted(self.xs, x, side="right") - 1, 0, self.nx - 1)
+        j = np.clip(np.searchsorted(self.ys, y, side="right") - 1, 0, self.ny - 1)
+        sx = (x - self.xs[i]) / (self.xs[i + 1] - self.xs[i])
+        sy = (y - self.ys[j]) / (self.ys[j + 1] - self.ys[j])
+        xc = 0.5 * (self.xs[i] + self.xs[i + 1])
+        yc = 0.5 * (self.ys[j] + self.ys[j + 1])
+        same = xc * yc > 0.0  # as in ribbon_mesh: t1 = (a, b, c) below the diagonal a–c, else (a, b, d)
+        first = np.where(same, sy <= sx, sx + sy <= 1.0)
+        k = i * self.ny + j
+        return np.where(first, k, k + self.nx * self.ny)
+
+
+class PointEvaluator:
+    """Values and gradients of a P2 vector field at arbitrary points of the (reference) mesh.
+
+    ``finder`` maps points (x, y) to element indices; default: skfem's generic element finder.
+    """
+
+    def __init__(self, basis: Any, finder: Any = None) -> None:
         self.basis = basis
-        self._finder = basis.mesh.element_finder(mapping=basis.mapping)
+        self._finder = finder if finder is not None else basis.mesh.element_finder(mapping=basis.mapping)
 
     def __call__(self, u: np.ndarray, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """u(x, y), shape (2, n), and ∇u, shape (2, 2, n) with [i, j] = ∂u_i/∂x_j."""
@@ -431,7 +671,7 @@ def _hooke_solution(problem: RelaxedProblem) -> np.ndarray:
     """Planar (Hookean) minimizer: one exact Newton step of the quadratic Hookean enthalpy from 0."""
     hooke = problem.with_material("hooke")
     q = np.zeros(problem.f.size)
-    return -spla.spsolve(hooke.hessian(q), hooke.gradient(q))
+    return -_SPDSolver().solve(hooke.hessian(q), hooke.gradient(q))
 
 
 def _random_contraction(scene: Scene, problem: RelaxedProblem, info: dict[str, Any]) -> np.ndarray:
@@ -553,22 +793,43 @@ def solve_tension_field(
     *,
     rtol: float = RTOL,
     max_iterations: int = MAX_ITERATIONS,
-    regularization: float = REGULARIZATION,
+    regularization: float | None = None,
     initial: str = "planar",
     grading: tuple[float, float] = (4.0, 2.0),
+    time_budget: float | None = None,
+    method: str = "continuation",
+    etas: tuple[float, ...] = ETA_SCHEDULE,
+    _deadline: float | None = None,
 ) -> Solution:
     """Tension-field solution of ``scene`` (state "tension_field") with solver options exposed.
 
     Parameters
     ----------
-    initial : {"planar", "zero"}
+    method : {"continuation", "newton"}
+        ``continuation`` (default): smoothed-density continuation over ``etas`` then the exact check
+        (``continuation``); ``newton``: semismooth Newton on the exact density from the start (the
+        earlier method, which stalls on meshes ≳ 3000 triangles; kept for comparison).
+    regularization : float, optional
+        δ of the Newton matrix; default ``CONTINUATION_REGULARIZATION`` or ``REGULARIZATION``.
+    initial : {"planar", "zero", "sequenced"}
         Initial guess: the planar (Hookean) minimizer, or the zero displacement (plus the lift).
         ``scene.seed ≠ 0`` adds a seeded random transverse contraction (``_random_contraction``).
+    time_budget : float, optional
+        Wall-time bound in seconds for the whole call (coarser sequencing levels included); default
+        ``default_time_budget(n_triangles)``.  When it runs out the iterate reached so far is returned
+        with ``meta.converged = False`` and the reason in ``meta.message``.
     Other parameters: see the module docstring.
     """
+    if method not in ("continuation", "newton"):
+        raise ValueError(f"method must be 'continuation' or 'newton', got {method!r}")
+    if regularization is None:
+        regularization = CONTINUATION_REGULARIZATION if method == "continuation" else REGULARIZATION
     t0 = time.perf_counter()
     seq_iterations = 0
     mesh = ribbon_mesh(scene.L, resolution, grading=grading)
+    if time_budget is None:
+        time_budget = default_time_budget(int(mesh.t.shape[1]))
+    deadline = t0 + time_budget if _deadline is None else min(_deadline, t0 + time_budget)
     problem, info = _ribbon_problem(scene, mesh)
     q_plane = _hooke_solution(problem)
     hooke = problem.with_material("hooke")
@@ -579,7 +840,9 @@ def solve_tension_field(
             and resolution.level > -6:
         coarse = solve_tension_field(scene.replace(seed=0), Resolution(resolution.tier, resolution.level - 1),
                                      rtol=rtol, max_iterations=max_iterations,
-                                     regularization=regularization, initial="sequenced", grading=grading)
+                                     regularization=regularization, initial="sequenced", grading=grading,
+                                     time_budget=time_budget, _deadline=deadline, method=method,
+                                     etas=etas)
         seq_iterations = coarse.meta.iterations + coarse.meta.extra.get("sequence_iterations", 0)
         xd, yd = problem.basis.doflocs
         uc = coarse.sample_displacement(xd, yd)
@@ -595,10 +858,18 @@ def solve_tension_field(
         raise ValueError(f"initial must be 'planar', 'sequenced' or 'zero', got {initial!r}")
     if scene.seed != 0:
         q0 = q0 + _random_contraction(scene, problem, info)
-    res = newton(problem, q0, force_scale=force_scale, rtol=rtol, max_iterations=max_iterations,
-                 regularization=regularization)
+    stages: list[dict[str, Any]] = []
+    if method == "continuation":
+        cres = continuation(problem, q0, force_scale=force_scale, strain_scale=scene.T, rtol=rtol, etas=etas,
+                            regularization=regularization, deadline=deadline)
+        stages = cres.stages
+        res = NewtonResult(cres.q, cres.converged, cres.iterations, cres.residual, cres.residual_history,
+                           cres.enthalpy_history, cres.step_history, cres.message)
+    else:
+        res = newton(problem, q0, force_scale=force_scale, rtol=rtol, max_iterations=max_iterations,
+                     regularization=regularization, deadline=deadline)
     u = problem.full(res.q)
-    ev = PointEvaluator(problem.basis)
+    ev = PointEvaluator(problem.basis, StructuredFinder(mesh))
     scalars, profiles = _observables(scene, problem, u, u_plane, ev)
     U = problem.enthalpy(res.q)
     U_plane = hooke.enthalpy(q_plane)
@@ -625,9 +896,14 @@ def solve_tension_field(
         wall_time=time.perf_counter() - t0,
         message=res.message,
         extra={
-            "residual_definition": "||P^T grad U||_2 / ||clamp reactions of the planar solution||_2",
+            "residual_definition": "||P^T grad U||_2 / ||clamp reactions of the planar solution||_2, "
+                                   "U the exact relaxed enthalpy",
+            "method": method,
+            "stages": stages,
+            "etas": tuple(etas) if method == "continuation" else (),
             "rtol": rtol,
             "regularization": regularization,
+            "time_budget_s": time_budget,
             "residual_history": res.residual_history,
             "enthalpy_history": res.enthalpy_history,
             "step_history": res.step_history,
@@ -655,8 +931,8 @@ def solve_tension_field(
 def solve(scene: Scene, resolution: Resolution) -> Solution:
     """State "tension_field" of the FEM solver (``solvers.api`` interface).
 
-    Uses mesh sequencing (``initial="sequenced"``): on meshes finer than ``SEQUENCE_BASE_TRIANGLES``
-    the solution of the next coarser level is the initial guess (it reached lower residuals than the
-    planar guess on the ci−1 mesh).  Convergence is reported in ``meta``, never assumed.
+    Continuation on the smoothed relaxed density from the planar initial guess (``continuation``),
+    within the wall-time bound ``default_time_budget``.  Convergence (exact-density residual ≤ RTOL)
+    is reported in ``meta``, never assumed.
     """
-    return solve_tension_field(scene, resolution, initial="sequenced")
+    return solve_tension_field(scene, resolution, initial="planar", method="continuation")

@@ -136,3 +136,62 @@ def test_blended_tangent_is_convex_combination_on_boundary() -> None:
     Dh = relaxed.hooke_tangent(g, nu)
     Dw = relaxed.tangent(strain_from_principal(0.01, -nu * 0.01 - 1e-15, 0.3), nu)
     np.testing.assert_allclose(relaxed.tangent(g, nu, blend=0.1), 0.5 * (Dh + Dw), atol=1e-9)
+
+
+# ------------------------------------------------------------------ smoothed density (continuation)
+STRAIN = st.floats(-1e-2, 1e-2)
+
+
+@settings(max_examples=60)
+@given(nu=NUS, g=st.lists(STRAIN, min_size=3, max_size=3), lh=st.floats(-4.0, -2.0))
+def test_smoothed_finite_differences(nu: float, g: list[float], lh: float) -> None:
+    """σ_h = ∂w_h/∂γ and D_h = ∂σ_h/∂γ by central differences at any strain (w_h is C^∞ off e₁ = e₂)."""
+    gam = np.array(g)
+    h = 10.0**lh
+    step = 1e-4 * h
+    sig = relaxed.smoothed_stress(gam, nu, h)
+    D = relaxed.smoothed_tangent(gam, nu, h)
+    for k in range(3):
+        dg = np.zeros(3)
+        dg[k] = step
+        dw = (relaxed.smoothed_energy(gam + dg, nu, h) - relaxed.smoothed_energy(gam - dg, nu, h)) / (2 * step)
+        assert dw == pytest.approx(sig[k], abs=1e-7 * h)
+        ds = (relaxed.smoothed_stress(gam + dg, nu, h) - relaxed.smoothed_stress(gam - dg, nu, h)) / (2 * step)
+        np.testing.assert_allclose(ds, D[:, k], atol=1e-5)
+    np.testing.assert_allclose(D, D.T, atol=1e-14)
+    assert np.linalg.eigvalsh(D).min() >= -1e-12
+
+
+@given(nu=NUS, a=PRINCIPAL, b=PRINCIPAL, th=ANGLE, lh=st.floats(-8.0, -1.0))
+def test_smoothed_converges_to_relaxed(nu: float, a: float, b: float, th: float, lh: float) -> None:
+    """w ≤ w_h ≤ w + h²/(1−ν²) and |σ_h − σ| ≤ h/(1−ν): uniform convergence, O(h²) and O(h)."""
+    g = 1e-2 * strain_from_principal(max(a, b), min(a, b), th)
+    h = 10.0**lh
+    w, wh = relaxed.energy(g, nu), relaxed.smoothed_energy(g, nu, h)
+    assert w - 1e-18 <= wh <= w + h * h / (1.0 - nu * nu) + 1e-18
+    assert np.abs(relaxed.smoothed_stress(g, nu, h) - relaxed.stress(g, nu)).max() <= h / (1.0 - nu) + 1e-15
+
+
+@given(nu=NUS, p=st.lists(STRAIN, min_size=6, max_size=6), t=st.floats(0.0, 1.0), lh=st.floats(-6.0, -2.0))
+def test_smoothed_convex_and_monotone_in_width(nu: float, p: list[float], t: float, lh: float) -> None:
+    """w_h is convex, and decreases with h (so U_h ↓ U along the continuation)."""
+    h = 10.0**lh
+    ga, gb = np.array(p[:3]), np.array(p[3:])
+    lhs = relaxed.smoothed_energy(t * ga + (1 - t) * gb, nu, h)
+    rhs = t * relaxed.smoothed_energy(ga, nu, h) + (1 - t) * relaxed.smoothed_energy(gb, nu, h)
+    assert lhs <= rhs + 1e-16
+    assert relaxed.smoothed_energy(ga, nu, 0.5 * h) <= relaxed.smoothed_energy(ga, nu, h) + 1e-20
+
+
+@given(nu=NUS, m=st.floats(-1e-2, 1e-2), th=ANGLE, d=st.floats(1e-12, 1e-9))
+def test_smoothed_stress_continuous_at_isotropic_strain(nu: float, m: float, th: float, d: float) -> None:
+    """C¹ at e₁ = e₂ (the (1+ν) scaling of the first term): σ_h(m·I + d·dev) → σ_h(m·I) as d → 0.
+
+    With the same width in both terms the stress would jump by O(h) with the direction of the tiny
+    deviator (a kink); here the jump is bounded by the tangent, O(d).
+    """
+    h = 1e-3
+    iso = np.array([m, m, 0.0])
+    g = iso + strain_from_principal(d, -d, th)
+    np.testing.assert_allclose(relaxed.smoothed_stress(g, nu, h), relaxed.smoothed_stress(iso, nu, h),
+                               atol=10.0 * d)

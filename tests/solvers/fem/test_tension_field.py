@@ -261,3 +261,102 @@ def test_regularization_does_not_change_macro_observables() -> None:
     X, Yg = np.meshgrid(np.linspace(-3.9, 3.9, 15), np.linspace(-0.5, 0.5, 5))
     np.testing.assert_allclose(b.sample_stress(X.ravel(), Yg.ravel()), a.sample_stress(X.ravel(), Yg.ravel()),
                                atol=1e-6 * sc.T)
+
+
+# --------------------------------------------------------------- continuation, cost bound, finder
+def _reduced(sol, scene: Scene, res: Resolution) -> tuple[tf.RelaxedProblem, np.ndarray, dict]:
+    """The exact discrete problem of ``sol`` and its reduced iterate, rebuilt from the sampled field."""
+    pb, info = tf._ribbon_problem(scene, tf.ribbon_mesh(scene.L, res))
+    xd, yd = pb.basis.doflocs
+    u = np.where(info["comp"] == 0, *sol.sample_displacement(xd, yd)[:2])
+    q = pb.PT @ (u - pb.u0) / np.asarray(pb.P.multiply(pb.P).sum(axis=0)).ravel()
+    return pb, q, info
+
+
+def ribbon_observables(sol) -> dict[str, float]:
+    """x*_TFT, U_TFT, Δ̃_TFT(0), min principal stress / T̃ of a ribbon solution."""
+    keys = ("x_star", "U", "Delta_0", "sigma_min_over_T")
+    return {k: sol.scalars[k] for k in keys}
+
+
+def test_meta_residual_is_the_exact_relaxed_residual(ribbon) -> None:
+    """meta.residual is ‖Pᵀ∇U‖/‖R‖ of the *exact* relaxed enthalpy at the returned displacement, and the
+    returned stress is the exact relaxed stress of that displacement (not the smoothed one)."""
+    sc = ribbon.scene
+    pb, q, info = _reduced(ribbon, sc, CI_COARSE)
+    hooke = pb.with_material("hooke")
+    u_plane = hooke.full(tf._hooke_solution(pb))
+    scale = float(np.linalg.norm(hooke.internal_force(u_plane)[info["clamp_dofs"]]))
+    # (rebuilding q from the sampled field costs a few 1e-13 of rounding: compare with RTOL, and see
+    # test_time_budget_bounds_the_cost for an exact comparison at a large residual)
+    assert np.linalg.norm(pb.gradient(q)) / scale <= tf.RTOL
+    assert ribbon.meta.residual <= tf.RTOL
+    assert pb.enthalpy(q) == pytest.approx(ribbon.energy, rel=1e-12)
+    ev = tf.PointEvaluator(pb.basis, tf.StructuredFinder(pb.basis.mesh))
+    x, y = np.linspace(-3.9, 3.9, 9), np.linspace(-0.45, 0.45, 9)
+    _, gr = ev(pb.full(q), x, y)
+    np.testing.assert_allclose(ribbon.sample_stress(x, y), relaxed.stress(tf._gamma(gr), sc.nu), atol=1e-12 * sc.T)
+    stages = ribbon.meta.extra["stages"]
+    assert [s["eta"] for s in stages[: len(tf.ETA_SCHEDULE)]] == list(tf.ETA_SCHEDULE)
+    # the smoothed minimizers approach the exact one: exact residual decreases along the schedule
+    r_exact = [s["residual_exact"] for s in stages[: len(tf.ETA_SCHEDULE)]]
+    assert r_exact[-1] < 1e-3 * r_exact[0]
+
+
+@pytest.mark.parametrize("other", [
+    {"etas": (1e-1, 1e-3, 1e-5, 1e-7)},
+    {"etas": (3e-2, 3e-3, 3e-4, 3e-5, 3e-6, 3e-7)},
+    {"method": "newton"},
+], ids=["etas-x100", "etas-shifted", "semismooth"])
+def test_observables_independent_of_schedule(ribbon, other: dict) -> None:
+    """x*, U, Δ̃(0), σ_min agree to ≪ 1e-3 across continuation schedules and with plain semismooth Newton
+    (which converges on this coarse mesh): the result is the exact-density minimizer, not the path's."""
+    b = tf.solve_tension_field(Scene(state="tension_field"), CI_COARSE, **other)
+    assert b.meta.converged, b.meta.message
+    oa, ob = ribbon_observables(ribbon), ribbon_observables(b)
+    for k in ("x_star", "U", "Delta_0"):
+        assert ob[k] == pytest.approx(oa[k], rel=1e-5), k
+    assert ob["sigma_min_over_T"] == pytest.approx(oa["sigma_min_over_T"], abs=1e-8)
+
+
+def test_time_budget_bounds_the_cost() -> None:
+    """An exhausted wall-time budget stops the solve at once with converged = False and says why."""
+    sc = Scene(state="tension_field")
+    sol = tf.solve_tension_field(sc, CI_COARSE, time_budget=0.0, method="newton")
+    sol_c = tf.solve_tension_field(sc, CI_COARSE, time_budget=0.0)
+    assert not sol_c.meta.converged and "time budget" in sol_c.meta.message and sol_c.meta.iterations == 0
+    assert not sol.meta.converged
+    assert "time budget" in sol.meta.message
+    assert sol.meta.iterations == 0
+    assert sol.meta.residual > tf.RTOL
+    # the reported residual is the exact relaxed one of the returned (here: planar) displacement
+    pb, q, info = _reduced(sol, sc, CI_COARSE)
+    hooke = pb.with_material("hooke")
+    scale = float(np.linalg.norm(hooke.internal_force(hooke.full(tf._hooke_solution(pb)))[info["clamp_dofs"]]))
+    assert np.linalg.norm(pb.gradient(q)) / scale == pytest.approx(sol.meta.residual, rel=1e-6)
+    assert tf.default_time_budget(10_816) <= tf.TIME_BUDGET_MAX
+    assert tf.default_time_budget(2_912) <= 15.0
+
+
+def test_structured_finder_matches_skfem() -> None:
+    mesh = tf.ribbon_mesh(8.0, CI_COARSE)
+    rng = np.random.default_rng(0)
+    x, y = rng.uniform(-4.0, 4.0, 2000), rng.uniform(-0.5, 0.5, 2000)
+    np.testing.assert_array_equal(tf.StructuredFinder(mesh)(x, y), mesh.element_finder()(x, y))
+
+
+def test_ribbon_ci_minus1_converges_schedule_independent() -> None:
+    """ci−1 (2.9k triangles), where semismooth Newton alone stalls at ~1e-5: continuation converges to
+    RTOL on the exact density, and a different schedule gives the same observables to ≪ 1e-3."""
+    sc, res = Scene(state="tension_field"), Resolution("ci", -1)
+    a = tf.solve(sc, res)
+    b = tf.solve_tension_field(sc, res, etas=(1e-1, 1e-3, 1e-5, 1e-7))
+    for s in (a, b):
+        assert s.meta.converged and s.meta.residual <= tf.RTOL, s.meta.message
+        assert s.scalars["sigma_min_over_T"] >= -1e-12
+        assert s.energy <= s.scalars["U_plane"]
+        U = np.array(s.meta.extra["enthalpy_history"])
+        assert np.all(np.diff(U) <= 1e-13 * abs(U[0]))
+    oa, ob = ribbon_observables(a), ribbon_observables(b)
+    for k in ("x_star", "U", "Delta_0"):
+        assert ob[k] == pytest.approx(oa[k], rel=1e-5), k
