@@ -167,7 +167,11 @@ CLAIMS: tuple[Claim, ...] = (
           "Δ̃_TFT(0) ∝ T̃^(4/5) (paper: exponent 0.8).",
           "tft_T_sweep", "delta_center", "power_law", 0.8, 0.05,
           "the paper gives the exponent to one decimal (0.8)",
-          _TFT),
+          _TFT,
+          refuted="the small-strain relaxed sheet (fem) is positively homogeneous, σ ∝ T̃ and u ∝ T̃, so its exponent is "
+                  "exactly 1; a sub-linear exponent can only come from the geometric nonlinearity of the 3D "
+                  "Green–Lagrange sheet (dmesh: below 1 and falling under refinement, not converged)",
+          refuted_by=("fem",)),
     Claim("tft_energy_below_plane", "Eq. 7; Fig. 5; §VI.A",
           "U_TFT < U_plane, by a small fraction: (U_plane − U_TFT)/|U_plane| > 0.",
           "tft", "U", "greater", 0.0, 0.0,
@@ -182,7 +186,10 @@ CLAIMS: tuple[Claim, ...] = (
           "Δ̃_TFT(0), U_TFT and x*_TFT vary ≲ 1e-3 between mesh densities ρ₀, 4ρ₀, 16ρ₀.",
           "tft", "", "mesh_variation", 0.0, 1e-3,
           "the paper's own criterion (App. A)",
-          _TFT, observables=("delta_center", "U", "x_star_mid")),
+          _TFT, observables=("delta_center", "U", "x_star_mid"),
+          refuted="U_TFT and x*_TFT converge (fem), but Δ̃_TFT(0) drifts by ≈ 9 % (fem) and ≈ 40 % (dmesh) between the "
+                  "ladder's ρ₀/16 and ρ₀, far above 1e-3",
+          refuted_by=("fem", "dmesh")),
     Claim("tft_sqrt_foot", "§II.C; §V.B",
           "Φ²_TFT grows linearly with the distance from the end of the wrinkled zone (Φ ∝ √).",
           "tft", "phi2_foot_exponent", "value", 1.0, 0.2,
@@ -275,7 +282,10 @@ CLAIMS: tuple[Claim, ...] = (
           "Φ² = Δ̃ − ν T̃: (Δ̃ − Φ²)/(ν T̃) is 0 for CM and 1 for the paper.",
           "tft", "strain_gap_over_nuT", "value", 0.0, 0.1,
           "CM's value 0; a value near 1 refutes CM in favour of the paper's Eq. 11",
-          _TFT),
+          _TFT,
+          refuted="(Δ̃ − Φ²)/(νT̃) ≈ 1, not 0: the TFT sheet keeps its Poisson strain −νT̃ and wrinkles waste only "
+                  "the excess contraction — CM's inextensibility is refuted, the paper's Eq. 11 confirmed",
+          refuted_by=("fem", "dmesh")),
 )
 
 

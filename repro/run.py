@@ -369,9 +369,18 @@ def apply_agreement(results: list[ClaimResult], twins: dict[str, ClaimResult] | 
                 r.agreement = "n/a (one solver)" if ran else "n/a"
             continue
         a, b = ran[0], ran[1]
+        if _claim_fit(a.claim) == "mesh_variation":  # a property of each solver's own meshes
+            for r in rs:
+                r.agreement = "n/a (mesh variation is per solver)"
+            continue
         ca, cb = twins.get(a.solver, a), twins.get(b.solver, b)
         if not (math.isfinite(ca.value) and math.isfinite(cb.value)):
             ca, cb = a, b
+        if not (math.isfinite(ca.uncertainty) and math.isfinite(cb.uncertainty)):
+            for r in (a, b):
+                r.agreement = (f"not checkable: an uncertainty is not finite ({a.solver} {a.value:.4g} ± "
+                               f"{a.uncertainty:.2g}, {b.solver} {b.value:.4g} ± {b.uncertainty:.2g})")
+            continue
         ok = V.agree(ca.value, ca.uncertainty, cb.value, cb.uncertainty)
         label = lambda r, c: f"{r.solver}{' (T̃ → 0 twin)' if c is not r else ''}"  # noqa: E731
         text = (f"{'agree' if ok else 'DISAGREE'}: |{label(a, ca)} {ca.value:.4g} − {label(b, cb)} {cb.value:.4g}| "
@@ -397,6 +406,15 @@ def _small_strain_limit(at_T: ClaimResult, at_fT: ClaimResult, f: float = SMALL_
         out.value = at_fT.value - g * (at_T.value - at_fT.value)
         out.uncertainty = V.combine(at_fT.uncertainty, g * at_T.uncertainty, g * at_fT.uncertainty)
     return out
+
+
+def _claim_fit(claim_id: str) -> str:
+    from repro.claims import by_id
+
+    try:
+        return by_id(claim_id).fit
+    except KeyError:
+        return ""
 
 
 def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = SOLVER_NAMES,

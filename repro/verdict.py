@@ -17,7 +17,9 @@ follows, where ``tol`` is the claim's tolerance:
   of either becomes INCONCLUSIVE.  A geometrically nonlinear solver (dmesh, Green–Lagrange) enters this
   comparison through its small-strain limit — the claim re-run with every T̃ × 1e-4 and extrapolated
   linearly to T̃ → 0 — because the two models differ at O(T̃) by physics; its verdict stays at the
-  claim's own T̃ and the departure is reported beside it.
+  claim's own T̃ and the departure is reported beside it.  Agreement cannot be checked (and no verdict
+  is changed) where a solver's uncertainty is not finite, or for a mesh-variation claim, which is a
+  property of each solver's own meshes.
 """
 
 from __future__ import annotations

@@ -775,12 +775,16 @@ def _observables(
         "Delta_plane_0": float(Delta_plane[i0]),
         "Phi2_slaving_0": float(Delta[i0] - nu * T),
         "Phi2_strain_0": float(Phi2_strain[i0]),
+        # the harness's name for a directly measured confinement Φ²(0) (Eq. 9): here the wasted length
+        # read off the wrinkling strain, the continuum analogue of dmesh's measured folds
+        "phi2_direct_center": float(Phi2_strain[i0]),
     }
     profiles = {
         "Delta": (xg, Delta),
         "Delta_plane": (xg, Delta_plane),
         "Phi2_slaving": (xg, Delta - nu * T),
         "Phi2_strain": (xg, Phi2_strain),
+        "phi2_direct": (xg, Phi2_strain),
         "zone_map": (np.arange(zone.size, dtype=float), zone),
     }
     return scalars, profiles
