@@ -36,7 +36,14 @@ def provenance() -> dict[str, str]:
     out = {"code version": code_version(), "python": sys.version.split()[0],
            "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count()} cores".strip(),
            "platform": platform.platform(), "generated": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
-    for pkg in ("numpy", "scipy", "scikit-fem", "pandas", "matplotlib"):
+    try:
+        import subprocess
+
+        out["git commit"] = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=_ROOT, capture_output=True,
+                                           text=True, timeout=5).stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        out["git commit"] = "unknown"
+    for pkg in ("numpy", "scipy", "scikit-fem", "pandas", "matplotlib", "scikit-sparse"):
         try:
             out[pkg] = metadata.version(pkg)
         except metadata.PackageNotFoundError:

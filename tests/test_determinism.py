@@ -1,0 +1,24 @@
+"""Determinism: the same scene, resolution, seed and code version give the same numbers, per solver."""
+
+import numpy as np
+import pytest
+
+from repro.observables import observe
+from solvers import SOLVER_NAMES, get_solver
+from solvers.api import Resolution, Scene
+
+
+@pytest.mark.parametrize("solver", SOLVER_NAMES)
+@pytest.mark.parametrize("state", ["planar", "buckling", "tension_field"])
+def test_same_inputs_same_numbers(solver, state):
+    s = get_solver(solver)
+    scene, res = Scene(state=state, seed=3), Resolution("ci", -2)
+    runs = []
+    for _ in range(2):
+        sol = s.solve(scene, res)
+        planar = observe(s.solve(scene.replace(state="planar"), res))[1] if state == "buckling" else None
+        runs.append(observe(sol, planar)[0])
+    a, b = runs
+    assert a.keys() == b.keys()
+    for k in a:
+        assert np.array_equal(np.asarray(a[k]), np.asarray(b[k]), equal_nan=True), k
