@@ -21,8 +21,10 @@ def make(store, out: Path) -> Path | None:
     fig, axes = plt.subplots(1, len(states), figsize=(5 * len(states), 4), squeeze=False)
     for ax, st in zip(axes[0], states):
         for (solver, obs), g in df[df.state == st].groupby(["solver", "observable"]):
-            g = g.sort_values("wall_time")
-            ax.loglog(g.wall_time, g.rel_error.clip(lower=1e-12), "o-" if solver == "fem" else "s--",
+            # NOTE: where the ladder's order could not be measured the reference is the finest value itself,
+            # whose error is then 0 by construction: such points are not measurements and are not drawn
+            g = g[g.rel_error > 0].sort_values("wall_time")
+            ax.loglog(g.wall_time, g.rel_error, "o-" if solver == "fem" else "s--",
                       label=f"{solver}: {obs}")
         ax.axhline(1e-2, color="gray", lw=0.5)
         ax.axhline(1e-3, color="gray", lw=0.5)

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import argparse
 import sys
+
+import pandas as pd
 from pathlib import Path
 
 from solvers import SOLVER_NAMES, get_solver
@@ -83,6 +85,10 @@ def main(argv: list[str] | None = None) -> int:
 
             store = Store(results_dir(args.tier, args.results))
             df = run_extremes(args.tier, solvers, args.timeout, args.expr if args.cmd == "extremes" else None)
+            old = store.table("extremes")
+            if not old.empty:  # a selection (-k) replaces its own rows and keeps the others
+                keep = ~old.set_index(["extreme", "solver"]).index.isin(df.set_index(["extreme", "solver"]).index)
+                df = pd.concat([old[keep], df], ignore_index=True)
             store.write_table("extremes", df)
             print(df[["extreme", "solver", "outcome", "wall_time", "detail"]].to_string(index=False, max_colwidth=70))
             if args.cmd == "extremes":

@@ -70,7 +70,8 @@ def time_to(df: pd.DataFrame, target: float) -> pd.DataFrame:
     """Per solver × state × observable: the least wall time whose relative error is ≤ ``target``."""
     out = []
     for (s, st, ob), g in df.groupby(["solver", "state", "observable"]):
-        ok = g[g.rel_error <= target]
+        # an error of exactly 0 is the reference compared with itself (order not measurable): no evidence
+        ok = g[(g.rel_error <= target) & (g.rel_error > 0)]
         finest = g.level.max()
         if ok.empty:
             out.append({"solver": s, "state": st, "observable": ob, f"time to {target:g}": "not reached"})
