@@ -32,6 +32,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from solvers.dmesh.stretching import (
+    _stress_from_strain,
     HessianPattern,
     ReferenceTriangles,
     displacement_gradient,
@@ -116,7 +117,7 @@ def element_hessians(ref: ReferenceTriangles, u: np.ndarray, Y: float, nu: float
     H = displacement_gradient(ref, u)
     H2 = H[:, :2, :]
     E = 0.5 * (H2 + np.swapaxes(H2, 1, 2) + np.matmul(H.transpose(0, 2, 1), H))
-    S = _stress(E, Y, nu)
+    S = _stress_from_strain(E, Y, nu)  # S = Y/(1−ν²)[(1−ν)E + ν tr(E) I] (Eq. S2)
     F = H.copy()
     F[:, 0, 0] += 1.0
     F[:, 1, 1] += 1.0
@@ -140,14 +141,6 @@ def element_hessians(ref: ReferenceTriangles, u: np.ndarray, Y: float, nu: float
     return K.reshape(m, 9, 9) * a, Kp.reshape(m, 9, 9) * a
 
 
-def _stress(E: np.ndarray, Y: float, nu: float) -> np.ndarray:
-    """S = Y/(1−ν²)[(1−ν)E + ν tr(E) I] (Eq. S2)."""
-    c = Y / (1.0 - nu * nu)
-    trE = E[:, 0, 0] + E[:, 1, 1]
-    S = (c * (1.0 - nu)) * E
-    S[:, 0, 0] += c * nu * trE
-    S[:, 1, 1] += c * nu * trE
-    return S
 
 
 class ReducedAssembler:
