@@ -125,6 +125,57 @@ def gl_departure(obs: pd.DataFrame, names: tuple[str, ...] = ("peak_compression_
     return pd.DataFrame(rows)
 
 
+#: Relative discretization error below which an observable counts as mesh-converged (App. A's criterion).
+CONVERGED_REL = 1e-3
+TFT_CROSS = (("x*_TFT (x_star_mid)", "x_star_mid"),
+             ("(U_plane − U_TFT)/|U_plane|", "gain_fraction"),
+             ("U_TFT / T̃²", "U_over_T2"),
+             ("Δ̃_TFT(0)", "delta_center"))
+
+
+def tft_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
+    """x*_TFT, U_TFT and Δ̃_TFT(0) of the default scene from both routes, with error bars and agreement.
+
+    Per solver: the value on its finest converged ladder level ± the grid-convergence-index error of the
+    three finest (``fit.richardson``); "converged" iff that error is ≤ ``CONVERGED_REL`` of the value.
+    Agreement: ``verdict.agree`` (|v₁ − v₂| ≤ 2·√(u₁² + u₂²) + floor).  NOTE: U_TFT/T̃² is compared raw, so
+    dmesh's Green–Lagrange O(T̃) departure enters it (see the geometric-nonlinearity table); the energy
+    gain fraction is a ratio on the same mesh and largely cancels it.
+    """
+    if obs.empty or "U_plane" not in obs:
+        return pd.DataFrame()
+    sel = obs[(obs.state == "tension_field") & (obs.L == 8.0) & (obs.nu == 0.4) & (obs["T"] == 0.01)
+              & (obs.status == "ok") & (obs.converged.astype(bool))].copy()
+    if sel.empty:
+        return pd.DataFrame()
+    sel["gain_fraction"] = (sel.U_plane - sel.U) / sel.U_plane.abs()
+    est: dict[tuple[str, str], tuple[float, float, str]] = {}
+    for solver, g in sel.groupby("solver"):
+        g = g.sort_values("level").tail(3)
+        for _, name in TFT_CROSS:
+            vals = [float(v) for v in g[name]]
+            err, order, _ = richardson(vals)
+            v = vals[-1]
+            rel = err / abs(v) if v else math.inf
+            conv = "converged" if rel <= CONVERGED_REL else f"not converged (rel. err {rel:.1e})"
+            levels = "/".join(str(int(lv)) for lv in g.level)
+            p_txt = f"{order:.2f}" if math.isfinite(order) else "n/a"
+            est[(solver, name)] = (v, err, f"{v:.6g} ± {err:.2g} ({conv}; levels {levels}, order {p_txt})")
+    solvers = sorted(sel.solver.unique())
+    rows = []
+    for label, name in TFT_CROSS:
+        row = {"observable": label}
+        for s_ in solvers:
+            row[s_] = est[(s_, name)][2] if (s_, name) in est else "—"
+        if len(solvers) == 2 and all((s_, name) in est for s_ in solvers):
+            (v1, u1, _), (v2, u2, _) = est[(solvers[0], name)], est[(solvers[1], name)]
+            ok = V.agree(v1, u1, v2, u2)
+            row["agreement"] = (f"{'agree' if ok else 'DISAGREE'}: |Δ| = {abs(v1 - v2):.2g} "
+                                f"{'≤' if ok else '>'} 2·√(u₁²+u₂²) = {2 * V.combine(u1, u2):.2g}")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def _figures(store: Store, out: Path) -> list[tuple[str, Path]]:
     figs = []
     for script in sorted((_ROOT / "paper_figures").glob("fig_*.py")):
@@ -186,7 +237,12 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
            "grid-convergence-index error of the finest level.\n", "### Planar state\n", _md_table(study),
            "### Buckling threshold\n", _md_table(resolution_study(obs, "buckling", ("eps_c", "mode_wavelength"))),
            "### Tension field\n",
-           _md_table(resolution_study(obs, "tension_field", ("x_star_mid", "U", "delta_center", "min_principal_over_T")))]
+           _md_table(resolution_study(obs, "tension_field", ("x_star_mid", "U", "delta_center", "min_principal_over_T"))),
+           "### Tension field: do the two routes agree?\n",
+           "x*_TFT, the energy gain and Δ̃_TFT(0) per solver (finest converged level ± GCI error of the three "
+           f"finest; converged iff that error ≤ {CONVERGED_REL:g} of the value, the paper's App. A criterion), "
+           "and the agreement rule of the verdicts.\n",
+           _md_table(tft_cross_check(obs))]
     md += ["\n## Geometric nonlinearity: departure from linear elasticity against T̃\n",
            "Each cell: value (relative departure from the smallest T̃).  `fem` solves linear plane-stress "
            "elasticity (exactly linear in T̃); `dmesh` integrates the Green–Lagrange strain, as Surface "

@@ -32,10 +32,17 @@ wrinkled zone has curvature ~1e-6·Hooke) and δ = 1e-6 for ``method="newton"`` 
 Newton on the exact density, the earlier method, kept for comparison).  The regularization changes
 only the search direction, never the energy or the residual.
 
-Cost bound: every solve stops after ``default_time_budget(n_triangles)`` wall seconds (5 ms per
-triangle, clipped to [10, 60] s) and then returns converged = False with the reason in
+Symmetry: the mesh, the clamps and the load are invariant under x → −x and y → −y, and the relaxed
+problem is convex, so the mirror-symmetrized average of any minimizer is a minimizer (the stress field
+is the same, the displacement one of the equally good ones).  By default (``quarter=True``) the solve is
+on the quadrant [0, L̃/2] × [0, ½] of the same mesh with u_x = 0 on x = 0 and u_y = 0 on y = 0, a quarter
+of the work, and the fields are mirrored back (u_x odd in x, u_y odd in y); ``quarter=False`` solves the
+full sheet (the two agree to rounding: ``test_quarter_equals_full_sheet``), at ≈ 4× the cost.
+
+Cost bound: every solve stops after ``default_time_budget(n_triangles)`` wall seconds (10 ms per
+solved triangle, clipped to [10, 120] s) and then returns converged = False with the reason in
 ``meta.message``; measured runs on the shared 2-core machine are in
-benchmarks/RESULTS_tension_field_fem.md (ci 0: ≈ 40 s, converged).
+benchmarks/RESULTS_tension_field_fem.md (ci 0: ≈ 4 s on the quadrant, converged).
 NOTE: a wall-time bound makes the iteration count of an *unconverged* solve machine dependent;
 converged solves do not depend on it.
 
@@ -111,11 +118,13 @@ SEQUENCE_BASE_TRIANGLES = 1000
 #: Cost bound of one ``solve_tension_field`` call (wall seconds, all sequencing levels together):
 #: TIME_BUDGET_PER_TRIANGLE · n_triangles, clipped to [TIME_BUDGET_MIN, TIME_BUDGET_MAX].  A solve that
 #: runs out of it stops and returns converged = False with the reason in ``meta.message``.
-#: NOTE: sized on the shared 2-core machine (≈ 0.5 s per Newton iteration on ci 0, 10.8k triangles);
-#: it bounds the cost, it does not decide convergence (that is the residual test).
-TIME_BUDGET_PER_TRIANGLE = 5e-3
+#: ``n_triangles`` counts the triangles actually solved (the quadrant by default).
+#: NOTE: sized on the shared 2-core machine (≈ 0.6 s per Newton iteration on the quadrant of ci+1,
+#: 10.8k triangles, 115 iterations: 69 s); it bounds the cost, it does not decide convergence (that
+#: is the residual test).
+TIME_BUDGET_PER_TRIANGLE = 1e-2
 TIME_BUDGET_MIN = 10.0
-TIME_BUDGET_MAX = 60.0
+TIME_BUDGET_MAX = 120.0
 
 
 def default_time_budget(n_triangles: int) -> float:
@@ -139,18 +148,23 @@ def _graded_nodes(n: int, half: float, ratio: float, width: float) -> np.ndarray
     return np.concatenate([-right[:0:-1], right])
 
 
-def ribbon_mesh(L: float, resolution: Resolution, *, grading: tuple[float, float] = (4.0, 2.0)) -> MeshTri:
+def ribbon_mesh(L: float, resolution: Resolution, *, grading: tuple[float, float] = (4.0, 2.0),
+                quarter: bool = False) -> MeshTri:
     """Structured triangulation of [−L̃/2, L̃/2] × [−½, ½] with ≈ ``resolution.n_triangles(L)`` triangles.
 
     Graded towards the clamps (x-spacing ``grading[0]`` times finer within ≈ 0.4 W of them) and the
     free edges (y-spacing ``grading[1]`` times finer within ≈ 0.15 W); diagonals are flipped by
-    quadrant so that the mesh is invariant under x → −x and y → −y.
+    quadrant so that the mesh is invariant under x → −x and y → −y.  ``quarter=True``: only the
+    quadrant [0, L̃/2] × [0, ½] of that same mesh (node for node, a quarter of the triangles).
     """
     N = resolution.n_triangles(L)
     nx = max(2, 2 * round(math.sqrt(N * L / 2.0) / 2.0))
     ny = max(2, 2 * round(N / (2.0 * nx) / 2.0))
     xs = _graded_nodes(nx, L / 2.0, grading[0], 0.4)
     ys = _graded_nodes(ny, 0.5, grading[1], 0.15)
+    if quarter:
+        xs, ys = xs[nx // 2:], ys[ny // 2:]
+        nx, ny = nx // 2, ny // 2
     X, Yg = np.meshgrid(xs, ys, indexing="ij")
     p = np.vstack([X.ravel(), Yg.ravel()])
     idx = np.arange((nx + 1) * (ny + 1)).reshape(nx + 1, ny + 1)
@@ -612,13 +626,35 @@ class PointEvaluator:
         return val, grad
 
 
+class MirroredEvaluator:
+    """A :class:`PointEvaluator` of a quarter-sheet solution, extended to the full sheet by symmetry.
+
+    u_x is odd in x and even in y, u_y even in x and odd in y (the mirror symmetries of the clamped,
+    loaded ribbon); hence ∂_j u_i(x, y) = s_i s_j ∂_j u_i(|x|, |y|) with s = (sign x, sign y).
+    """
+
+    def __init__(self, quarter: PointEvaluator) -> None:
+        self.quarter = quarter
+
+    def __call__(self, u: np.ndarray, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x = np.atleast_1d(np.asarray(x, dtype=float)).ravel()
+        y = np.atleast_1d(np.asarray(y, dtype=float)).ravel()
+        s = np.vstack([np.where(x < 0.0, -1.0, 1.0), np.where(y < 0.0, -1.0, 1.0)])
+        val, grad = self.quarter(u, np.abs(x), np.abs(y))
+        return val * s, grad * s[:, None, :] * s[None, :, :]
+
+
 def _gamma(grad: np.ndarray) -> np.ndarray:
     return np.stack([grad[0, 0], grad[1, 1], grad[0, 1] + grad[1, 0]])
 
 
 # --------------------------------------------------------------------------------------- ribbon set-up
-def _ribbon_problem(scene: Scene, mesh: MeshTri) -> tuple[RelaxedProblem, dict[str, Any]]:
-    """Reduced problem for the ribbon: clamps at x = ±L̃/2, load or displacement control."""
+def _ribbon_problem(scene: Scene, mesh: MeshTri, quarter: bool = False) -> tuple[RelaxedProblem, dict[str, Any]]:
+    """Reduced problem for the ribbon: clamps at x = ±L̃/2, load or displacement control.
+
+    ``quarter``: ``mesh`` is the quadrant [0, L̃/2] × [0, ½] with the symmetry conditions u_x = 0 on
+    x = 0 and u_y = 0 on y = 0, one clamp, and a quarter of the work (Work/4 = ½ T W a).
+    """
     basis = Basis(mesh, ElementVector(ElementTriP2()), intorder=4)
     N = basis.N
     ix, iy = basis.split_indices()
@@ -632,9 +668,12 @@ def _ribbon_problem(scene: Scene, mesh: MeshTri) -> tuple[RelaxedProblem, dict[s
     clamp = right | left
     fixed = np.zeros(N, dtype=bool)
     u0 = np.zeros(N)
+    if quarter:
+        fixed |= (np.abs(xd) < tol) & (comp == 0)
+        fixed |= (np.abs(basis.doflocs[1]) < tol) & (comp == 1)
     if scene.clamp == "clamped":
         fixed |= clamp & (comp == 1)
-    else:
+    elif not quarter:
         # sliding grips: u_y free; pin u_y at the centre DOF to remove the rigid y-translation
         # (u_y(0, 0) = 0 by the y → −y symmetry of the problem).
         centre = np.flatnonzero(comp == 1)[np.argmin(np.hypot(*basis.doflocs[:, comp == 1]))]
@@ -656,14 +695,14 @@ def _ribbon_problem(scene: Scene, mesh: MeshTri) -> tuple[RelaxedProblem, dict[s
         rows += [rd, ld]
         cols += [np.full(rd.size, n_free), np.full(ld.size, n_free)]
         vals += [np.ones(rd.size), -np.ones(ld.size)]
-        # Work = 2 T W a (Eq. 2 with the symmetric grip u_x(±L/2) = ±a; W = 1)
-        f[n_free] = 2.0 * scene.T
+        # Work = 2 T W a (Eq. 2 with the symmetric grip u_x(±L/2) = ±a; W = 1); the quarter holds ¼ of it
+        f[n_free] = (0.5 if quarter else 2.0) * scene.T
     P = sp.coo_matrix(
         (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(N, f.size)
     ).tocsr()
     problem = RelaxedProblem(basis=basis, nu=scene.nu, Y=1.0, P=P, u0=u0, f=f)
     info = {"right_x": np.flatnonzero(right & (comp == 0)), "clamp_dofs": np.flatnonzero(fixed & clamp),
-            "n_free": n_free, "comp": comp}
+            "n_free": n_free, "comp": comp, "quarter": quarter}
     return problem, info
 
 
@@ -711,11 +750,15 @@ def _observables(
     problem: RelaxedProblem,
     u: np.ndarray,
     u_plane: np.ndarray,
-    ev: PointEvaluator,
+    ev: PointEvaluator | MirroredEvaluator,
+    sheet: MeshTri,
     n_x: int = 401,
     n_y: int = 101,
 ) -> tuple[dict[str, float], dict[str, tuple[np.ndarray, np.ndarray]]]:
-    """Scalars and profiles of the relaxed solution u (full DOFs) and the planar one u_plane."""
+    """Scalars and profiles of the relaxed solution u (full DOFs) and the planar one u_plane.
+
+    ``ev`` evaluates on the full sheet; ``sheet`` is the full-sheet mesh of the zone map.
+    """
     nu, T, L = scene.nu, scene.T, scene.L
     half = L / 2.0
     # --- x*: first zero, from each clamp, of the Hookean trial σ_yy(x, 0) = (ε_yy + ν ε_xx)/(1−ν²)
@@ -757,7 +800,7 @@ def _observables(
     wasted = -(gam - relaxed.elastic_strain(gam, nu))[1].reshape(n_x, n_y)  # = ½⟨(∂_yζ)²⟩ ≥ 0
     Phi2_strain = np.trapezoid(wasted, yg, axis=1)
     # element zone map: regime at the element centroid
-    cent = problem.basis.mesh.p[:, problem.basis.mesh.t].mean(axis=1)
+    cent = sheet.p[:, sheet.t].mean(axis=1)
     _, grc = ev(u, cent[0], cent[1])
     zone = relaxed.classify(_gamma(grc), nu).astype(float)
     i0 = n_x // 2
@@ -803,6 +846,7 @@ def solve_tension_field(
     time_budget: float | None = None,
     method: str = "continuation",
     etas: tuple[float, ...] = ETA_SCHEDULE,
+    quarter: bool = True,
     _deadline: float | None = None,
 ) -> Solution:
     """Tension-field solution of ``scene`` (state "tension_field") with solver options exposed.
@@ -818,6 +862,9 @@ def solve_tension_field(
     initial : {"planar", "zero", "sequenced"}
         Initial guess: the planar (Hookean) minimizer, or the zero displacement (plus the lift).
         ``scene.seed ≠ 0`` adds a seeded random transverse contraction (``_random_contraction``).
+    quarter : bool
+        Solve on the quadrant [0, L̃/2] × [0, ½] of the same mesh with the mirror conditions (default;
+        exact, see the module docstring) or on the full sheet.
     time_budget : float, optional
         Wall-time bound in seconds for the whole call (coarser sequencing levels included); default
         ``default_time_budget(n_triangles)``.  When it runs out the iterate reached so far is returned
@@ -830,11 +877,13 @@ def solve_tension_field(
         regularization = CONTINUATION_REGULARIZATION if method == "continuation" else REGULARIZATION
     t0 = time.perf_counter()
     seq_iterations = 0
-    mesh = ribbon_mesh(scene.L, resolution, grading=grading)
+    sheet = ribbon_mesh(scene.L, resolution, grading=grading)
+    mesh = ribbon_mesh(scene.L, resolution, grading=grading, quarter=True) if quarter else sheet
+    mult = 4.0 if quarter else 1.0  # the quarter holds a quarter of the energy
     if time_budget is None:
         time_budget = default_time_budget(int(mesh.t.shape[1]))
     deadline = t0 + time_budget if _deadline is None else min(_deadline, t0 + time_budget)
-    problem, info = _ribbon_problem(scene, mesh)
+    problem, info = _ribbon_problem(scene, mesh, quarter)
     q_plane = _hooke_solution(problem)
     hooke = problem.with_material("hooke")
     u_plane = hooke.full(q_plane)
@@ -846,7 +895,7 @@ def solve_tension_field(
                                      rtol=rtol, max_iterations=max_iterations,
                                      regularization=regularization, initial="sequenced", grading=grading,
                                      time_budget=time_budget, _deadline=deadline, method=method,
-                                     etas=etas)
+                                     etas=etas, quarter=quarter)
         seq_iterations = coarse.meta.iterations + coarse.meta.extra.get("sequence_iterations", 0)
         xd, yd = problem.basis.doflocs
         uc = coarse.sample_displacement(xd, yd)
@@ -873,14 +922,17 @@ def solve_tension_field(
         res = newton(problem, q0, force_scale=force_scale, rtol=rtol, max_iterations=max_iterations,
                      regularization=regularization, deadline=deadline)
     u = problem.full(res.q)
-    ev = PointEvaluator(problem.basis, StructuredFinder(mesh))
-    scalars, profiles = _observables(scene, problem, u, u_plane, ev)
-    U = problem.enthalpy(res.q)
-    U_plane = hooke.enthalpy(q_plane)
+    ev: PointEvaluator | MirroredEvaluator = PointEvaluator(problem.basis, StructuredFinder(mesh))
+    if quarter:
+        ev = MirroredEvaluator(ev)
+    scalars, profiles = _observables(scene, problem, u, u_plane, ev, sheet)
+    U = mult * problem.enthalpy(res.q)
+    U_plane = mult * hooke.enthalpy(q_plane)
     scalars["U"] = U
     scalars["U_plane"] = U_plane
     fint = problem.internal_force(u)
-    realized = float(fint[info["right_x"]].sum())  # clamp reaction per unit width (W = 1)
+    # clamp reaction per unit width (W = 1); the quarter's clamp is half the width
+    realized = (2.0 if quarter else 1.0) * float(fint[info["right_x"]].sum())
     nu = scene.nu
 
     def sample_stress(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -911,7 +963,9 @@ def solve_tension_field(
             "residual_history": res.residual_history,
             "enthalpy_history": res.enthalpy_history,
             "step_history": res.step_history,
-            "n_triangles": int(mesh.t.shape[1]),
+            "n_triangles": int(sheet.t.shape[1]),
+            "n_triangles_solved": int(mesh.t.shape[1]),
+            "quarter": quarter,
             "initial": initial,
             "sequence_iterations": seq_iterations,
             "zone_codes": dict(relaxed.REGIME_NAMES),
@@ -921,8 +975,8 @@ def solve_tension_field(
         scene=scene,
         resolution=resolution,
         meta=meta,
-        points=mesh.p.T.copy(),
-        triangles=mesh.t.T.copy(),
+        points=sheet.p.T.copy(),
+        triangles=sheet.t.T.copy(),
         sample_stress=sample_stress,
         sample_displacement=sample_displacement,
         energy=U,

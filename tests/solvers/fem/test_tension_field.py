@@ -266,7 +266,8 @@ def test_regularization_does_not_change_macro_observables() -> None:
 # --------------------------------------------------------------- continuation, cost bound, finder
 def _reduced(sol, scene: Scene, res: Resolution) -> tuple[tf.RelaxedProblem, np.ndarray, dict]:
     """The exact discrete problem of ``sol`` and its reduced iterate, rebuilt from the sampled field."""
-    pb, info = tf._ribbon_problem(scene, tf.ribbon_mesh(scene.L, res))
+    quarter = bool(sol.meta.extra["quarter"])
+    pb, info = tf._ribbon_problem(scene, tf.ribbon_mesh(scene.L, res, quarter=quarter), quarter)
     xd, yd = pb.basis.doflocs
     u = np.where(info["comp"] == 0, *sol.sample_displacement(xd, yd)[:2])
     q = pb.PT @ (u - pb.u0) / np.asarray(pb.P.multiply(pb.P).sum(axis=0)).ravel()
@@ -291,8 +292,10 @@ def test_meta_residual_is_the_exact_relaxed_residual(ribbon) -> None:
     # test_time_budget_bounds_the_cost for an exact comparison at a large residual)
     assert np.linalg.norm(pb.gradient(q)) / scale <= tf.RTOL
     assert ribbon.meta.residual <= tf.RTOL
-    assert pb.enthalpy(q) == pytest.approx(ribbon.energy, rel=1e-12)
+    quarter = info["quarter"]
+    assert (4.0 if quarter else 1.0) * pb.enthalpy(q) == pytest.approx(ribbon.energy, rel=1e-12)
     ev = tf.PointEvaluator(pb.basis, tf.StructuredFinder(pb.basis.mesh))
+    ev = tf.MirroredEvaluator(ev) if quarter else ev
     x, y = np.linspace(-3.9, 3.9, 9), np.linspace(-0.45, 0.45, 9)
     _, gr = ev(pb.full(q), x, y)
     np.testing.assert_allclose(ribbon.sample_stress(x, y), relaxed.stress(tf._gamma(gr), sc.nu), atol=1e-12 * sc.T)
@@ -335,7 +338,27 @@ def test_time_budget_bounds_the_cost() -> None:
     scale = float(np.linalg.norm(hooke.internal_force(hooke.full(tf._hooke_solution(pb)))[info["clamp_dofs"]]))
     assert np.linalg.norm(pb.gradient(q)) / scale == pytest.approx(sol.meta.residual, rel=1e-6)
     assert tf.default_time_budget(10_816) <= tf.TIME_BUDGET_MAX
-    assert tf.default_time_budget(2_912) <= 15.0
+    assert tf.default_time_budget(2_704) <= 30.0  # the quadrant of ci 0, ≈ 4 s when converged
+
+
+def test_quarter_equals_full_sheet() -> None:
+    """The quarter solve (mirror conditions on the quadrant of the same mesh) reproduces the full-sheet
+    solve: the relaxed problem is convex and the mesh and data are mirror symmetric, so symmetrizing a
+    minimizer gives a minimizer; the continuation from the symmetric planar state stays symmetric."""
+    sc = Scene(state="tension_field")
+    q = tf.solve_tension_field(sc, CI_COARSE)
+    f = tf.solve_tension_field(sc, CI_COARSE, quarter=False)
+    assert q.meta.extra["quarter"] and not f.meta.extra["quarter"]
+    assert q.meta.converged and f.meta.converged
+    assert q.meta.extra["n_triangles"] == f.meta.extra["n_triangles"] == 4 * q.meta.extra["n_triangles_solved"]
+    for k in ("x_star", "U", "U_plane", "Delta_0", "Phi2_strain_0", "taut_fraction", "x_star_plane"):
+        assert q.scalars[k] == pytest.approx(f.scalars[k], rel=1e-9), k
+    assert q.realized_tension == pytest.approx(f.realized_tension, rel=1e-9)
+    rng = np.random.default_rng(1)
+    x, y = rng.uniform(-4.0, 4.0, 500), rng.uniform(-0.5, 0.5, 500)
+    np.testing.assert_allclose(q.sample_stress(x, y), f.sample_stress(x, y), atol=1e-9 * sc.T)
+    np.testing.assert_allclose(q.sample_displacement(x, y), f.sample_displacement(x, y), atol=1e-9 * sc.T)
+    np.testing.assert_array_equal(q.profiles["zone_map"][1], f.profiles["zone_map"][1])
 
 
 def test_structured_finder_matches_skfem() -> None:
