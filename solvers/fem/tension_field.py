@@ -462,7 +462,7 @@ def newton(
 
 
 @dataclass
-class ContinuationResult:
+class ContinuationResult(NewtonResult):
     """Outcome of ``continuation``: the final iterate, judged on the *exact* relaxed enthalpy.
 
     ``residual`` is ‖Pᵀ∇U_exact‖₂ / force_scale at ``q``; ``stages`` has one record per stage
@@ -470,15 +470,7 @@ class ContinuationResult:
     histories concatenate those of the stages (residual and enthalpy of the energy being minimized).
     """
 
-    q: np.ndarray
-    converged: bool
-    iterations: int
-    residual: float
-    residual_history: list[float]
-    enthalpy_history: list[float]
-    step_history: list[float]
-    stages: list[dict[str, Any]]
-    message: str
+    stages: list[dict[str, Any]] = field(default_factory=list)
 
 
 def continuation(
@@ -567,7 +559,7 @@ def continuation(
         message = f"converged (exact-density residual {residual:.1e} ≤ {rtol:.0e} after η = {etas[-1]:.0e})"
     elif not message:
         message = f"not converged: exact-density residual {residual:.1e} > {rtol:.0e} after {its} iterations"
-    return ContinuationResult(q, converged, its, residual, res_hist, U_hist, steps, stages, message)
+    return ContinuationResult(q, converged, its, residual, res_hist, U_hist, steps, message, stages)
 
 
 # ------------------------------------------------------------------------------------------- sampling
@@ -916,8 +908,7 @@ def solve_tension_field(
         cres = continuation(problem, q0, force_scale=force_scale, strain_scale=scene.T, rtol=rtol, etas=etas,
                             regularization=regularization, deadline=deadline)
         stages = cres.stages
-        res = NewtonResult(cres.q, cres.converged, cres.iterations, cres.residual, cres.residual_history,
-                           cres.enthalpy_history, cres.step_history, cres.message)
+        res: NewtonResult = cres
     else:
         res = newton(problem, q0, force_scale=force_scale, rtol=rtol, max_iterations=max_iterations,
                      regularization=regularization, deadline=deadline)
