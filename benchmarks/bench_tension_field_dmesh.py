@@ -1,9 +1,16 @@
 """Tension-field (ε = 0) state on the dmesh: wall time, mesh and seed dependence, load exponent.
 
 Run (heavy: share the machine):
-    flock /tmp/ribbon-heavy.lock python benchmarks/bench_tension_field_dmesh.py refine     # meshes, seeds
-    flock /tmp/ribbon-heavy.lock python benchmarks/bench_tension_field_dmesh.py exponent   # T̃ sweep
+    flock /tmp/ribbon-heavy.lock python benchmarks/bench_tension_field_dmesh.py refine     # ladder, seeds
+    flock /tmp/ribbon-heavy.lock python benchmarks/bench_tension_field_dmesh.py exponent --level 1   # T̃
     flock /tmp/ribbon-heavy.lock python benchmarks/bench_tension_field_dmesh.py speed      # ~32k triangles
+    python benchmarks/bench_tension_field_dmesh.py table out.jsonl   # markdown table of the JSON lines
+
+Solver modes (columns ``sym``, ``start``): the default is the quarter-sheet solve on the mirror-symmetric
+subspace with a full-space λ_min check (``lam_full``: the smallest eigenvalue over all four symmetry
+sectors, must be ≥ −κ = ``nc_tol``) and mesh continuation from the next coarser foldable level
+(``wall`` includes those coarser solves); ``none``/``random`` is the earlier full-sheet solve from the
+planar state + random ζ₀, kept as the reference.
 
 Scene: L̃ = 8, ν = 0.4, load control, clamped (Part II, Sec. IV); T̃ = 0.01 unless swept.
 Observables (one JSON line per solve):
@@ -64,8 +71,12 @@ def observables(sol) -> dict:
         order = np.argsort(-side * xb)
         xs_phi.append(_first_crossing(L / 2 - side * xb[order], phi[order], 0.1 * p0, below=False))
     m = sol.meta
+    chk = m.extra.get("full_space_check") or {}
     return {
         "tier": sol.resolution.tier, "level": sol.resolution.level, "T": T, "seed": sc.seed,
+        "sym": m.extra["symmetry"], "start": m.extra["start"], "folded": m.extra["folded"],
+        "lam_full": chk.get("lambda_min", m.extra["lambda_min"]), "full_cont": m.extra["full_continuation"],
+        "start_wall": round(m.extra["start_wall"], 2),
         "n_tri": m.extra["n_triangles_mesh"], "converged": m.converged, "iters": m.iterations,
         "nc_steps": m.extra["n_negative_curvature_steps"], "residual": m.residual,
         "lambda_min": m.extra["lambda_min"], "nc_tol": m.extra["nc_tol"], "wall": round(m.wall_time, 2),
@@ -86,10 +97,16 @@ def run(scene: Scene, res: Resolution, **kw) -> dict:
 
 
 def refine() -> None:
-    for res in (Resolution("ci", -1), Resolution("ci", 0)):
+    run(SCENE, Resolution("ci", -2))  # too coarse to fold (expected: folded = False)
+    for res in (Resolution("ci", -1), Resolution("ci", 0), Resolution("ci", 1)):
         for seed in (0, 1, 2):
             run(SCENE.replace(seed=seed), res)
-    run(SCENE, Resolution("standard", -1))
+    # reference: the earlier method (full sheet, random start) on the same meshes
+    run(SCENE, Resolution("ci", -1), symmetry="none", start="random")
+    run(SCENE, Resolution("ci", 0), symmetry="none", start="random")
+    # the quarter solve without continuation, to separate the two gains
+    run(SCENE, Resolution("ci", 0), start="random")
+    run(SCENE, Resolution("ci", 1), start="random")
 
 
 def exponent(res: Resolution) -> None:
@@ -108,21 +125,66 @@ def exponent(res: Resolution) -> None:
 def speed() -> None:
     """About 32k triangles (the brief's size; Surface Evolver: 13–21 min per load there)."""
     n = 32_000
-    mesh = planar_mesh(SCENE.L, n, symmetric=False)
-    # NOTE: Resolution("ci", 1) (43k-triangle budget) only sets ζ₀ = a₀h and κ = 10⁻⁶T̃/h²; its nominal h
-    # is 14 % below this mesh's, which makes κ 30 % stricter and ζ₀ 14 % smaller — immaterial here.
-    t = time.perf_counter()
-    row = run(SCENE, Resolution("ci", 1), mesh=mesh)
-    print(f"speed: {row['n_tri']} triangles, {time.perf_counter() - t:.1f} s, converged={row['converged']}",
-          flush=True)
+    mesh = planar_mesh(SCENE.L, n, symmetric=True)  # quarter mesh; its mirror image has ≈ n triangles
+    # NOTE: Resolution("ci", 1) (43k-triangle budget) only sets ζ₀ = a₀h, κ = 10⁻⁶T̃/h² and the continuation
+    # level (ci 0); its nominal h is 14 % below this mesh's, which makes κ 30 % stricter — immaterial here.
+    for seed in (0, 1):
+        t = time.perf_counter()
+        row = run(SCENE.replace(seed=seed), Resolution("ci", 1), mesh=mesh)
+        print(f"speed: {row['n_tri']} triangles, seed {seed}, {time.perf_counter() - t:.1f} s, "
+              f"converged={row['converged']}", flush=True)
+
+
+COLUMNS = ("tier", "level", "T", "seed", "sym", "start", "n_tri", "converged", "folded", "iters", "nc_steps",
+           "residual", "lam_full", "nc_tol", "start_wall", "wall", "gain", "delta", "phi2", "slaving",
+           "xstar_sig", "xstar_phi", "smin", "comp")
+
+
+def _fmt(k: str, v) -> str:
+    if isinstance(v, (bool, str, int)):
+        return str(v)
+    if k in ("wall", "start_wall"):
+        return f"{v:.1f}"
+    if k in ("T",):
+        return f"{v:g}"
+    if k in ("residual", "lam_full", "nc_tol", "gain", "comp"):
+        return f"{v:.2e}"
+    return f"{v:.5f}" if k in ("delta", "phi2", "slaving") else f"{v:.4g}"
+
+
+def table(paths: list[str]) -> None:
+    """Markdown table of the JSON lines in ``paths`` (non-JSON lines are printed below it)."""
+    rows, other = [], []
+    for p in paths:
+        with open(p, encoding="utf-8") as fh:
+            for raw in fh:
+                line = raw.strip()
+                if line.startswith("{"):
+                    rows.append(json.loads(line))
+                elif line:
+                    other.append(line)
+    print("| " + " | ".join(COLUMNS) + " |")
+    print("|" + "---|" * len(COLUMNS))
+    for r in rows:
+        if r["sym"] == "none":  # the minimizer's own λ_min is already over the full space
+            r["lam_full"] = r["lambda_min"]
+        print("| " + " | ".join(_fmt(k, r[k]) for k in COLUMNS) + " |")
+    if other:
+        print()
+        for line in other:
+            print("    " + line)
 
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
-    ap.add_argument("what", choices=["refine", "exponent", "speed", "all"])
+    ap.add_argument("what", choices=["refine", "exponent", "speed", "all", "table"])
+    ap.add_argument("files", nargs="*")
     ap.add_argument("--tier", default="ci")
     ap.add_argument("--level", type=int, default=0)
     a = ap.parse_args()
+    if a.what == "table":
+        table(a.files)
+        sys.exit(0)
     if a.what in ("refine", "all"):
         refine()
     if a.what in ("exponent", "all"):

@@ -28,9 +28,10 @@ HEADLINE: dict[str, tuple[str, ...]] = {
     "buckling": ("eps_c", "mode_wavelength"),
     "tension_field": ("x_star_mid", "U", "delta_center", "min_principal_over_T"),
 }
-#: Refinement ladder per state on the chosen tier (a tension-field solve at ci+1 costs minutes).
+#: Refinement ladder per state on the chosen tier.  Tension field: ci+1 costs ≈ 70 s (fem) and ≈ 15 s
+#: (dmesh); dmesh cannot fold below ci −1, so its −2 point measures the unfolded state's error.
 LEVELS: dict[str, tuple[int, ...]] = {"planar": (-3, -2, -1, 0, 1), "buckling": (-2, -1, 0, 1),
-                                      "tension_field": (-3, -2, -1, 0)}
+                                      "tension_field": (-2, -1, 0, 1)}
 
 
 def work_precision(store: Store, tier: str = "ci", solvers: tuple[str, ...] = SOLVER_NAMES,

@@ -20,12 +20,13 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
-    "rectangle_mesh",
-    "rectangle_grid_counts",
+    "TriangleLocator",
     "mirror_quarter",
+    "mirror_quarter_sources",
+    "rectangle_grid_counts",
+    "rectangle_mesh",
     "triangle_areas",
     "vertex_average",
-    "TriangleLocator",
 ]
 
 
@@ -131,6 +132,32 @@ def mirror_quarter(
     if np.any(triangle_areas(pts, tri) <= 0):
         raise RuntimeError("mirror_quarter produced a non-positive triangle")
     return pts, tri
+
+
+def mirror_quarter_sources(points: np.ndarray, tol: float = 1e-12) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where each vertex of ``mirror_quarter(points, ...)`` comes from.
+
+    Returns
+    -------
+    source : ndarray of int, shape (n_full,)
+        Index of the quarter vertex that full vertex k is an image of.
+    flip_x, flip_y : ndarray of bool, shape (n_full,)
+        Whether vertex k is reflected across x = 0 (resp. y = 0) relative to its source.
+    """
+    pts = np.asarray(points, float)
+    src = np.arange(pts.shape[0])
+    fx = np.zeros(pts.shape[0], bool)
+    fy = np.zeros(pts.shape[0], bool)
+    for axis in (0, 1):  # same order and bookkeeping as mirror_quarter / _mirror
+        off = np.flatnonzero(np.abs(pts[:, axis]) >= tol)
+        refl = pts[off].copy()
+        refl[:, axis] *= -1.0
+        pts = np.concatenate([pts, refl])
+        src = np.concatenate([src, src[off]])
+        new_x = np.concatenate([fx, fx[off] | (axis == 0)])
+        new_y = np.concatenate([fy, fy[off] | (axis == 1)])
+        fx, fy = new_x, new_y
+    return src, fx, fy
 
 
 def vertex_average(

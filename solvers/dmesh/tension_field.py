@@ -10,13 +10,37 @@ denser, the shape appears to be rougher", Sec. IV); the macroscale fields are ex
 Boundary conditions on the full sheet [−L̃/2, L̃/2] × [−½, ½] (W = 1, stresses in units of Y):
 ζ = 0 and (``clamp="clamped"``) u_y = 0 on x = ±L̃/2; ``loading="displacement"``: u_x = ±T̃L̃/2 there;
 ``loading="load"``: u_x = ±a (one rigid-grip unknown a), enthalpy U = E_s − 2 T W a (Eq. 1–2).
-No symmetry reduction: folds break the mirror symmetries (the reference mesh itself is the mirror image
-of the planar solver's quarter mesh, so U_plane on the same mesh is an exact comparison).
 
-Minimization: :func:`solvers.dmesh.tft_minimize.nc_newton_minimize` (Newton with the PSD tension-field
-Hessian + regularization, Armijo line search, LOBPCG negative-curvature steps; converged iff
-‖∇U‖₂ ≤ rtol·2TW and λ_min ≥ −κ).  Start: the planar solution (:mod:`solvers.dmesh.planar`, full mesh)
-plus ζ₀ = a₀ h ξ, ξ uniform in [−1, 1] per interior vertex (``scene.seed``).
+Symmetry reduction (default, ``symmetry="quarter"``)
+----------------------------------------------------
+The reference mesh is the mirror image of the planar solver's quarter mesh (:func:`mirror_quarter`), so the
+mesh, the clamps and the load are exactly invariant under x → −x and y → −y, and so is the discrete energy
+E_s (it depends on the displacement only through the Green–Lagrange strain of each flat facet, which a
+reflection of the facet together with its displacement maps onto itself, ζ → ±ζ included).  The mirrors
+act on displacement fields as
+
+    (u_x, u_y, ζ)(x, y) → (−u_x, u_y, p_x ζ)(−x, y),     (u_x, u_y, ζ)(x, y) → (u_x, −u_y, p_y ζ)(x, −y),  (S1)
+
+and the fields fixed by both form the symmetric subspace S1(p_x, p_y).  A critical point of U restricted
+to S1 is a critical point of the full U (principle of symmetric criticality, Palais, Commun. Math. Phys.
+69, 1979: the gradient of an invariant function at a fixed point is itself fixed, hence lies in S1), so
+minimizing on the quarter [0, L̃/2] × [0, ½] (:func:`build_quarter_problem`: u_x = 0 on x = 0, u_y = 0 on
+y = 0, ζ = 0 on a mirror line where its parity is odd; energy 4 E_s(quarter), which equals the full E_s
+identically on S1) and mirroring back (:func:`expand_quarter`) is exact, not an approximation.  Measured
+(benchmarks/RESULTS_tension_field_dmesh.md): the full-sheet solves from random ζ₀ converge to p_x = p_y = +1
+(the row-alternating zigzag; y = 0 is a vertex row), to ~10⁻⁸ relative.  What symmetry cannot give is
+stability: the symmetric minimizer may be a saddle of the full energy.  So the expanded state is checked
+once in the full space — ‖∇U‖₂ over all unknowns and λ_min(K, M) over all four symmetry sectors
+(:func:`sector_bases`; at a symmetric state K is block-diagonal in them, so this is the full λ_min at
+quarter-size cost) — and if λ_min < −κ the minimization continues on the full sheet from that state
+(``meta.extra["full_continuation"]``).  ``symmetry="none"`` solves on the full sheet throughout.
+
+Start (still a perturbed planar state, as the paper's): ``start="random"``: the planar solution on the
+same mesh plus ζ₀ = a₀ h ξ, ξ uniform in [−1, 1] per vertex (``scene.seed``).  ``start="continuation"``
+(default): the same, but first the next coarser level is solved (recursively, down to the coarsest level
+with h ≤ FOLD_H, which starts "random") and its in-plane field and fold envelope are prolonged onto
+this mesh (:func:`_prolong`) before ζ₀ is added; the step count then no longer pays for the slow spreading
+of the folds from the seeded noise (209 → 32 steps at ci 0, 492 → 40 at ci +1).
 
 Reported fields
 ---------------
@@ -44,8 +68,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from solvers.api import Resolution, Scene, SolveMeta, Solution
-from solvers.dmesh.mesh import TriangleLocator, vertex_average
+from solvers.api import Resolution, Scene, Solution, SolveMeta
+from solvers.dmesh.mesh import TriangleLocator, mirror_quarter, mirror_quarter_sources, vertex_average
 from solvers.dmesh.planar import planar_mesh, solve_planar
 from solvers.dmesh.stretching import (
     ReferenceTriangles,
@@ -56,19 +80,27 @@ from solvers.dmesh.stretching import (
     stretching_gradient,
 )
 from solvers.dmesh.tft_hessian import ReducedAssembler, element_hessians
-from solvers.dmesh.tft_minimize import NCNewtonResult, nc_newton_minimize
+from solvers.dmesh.tft_minimize import NCNewtonResult, nc_newton_minimize, second_order_check
 
 __all__ = [
     "TensionFieldProblem",
+    "build_quarter_problem",
     "build_tension_field_problem",
     "confinement_density",
-    "solve_tension_field",
+    "expand_quarter",
+    "full_space_check",
+    "sector_bases",
     "solve",
+    "solve_tension_field",
 ]
 
 Y_MODULUS = 1.0
 #: Slab width (units of W) of the x-averages of Φ²(x) and Δ̃(x).
 SLAB = 0.1
+#: Coarsest nominal mesh size (units of W) used as a continuation start.  Measured (T̃ = 0.01, L̃ = 8):
+#: ci −1 (h = 0.083) folds, ci −2 (h = 0.165) does not — there the planar state is a stable discrete
+#: minimum (benchmarks/RESULTS_tension_field_dmesh.md).
+FOLD_H = 0.1
 
 
 @dataclass(frozen=True)
@@ -89,6 +121,10 @@ class TensionFieldProblem:
     right_clamp, left_clamp : ndarray of int
     assembler : ReducedAssembler
         Scatters element Hessians straight into Pᵀ K P.
+    multiplicity : float
+        Copies of ``ref`` that make up the sheet: 1 (full mesh) or 4 (quarter, :func:`build_quarter_problem`).
+    dof_scale : ndarray or None
+        q = dof_scale · u on the free dofs (None: 1), the √n_v scaling of :func:`build_quarter_problem`.
     """
 
     ref: ReferenceTriangles
@@ -106,6 +142,8 @@ class TensionFieldProblem:
     right_clamp: np.ndarray
     left_clamp: np.ndarray
     assembler: ReducedAssembler
+    multiplicity: float = 1.0
+    dof_scale: np.ndarray | None = None
 
     @property
     def n_unknowns(self) -> int:
@@ -118,7 +156,7 @@ class TensionFieldProblem:
     def unknowns(self, u: np.ndarray) -> np.ndarray:
         """q from a displacement (n, 3) satisfying the constraints (inverse of :meth:`displacement`)."""
         flat = np.asarray(u, float).ravel()
-        q = flat[self.free]
+        q = flat[self.free] if self.dof_scale is None else flat[self.free] * self.dof_scale
         if self.loading == "load":
             q = np.append(q, flat[3 * self.right_clamp[0]])
         return q
@@ -128,11 +166,13 @@ class TensionFieldProblem:
 
     def enthalpy(self, q: np.ndarray) -> float:
         """U = E_s − 2TW a (load) or E_s (displacement), units of Y W²."""
-        e = stretching_energy(self.ref, self.displacement(q), Y_MODULUS, self.nu)
+        e = self.multiplicity * stretching_energy(self.ref, self.displacement(q), Y_MODULUS, self.nu)
         return e - self.work_rate * q[-1] if self.loading == "load" else e
 
     def gradient(self, q: np.ndarray) -> np.ndarray:
         g = self.PT @ stretching_gradient(self.ref, self.displacement(q), Y_MODULUS, self.nu).ravel()
+        if self.multiplicity != 1.0:
+            g *= self.multiplicity
         if self.loading == "load":
             g[-1] -= self.work_rate
         return g
@@ -140,6 +180,9 @@ class TensionFieldProblem:
     def hessians(self, q: np.ndarray) -> tuple[sp.csr_matrix, sp.csr_matrix]:
         """(K, K⁺) restricted to the unknowns (Eq. H1, H2 of :mod:`solvers.dmesh.tft_hessian`)."""
         Ke, Kpe = element_hessians(self.ref, self.displacement(q), Y_MODULUS, self.nu)
+        if self.multiplicity != 1.0:
+            Ke *= self.multiplicity
+            Kpe *= self.multiplicity
         return self.assembler.assemble(Ke), self.assembler.assemble(Kpe)
 
     def reaction_tension(self, q: np.ndarray) -> float:
@@ -184,12 +227,84 @@ def build_tension_field_problem(points: np.ndarray, triangles: np.ndarray, scene
         n_q += 1
     P = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(3 * n, n_q))
     vmass = np.bincount(ref.triangles.ravel(), weights=np.repeat(ref.area / 3.0, 3), minlength=n)
-    mass = P.T @ np.repeat(vmass, 3)
+    mass = P.multiply(P).T @ np.repeat(vmass, 3)  # diagonal of Pᵀ M P (M lumped; one nonzero per row of P)
     return TensionFieldProblem(
         ref=ref, L=L, nu=scene.nu, T=T, loading=scene.loading, clamp=scene.clamp, P=P, PT=P.T.tocsr(),
         u_bc=u_bc, free=free, work_rate=2.0 * T if scene.loading == "load" else 0.0, mass=np.asarray(mass),
         right_clamp=right, left_clamp=left, assembler=ReducedAssembler(ref.triangles, P),
     )
+
+
+def build_quarter_problem(
+    points: np.ndarray, triangles: np.ndarray, scene: Scene, zeta_parity: tuple[int, int] = (1, 1)
+) -> TensionFieldProblem:
+    """The full-sheet problem restricted to the mirror-symmetric subspace, on the quarter mesh.
+
+    ``points, triangles``: the quarter mesh of [0, L̃/2] × [0, ½] whose :func:`mirror_quarter` image is the
+    full mesh.  The symmetric subspace (S1 of the module docstring) is u_x odd in x and even in y, u_y even
+    in x and odd in y, ζ with parity ``zeta_parity = (p_x, p_y)`` (+1 even, −1 odd).  On the mirror lines
+    that fixes u_x = 0 (x = 0), u_y = 0 (y = 0) and ζ = 0 where its parity is odd.
+
+    NOTE: the unknowns are scaled, q_k = √n_v · u_k (n_v = 4, 2, 1 images of vertex v in the full mesh),
+    so that on the subspace the Euclidean norm of ∇_q U equals the full-sheet ‖∇U‖₂ and the lumped mass
+    equals the full vertex area: the gradient criterion and κ mean exactly what they mean for the full
+    solve.  U = 4 E_s(quarter) − 2TW a is the full-sheet enthalpy (``multiplicity`` = 4).
+    """
+    ref = reference_triangles(points, triangles)
+    n = ref.n_vertices
+    X = ref.points
+    L, T = scene.L, scene.T
+    tol = 1e-9
+    if X[:, 0].min() < -tol or X[:, 1].min() < -tol:
+        raise ValueError("build_quarter_problem needs the quarter mesh x ≥ 0, y ≥ 0")
+    right = np.flatnonzero(np.abs(X[:, 0] - 0.5 * L) < tol)
+    on_x = np.abs(X[:, 0]) < tol
+    on_y = np.abs(X[:, 1]) < tol
+    fixed = np.zeros(3 * n, dtype=bool)
+    u_bc = np.zeros(3 * n)
+    fixed[3 * right] = True
+    fixed[3 * right + 2] = True
+    if scene.loading == "displacement":
+        u_bc[3 * right] = 0.5 * T * L
+    if scene.clamp == "clamped":
+        fixed[3 * right + 1] = True
+    fixed[3 * np.flatnonzero(on_x)] = True  # u_x odd in x
+    fixed[3 * np.flatnonzero(on_y) + 1] = True  # u_y odd in y
+    if zeta_parity[0] < 0:
+        fixed[3 * np.flatnonzero(on_x) + 2] = True
+    if zeta_parity[1] < 0:
+        fixed[3 * np.flatnonzero(on_y) + 2] = True
+    free = np.flatnonzero(~fixed)
+    n_images = (np.where(on_x, 1, 2) * np.where(on_y, 1, 2)).astype(float)
+    scale = np.sqrt(n_images[free // 3])
+    rows, cols, vals = [free], [np.arange(free.size)], [1.0 / scale]
+    n_q = free.size
+    if scene.loading == "load":
+        rows.append(3 * right)
+        cols.append(np.full(right.size, n_q))
+        vals.append(np.ones(right.size))  # one grip unknown, no images: scale 1
+        n_q += 1
+    P = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(3 * n, n_q))
+    multiplicity = 4.0
+    vmass = np.bincount(ref.triangles.ravel(), weights=np.repeat(ref.area / 3.0, 3), minlength=n)
+    mass = multiplicity * (P.multiply(P).T @ np.repeat(vmass, 3))
+    return TensionFieldProblem(
+        ref=ref, L=L, nu=scene.nu, T=T, loading=scene.loading, clamp=scene.clamp, P=P, PT=P.T.tocsr(),
+        u_bc=u_bc, free=free, work_rate=2.0 * T if scene.loading == "load" else 0.0, mass=np.asarray(mass),
+        right_clamp=right, left_clamp=np.zeros(0, np.int64), assembler=ReducedAssembler(ref.triangles, P),
+        multiplicity=multiplicity, dof_scale=scale,
+    )
+
+
+def expand_quarter(u_quarter: np.ndarray, source: np.ndarray, flip_x: np.ndarray, flip_y: np.ndarray,
+                   zeta_parity: tuple[int, int] = (1, 1)) -> np.ndarray:
+    """Full-sheet vertex displacements (n_full, 3) from the quarter's, by the mirrors of S1."""
+    u = np.asarray(u_quarter, float)[source].copy()
+    u[flip_x, 0] *= -1.0
+    u[flip_y, 1] *= -1.0
+    u[flip_x, 2] *= zeta_parity[0]
+    u[flip_y, 2] *= zeta_parity[1]
+    return u
 
 
 def confinement_density(ref: ReferenceTriangles, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -226,25 +341,143 @@ def _center_average(ref: ReferenceTriangles, w: np.ndarray, slab: float) -> floa
 
 
 def _start(problem: TensionFieldProblem, scene: Scene, resolution: Resolution, mesh, amplitude: float,
-           ) -> tuple[np.ndarray, float, Solution]:
-    """Planar solution on the same full mesh, plus the seeded out-of-plane perturbation."""
-    planar = solve_planar(scene.replace(state="planar", eps=0.0), resolution, symmetric=False, mesh=mesh)
+           symmetric: bool) -> tuple[np.ndarray, float, Solution]:
+    """Planar solution on the same mesh (quarter or full), plus the seeded out-of-plane perturbation."""
+    planar = solve_planar(scene.replace(state="planar", eps=0.0), resolution, symmetric=symmetric, mesh=mesh)
     X = problem.ref.points
     u = planar.sample_displacement(X[:, 0], X[:, 1]).T.copy()
-    u[:, 2] = 0.0
     h = resolution.h(scene.L)
     rng = np.random.default_rng(scene.seed)
     xi = rng.uniform(-1.0, 1.0, size=X.shape[0])
     u[:, 2] = amplitude * h * xi
     u[problem.right_clamp, 2] = 0.0
     u[problem.left_clamp, 2] = 0.0
+    # unknowns() drops whatever the constraints fix (clamps, odd-parity mirror lines)
     return problem.unknowns(u), float(planar.energy), planar
+
+
+def _row_spacing(X: np.ndarray) -> float:
+    ys = np.unique(np.round(X[:, 1], 12))
+    return float(np.mean(np.diff(ys)))
+
+
+def _prolong(problem: TensionFieldProblem, q: np.ndarray, coarse: Solution) -> np.ndarray:
+    """Start on this mesh from a converged coarser state (mesh continuation), keeping the seeded ζ₀ in q.
+
+    In-plane: the coarse (u_x, u_y), interpolated.  Out of plane: the coarse fold envelope |ζ_c|
+    (interpolated vertex values) as this mesh's row-alternating zigzag, ζ = (dy/dy_c) |ζ_c| (−1)^j on
+    vertex row j (y = j dy), which keeps Φ² ≈ 2ζ²/dy² — the folds of the converged solves (row-alternating
+    under a smooth envelope, see benchmarks/RESULTS_tension_field_dmesh.md).
+    NOTE: only the start depends on that observation: the minimizer and the full-space check decide
+    the state.
+    """
+    X = problem.ref.points
+    u = problem.displacement(q)
+    Xc = coarse.points
+    uc = coarse.sample_displacement(X[:, 0], X[:, 1]).T
+    zc = np.abs(coarse.sample_displacement(Xc[:, 0], Xc[:, 1])[2])
+    env = TriangleLocator.build(Xc, coarse.triangles).interpolate(zc, X[:, 0], X[:, 1])[0]
+    dy, dyc = _row_spacing(X), _row_spacing(Xc)
+    j = np.round(X[:, 1] / dy).astype(np.int64)
+    u[:, :2] = uc[:, :2]
+    u[:, 2] += env * (dy / dyc) * np.where(j % 2 == 0, 1.0, -1.0)
+    u[problem.right_clamp, 2] = 0.0
+    u[problem.left_clamp, 2] = 0.0
+    return problem.unknowns(u)
+
+
+def coarser_foldable(resolution: Resolution, L: float) -> Resolution | None:
+    """The next coarser level of the same tier if its mesh can fold (h ≤ :data:`FOLD_H`), else None."""
+    if resolution.level <= -6:
+        return None
+    c = Resolution(resolution.tier, resolution.level - 1)
+    return c if c.h(L) <= FOLD_H else None
+
+
+def sector_bases(problem: TensionFieldProblem, source: np.ndarray, flip_x: np.ndarray, flip_y: np.ndarray,
+                 zeta_parity: tuple[int, int] = (1, 1)) -> dict[str, sp.csr_matrix]:
+    """Orthonormal bases R_s (n_q, n_s) of the four mirror-symmetry sectors of the full unknown space.
+
+    The mirrors act on a perturbation δ of a symmetric state as signed permutations, δ(k, i) →
+    σ_i δ(mirror(k), i) with σ^x = (−1, +1, p_x), σ^y = (+1, −1, p_y) for (u_x, u_y, ζ).  Sector (c_x, c_y)
+    ∈ {±1}² holds the δ with M_x δ = c_x δ, M_y δ = c_y δ; "++" is the symmetric subspace S1 itself.  The
+    Hessian at a symmetric state commutes with the mirrors, so K = ⊕_s R_sᵀ K R_s and λ_min(K, M) is the
+    smallest of the four sector eigenvalues — the full-space check at quarter-size cost.
+    """
+    n_full = problem.ref.n_vertices
+    nq_full = problem.n_unknowns
+    red = np.full(3 * n_full, -1, dtype=np.int64)
+    red[problem.free] = np.arange(problem.free.size)
+    n_src = int(source.max()) + 1
+    n_img = np.bincount(source, minlength=n_src).astype(float)
+    sig_x = np.array([-1.0, 1.0, float(zeta_parity[0])])
+    sig_y = np.array([1.0, -1.0, float(zeta_parity[1])])
+    out = {}
+    for cx in (1.0, -1.0):
+        for cy in (1.0, -1.0):
+            ex, ey = cx * sig_x, cy * sig_y  # effective parity of each component in this sector
+            rows, cols, vals = [], [], []
+            for i in range(3):
+                val = np.where(flip_x, ex[i], 1.0) * np.where(flip_y, ey[i], 1.0) / np.sqrt(n_img[source])
+                r = red[3 * np.arange(n_full) + i]
+                keep = r >= 0
+                # a quarter dof whose own image has the opposite sign is zero (odd on that mirror line)
+                onx = np.bincount(source, weights=flip_x.astype(float), minlength=n_src) == 0
+                ony = np.bincount(source, weights=flip_y.astype(float), minlength=n_src) == 0
+                bad = (onx & (ex[i] < 0)) | (ony & (ey[i] < 0))
+                keep &= ~bad[source]
+                rows.append(r[keep])
+                cols.append(3 * source[keep] + i)
+                vals.append(val[keep])
+            rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+            if problem.loading == "load" and ex[0] < 0 < ey[0]:  # the grip is a symmetric (u_x odd) mode
+                rows = np.append(rows, nq_full - 1)
+                cols = np.append(cols, 3 * n_src)
+                vals = np.append(vals, 1.0)
+            used, cols = np.unique(cols, return_inverse=True)
+            R = sp.csr_matrix((vals, (rows, cols)), shape=(nq_full, used.size))
+            out[("+" if cx > 0 else "-") + ("+" if cy > 0 else "-")] = R
+    return out
+
+
+def full_space_check(problem: TensionFieldProblem, q: np.ndarray, nc_tol: float, seed: int,
+                     sectors: dict[str, sp.csr_matrix] | None = None) -> dict:
+    """Second-order check of a full-sheet state: ‖∇U‖₂/(2T̃W) and λ_min(K, M) over **all** unknowns.
+
+    A critical point of the symmetric subspace is a critical point of the full energy (the subspace is
+    the fixed-point set of the mirror group: principle of symmetric criticality, Palais 1979), but it can
+    be unstable to a non-symmetric perturbation; this check says whether it is.  With ``sectors``
+    (:func:`sector_bases`, valid at a mirror-symmetric state) λ_min is the minimum over the four sector
+    pencils (R_sᵀ K R_s, R_sᵀ M R_s); without, one LOBPCG on the full pencil.
+    """
+    t = time.perf_counter()
+    g = problem.gradient(q)
+    K, Kp = problem.hessians(q)
+    rng = np.random.default_rng(seed + 7919)
+    per = {}
+    if sectors is None:
+        lam, _, info = second_order_check(K, Kp, problem.mass, rng)
+        per["full"] = (lam, info["residual"])
+    else:
+        for name, R in sectors.items():
+            RT = R.T.tocsr()
+            Ms = np.asarray(R.multiply(R).T @ problem.mass).ravel()  # Rᵀ M R is diagonal: disjoint columns
+            lam_s, _, info = second_order_check((RT @ K @ R).tocsr(), (RT @ Kp @ R).tocsr(), Ms, rng)
+            per[name] = (lam_s, info["residual"])
+    lam = min(v[0] for v in per.values())
+    return {"residual": float(np.linalg.norm(g)) / (2.0 * problem.T), "lambda_min": lam,
+            "stable": bool(lam >= -nc_tol), "per_sector": {k: v[0] for k, v in per.items()},
+            "eig_residual": max(v[1] for v in per.values()), "wall": time.perf_counter() - t}
 
 
 def solve_tension_field(
     scene: Scene,
     resolution: Resolution,
     *,
+    symmetry: str = "quarter",
+    zeta_parity: tuple[int, int] = (1, 1),
+    start: str = "continuation",
+    sector_check: bool = True,
     amplitude: float = 1e-3,
     rtol: float = 1e-8,
     nc_rtol: float = 1e-6,
@@ -256,34 +489,107 @@ def solve_tension_field(
 
     Parameters
     ----------
+    symmetry : {"quarter", "none"}
+        "quarter": minimize on the mirror-symmetric subspace S1 (quarter mesh, see the module docstring),
+        then check the expanded state in the full space (gradient and λ_min) and, if it is unstable
+        there, continue the minimization on the full sheet from it.  "none": full sheet throughout.
+    zeta_parity : (int, int)
+        Parity (+1 even, −1 odd) of ζ under x → −x and y → −y in the "quarter" mode.  (+1, +1) is what the
+        full-sheet solves converge to on these meshes (row-alternating zigzag, y = 0 a vertex row).
+    sector_check : bool
+        Quarter mode: do the full-space λ_min check as four quarter-size sector eigenproblems
+        (:func:`sector_bases`, exact at the symmetric state) instead of one full-size LOBPCG.
+    start : {"continuation", "random"}
+        "random": the planar state plus ζ₀ = a₀ h ξ.  "continuation": first solve the next coarser level
+        of the tier (recursively, down to the coarsest one with h ≤ FOLD_H, which starts "random") and
+        start from it prolonged (:func:`_prolong`) plus the same seeded ζ₀; falls back to "random" if
+        no coarser level folds or the coarse solve did not converge or fold.
     amplitude : float
         a₀: perturbation ζ₀ = a₀ h ξ (h the nominal mesh size); 0 starts exactly at the planar saddle.
     rtol : float
-        Gradient criterion ‖∇U‖₂ ≤ rtol · 2 T̃ W (the total clamp force).
+        Gradient criterion ‖∇U‖₂ ≤ rtol · 2 T̃ W (the total clamp force), full-sheet norm.
     nc_rtol : float
         κ = nc_rtol · T̃ / h²: the negative curvature (mass-weighted, units Y/W²) below which the state
         counts as a local minimum.  At the planar saddle λ_min ≈ σ_yy,min (π/h)² ≈ −5·10⁻³ T̃ (π/h)².
     max_iter, time_limit : int, float
-        Bounds on minimizer steps and wall time (s).
+        Bounds on minimizer steps and wall time (s), both phases together.
     mesh : (points, triangles), optional
-        Full-sheet reference mesh (default: the mirrored planar mesh with the budget of ``resolution``).
+        Reference mesh (default: the planar solver's mesh with the budget of ``resolution``): the quarter
+        [0, L̃/2] × [0, ½] for ``symmetry="quarter"`` (its :func:`mirror_quarter` image is the full mesh),
+        the full sheet for ``symmetry="none"``.
     """
     t_start = time.perf_counter()
     if scene.state != "tension_field":
         raise ValueError(f"solvers.dmesh.tension_field solves state 'tension_field', got {scene.state!r}")
+    if symmetry not in ("quarter", "none"):
+        raise ValueError(f"symmetry must be 'quarter' or 'none', got {symmetry!r}")
+    if start not in ("continuation", "random"):
+        raise ValueError(f"start must be 'continuation' or 'random', got {start!r}")
+    coarse: Solution | None = None
+    coarse_res = coarser_foldable(resolution, scene.L) if start == "continuation" else None
+    if coarse_res is not None:
+        coarse = solve_tension_field(scene, coarse_res, symmetry=symmetry, zeta_parity=zeta_parity,
+                                     start="continuation", amplitude=amplitude, rtol=rtol, nc_rtol=nc_rtol,
+                                     max_iter=max_iter, time_limit=time_limit)
+        if not (coarse.meta.converged and coarse.meta.extra["folded"]):
+            coarse = None
+    t_coarse = time.perf_counter() - t_start
     n_budget = resolution.n_triangles(scene.L)
-    pts, tri = mesh if mesh is not None else planar_mesh(scene.L, n_budget, symmetric=False)
-    problem = build_tension_field_problem(pts, tri, scene)
-    q0, U_plane, planar = _start(problem, scene, resolution, (pts, tri), amplitude)
     h = resolution.h(scene.L)
     force_scale = 2.0 * scene.T
-    res: NCNewtonResult = nc_newton_minimize(
-        problem.enthalpy, problem.gradient, problem.hessians, q0, problem.mass,
-        force_scale=force_scale, nc_tol=nc_rtol * scene.T / h**2, nc_length=0.05 * h * np.sqrt(scene.T),
-        rtol=rtol, max_iter=max_iter, time_limit=time_limit, seed=scene.seed,
-    )
+    kappa = nc_rtol * scene.T / h**2
+    opts = {"force_scale": force_scale, "nc_tol": kappa, "nc_length": 0.05 * h * np.sqrt(scene.T),
+            "rtol": rtol, "seed": scene.seed}
+    check: dict | None = None
+    phases: list[NCNewtonResult] = []
+    if symmetry == "quarter":
+        pq, tq = mesh if mesh is not None else planar_mesh(scene.L, n_budget, symmetric=True)
+        pts, tri = mirror_quarter(pq, tq)
+        src, fx, fy = mirror_quarter_sources(pq)
+        reduced = build_quarter_problem(pq, tq, scene, zeta_parity)
+        problem = build_tension_field_problem(pts, tri, scene)
+        q0, U_plane, planar = _start(reduced, scene, resolution, (pq, tq), amplitude, symmetric=True)
+        if coarse is not None:
+            q0 = _prolong(reduced, q0, coarse)
+        res = nc_newton_minimize(reduced.enthalpy, reduced.gradient, reduced.hessians, q0, reduced.mass,
+                                 max_iter=max_iter, time_limit=max(time_limit - t_coarse, 1.0), **opts)
+        phases.append(res)
+        q = problem.unknowns(expand_quarter(reduced.displacement(res.q), src, fx, fy, zeta_parity))
+        check = full_space_check(problem, q, kappa, scene.seed,
+                                 sectors=sector_bases(problem, src, fx, fy, zeta_parity) if sector_check else None)
+        converged = bool(res.converged and check["stable"] and check["residual"] <= rtol)
+        if res.converged and not check["stable"]:
+            # NOTE: a symmetric critical point that is unstable to a non-symmetric mode: the symmetric
+            # answer is not a local minimum of the full problem, so continue there (honest, slow).
+            left = time_limit - (time.perf_counter() - t_start)
+            res2 = nc_newton_minimize(problem.enthalpy, problem.gradient, problem.hessians, q, problem.mass,
+                                      max_iter=max(max_iter - res.iterations, 1), time_limit=max(left, 1.0),
+                                      **opts)
+            phases.append(res2)
+            q = res2.q
+            converged = bool(res2.converged)
+        n_dofs_solved = reduced.n_unknowns
+    else:
+        pts, tri = mesh if mesh is not None else planar_mesh(scene.L, n_budget, symmetric=False)
+        problem = build_tension_field_problem(pts, tri, scene)
+        q0, U_plane, planar = _start(problem, scene, resolution, (pts, tri), amplitude, symmetric=False)
+        if coarse is not None:
+            q0 = _prolong(problem, q0, coarse)
+        res = nc_newton_minimize(problem.enthalpy, problem.gradient, problem.hessians, q0, problem.mass,
+                                 max_iter=max_iter, time_limit=max(time_limit - t_coarse, 1.0), **opts)
+        phases.append(res)
+        q = res.q
+        converged = bool(res.converged)
+        n_dofs_solved = problem.n_unknowns
+    last = phases[-1]
+    history = [hh for ph in phases for hh in ph.history]
+    timings: dict[str, float] = {}
+    for ph in phases:
+        for k, v in ph.timings.items():
+            timings[k] = timings.get(k, 0.0) + v
+    if check is not None:
+        timings["full_space_check"] = check["wall"]
     t = time.perf_counter()
-    q = res.q
     u = problem.displacement(q)
     ref = problem.ref
     S = second_piola_kirchhoff(ref, u, Y_MODULUS, scene.nu)
@@ -308,30 +614,44 @@ def solve_tension_field(
     delta_center = float(u[sel_b, 1].mean() - u[sel_t, 1].mean())
     xs, phi2_x = _slab_profile(ref, w_arc, scene.L, SLAB)
     area_w = ref.area / ref.area.sum()
-    energy_full = res.energy
+    energy_full = problem.enthalpy(q)  # the full-sheet enthalpy of the reported (expanded) state
+    residual_full = float(np.linalg.norm(problem.gradient(q))) / force_scale
     realized = problem.reaction_tension(q)
     t_post = time.perf_counter() - t
     meta = SolveMeta(
         solver="dmesh",
-        converged=bool(res.converged),
-        iterations=int(res.iterations),
-        residual=float(res.residual),
+        converged=converged,
+        iterations=int(sum(ph.iterations for ph in phases)),
+        residual=residual_full,
         n_dofs=int(problem.n_unknowns),
         wall_time=time.perf_counter() - t_start,
-        message=res.message,
+        message=last.message if check is None or len(phases) > 1 or check["stable"]
+        else last.message + f"; full-space check: λ_min = {check['lambda_min']:.3e} < −κ",
         extra={
             "domain": "full",
+            "symmetry": symmetry,
+            "zeta_parity": tuple(zeta_parity) if symmetry == "quarter" else None,
+            "n_dofs_solved": int(n_dofs_solved),
+            # λ_min over all full-sheet unknowns at the expanded symmetric state (quarter mode), and whether
+            # the full-sheet continuation was needed because it was < −κ
+            "full_space_check": check,
+            "full_continuation": len(phases) > 1,
+            "start": "continuation" if coarse is not None else "random",
+            "start_from": coarse.resolution.key() if coarse is not None else None,
+            "start_wall": t_coarse,
             "n_triangles_mesh": int(ref.n_triangles),
             "n_triangles_budget": int(n_budget),
             "criterion": "||grad U||_2 <= rtol * 2 T W and lambda_min(K, M) >= -nc_rtol T / h^2",
             "rtol": rtol,
             "nc_tol": nc_rtol * scene.T / h**2,
-            "lambda_min": res.lambda_min,
-            "n_negative_curvature_steps": res.n_nc_steps,
+            # the last λ_min: full-space check (quarter mode without continuation) or the minimizer's own
+            "lambda_min": check["lambda_min"] if check is not None and len(phases) == 1 else last.lambda_min,
+            "lambda_min_solved_space": last.lambda_min,
+            "n_negative_curvature_steps": int(sum(ph.n_nc_steps for ph in phases)),
             "stress_measure": "second Piola-Kirchhoff S = C:E (per flat facet)",
-            "energy_history": [hh["energy"] for hh in res.history],
-            "step_kinds": [hh["kind"] for hh in res.history],
-            "timings": {**res.timings, "post": t_post},
+            "energy_history": [hh["energy"] for hh in history],
+            "step_kinds": [hh["kind"] for hh in history],
+            "timings": {**timings, "post": t_post},
             "U_plane": U_plane,
             "planar_converged": bool(planar.meta.converged),
             "perturbation_amplitude": amplitude,
@@ -366,5 +686,7 @@ def solve_tension_field(
 
 
 def solve(scene: Scene, resolution: Resolution) -> Solution:
-    """Tension-field (ε = 0) state on the full-sheet 3D dmesh; see :func:`solve_tension_field`."""
+    """Tension-field (ε = 0) state on the 3D dmesh (quarter-sheet solve on the mirror-symmetric subspace,
+    full-space stability check, mesh continuation; the Solution is on the full sheet); see
+    :func:`solve_tension_field`."""
     return solve_tension_field(scene, resolution)

@@ -28,7 +28,10 @@ modification" and §4.5/§6 negative-curvature directions; Moré & Sorensen, Mat
   exactly planar saddle (g = 0) and why a plain descent that "falls back to the flat saddle" cannot stop
   there: a stationary point is accepted only if λ_min ≥ −κ.
 
-Convergence: ‖g‖₂ ≤ rtol · force_scale **and** λ_min(K, M) ≥ −κ (second-order check).  Iterations and
+Convergence: ‖g‖₂ ≤ rtol · force_scale **and** λ_min(K, M) ≥ −κ (second-order check).
+:func:`second_order_check` is that check on its own (used on the full sheet after a symmetry-reduced solve).
+NOTE: LOBPCG's λ is a Rayleigh–Ritz value, an upper bound of λ_min that is sharp only when its residual
+(``info["residual"]``) is small; the check is as good as that convergence.  Iterations and
 wall time are bounded; the result says honestly which criterion failed.
 """
 
@@ -42,7 +45,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["NCNewtonResult", "nc_newton_minimize", "lowest_eigenpair", "SPDFactor"]
+__all__ = ["NCNewtonResult", "SPDFactor", "lowest_eigenpair", "nc_newton_minimize", "second_order_check"]
 
 
 class SPDFactor:
@@ -126,6 +129,25 @@ def lowest_eigenpair(
     r = K @ d - lam[j] * (mass * d)
     res = float(np.linalg.norm(r) / np.linalg.norm(mass * d))
     return float(lam[j]), d, {"block": k, "residual": res}
+
+
+def second_order_check(
+    K: sp.spmatrix, Kp: sp.spmatrix, mass: np.ndarray, rng: np.random.Generator, mu: float = 1e-3,
+) -> tuple[float, np.ndarray, dict]:
+    """λ_min(K, M) by :func:`lowest_eigenpair`, preconditioned with a factor of K⁺ + μ diag(K⁺) as (M1).
+
+    μ only shapes the preconditioner; the eigenvalue is that of the exact pencil (K, M).
+    """
+    Dg = Kp.diagonal()
+    Dg = np.maximum(Dg, 1e-12 * float(np.mean(np.abs(Dg))))
+    chol = SPDFactor()
+    while True:
+        try:
+            solve = chol.factor(Kp + sp.diags(mu * Dg))
+            break
+        except np.linalg.LinAlgError:
+            mu *= 10.0
+    return lowest_eigenpair(K, mass, solve, rng)
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,9 @@ Known answers: a sheet without compression (ν = 0, or sliding grips) must stay 
 the planar state; a sheet with transverse compression must not fall back to the flat saddle (energy below
 U_plane by far more than round-off, folds grown far beyond the seeded perturbation); the minimizer must
 find the minima of a double well from its saddle, where the gradient vanishes and only the
-negative-curvature step can move.
+negative-curvature step can move.  The quarter-sheet (mirror-symmetric) problem must be the full problem
+restricted to its subspace, its solve must equal the full-sheet solve, and the full-space check must catch
+a symmetric saddle.
 """
 
 from __future__ import annotations
@@ -14,9 +16,17 @@ import pytest
 import scipy.sparse as sp
 
 from solvers.api import Resolution, Scene
+from solvers.dmesh.mesh import mirror_quarter, mirror_quarter_sources
 from solvers.dmesh.planar import planar_mesh, solve_planar
 from solvers.dmesh.stretching import hessian_pattern, second_piola_kirchhoff
-from solvers.dmesh.tension_field import build_tension_field_problem, confinement_density, solve_tension_field
+from solvers.dmesh.tension_field import (
+    build_quarter_problem,
+    build_tension_field_problem,
+    confinement_density,
+    expand_quarter,
+    sector_bases,
+    solve_tension_field,
+)
 from solvers.dmesh.tft_hessian import negative_stress_part, tension_field_hessian
 from solvers.dmesh.tft_minimize import nc_newton_minimize
 
@@ -170,6 +180,123 @@ def test_confinement_density_of_a_uniform_fold() -> None:
     w_arc, w9 = confinement_density(problem.ref, u)
     np.testing.assert_allclose(w_arc, np.sqrt(1.0 + s * s) - 1.0, rtol=1e-12)
     np.testing.assert_allclose(w9, 0.5 * s * s, rtol=1e-12)
+
+
+# ---------------------------------------------------------------- symmetry reduction
+SCENES_BC = [TFT_SCENE, TFT_SCENE.replace(clamp="sliding"), TFT_SCENE.replace(loading="displacement")]
+PARITIES = [(1, 1), (1, -1), (-1, 1), (-1, -1)]
+
+
+def _quarter_and_full(scene: Scene, parity: tuple[int, int], n: int = 300):
+    pq, tq = planar_mesh(scene.L, n, symmetric=True)
+    pf, tf = mirror_quarter(pq, tq)
+    src, fx, fy = mirror_quarter_sources(pq)
+    Q = build_quarter_problem(pq, tq, scene, parity)
+    F = build_tension_field_problem(pf, tf, scene)
+    return Q, F, (src, fx, fy)
+
+
+@pytest.mark.parametrize("parity", PARITIES, ids=lambda p: f"zeta{p[0]:+d}{p[1]:+d}")
+@pytest.mark.parametrize("scene", SCENES_BC, ids=["clamped", "sliding", "displacement"])
+def test_quarter_problem_is_the_full_problem_on_the_symmetric_subspace(scene: Scene, parity) -> None:
+    """q_full = R q with R the "++" sector basis: U, ∇U, K, M of the quarter are those of the full sheet
+    restricted to S1 (Rᵀ∇U, RᵀKR, RᵀMR), and ‖∇_q U‖ = ‖∇U_full‖ (the convergence norm is the full one)."""
+    Q, F, (src, fx, fy) = _quarter_and_full(scene, parity)
+    R = sector_bases(F, src, fx, fy, parity)["++"]
+    assert R.shape == (F.n_unknowns, Q.n_unknowns)
+    q = 0.03 * np.random.default_rng(1).standard_normal(Q.n_unknowns)
+    qf = F.unknowns(expand_quarter(Q.displacement(q), src, fx, fy, parity))
+    np.testing.assert_allclose(qf, R @ q, rtol=0, atol=1e-15)
+    assert abs(Q.enthalpy(q) - F.enthalpy(qf)) <= 1e-14 * abs(F.enthalpy(qf))
+    g, gf = Q.gradient(q), F.gradient(qf)
+    np.testing.assert_allclose(g, R.T @ gf, rtol=0, atol=1e-14 * np.abs(gf).max())
+    assert abs(np.linalg.norm(g) - np.linalg.norm(gf)) <= 1e-13 * np.linalg.norm(gf)
+    (K, Kp), (Kf, Kpf) = Q.hessians(q), F.hessians(qf)
+    assert abs(K - R.T @ Kf @ R).max() <= 1e-13 * abs(Kf).max()
+    assert abs(Kp - R.T @ Kpf @ R).max() <= 1e-13 * abs(Kpf).max()
+    np.testing.assert_allclose(Q.mass, R.multiply(R).T @ F.mass, rtol=1e-13)
+
+
+def test_quarter_gradient_and_hessian_match_finite_differences() -> None:
+    Q, _, _ = _quarter_and_full(TFT_SCENE, (1, 1), n=120)
+    rng = np.random.default_rng(2)
+    q = 0.03 * rng.standard_normal(Q.n_unknowns)
+    d = rng.standard_normal(Q.n_unknowns)
+    e = 1e-6
+    fd_g = (Q.enthalpy(q + e * d) - Q.enthalpy(q - e * d)) / (2 * e)
+    assert abs(fd_g - Q.gradient(q) @ d) <= 1e-7 * np.linalg.norm(Q.gradient(q)) * np.linalg.norm(d)
+    fd_K = (Q.gradient(q + e * d) - Q.gradient(q - e * d)) / (2 * e)
+    K, _ = Q.hessians(q)
+    np.testing.assert_allclose(K @ d, fd_K, atol=1e-7 * np.abs(K @ d).max())
+
+
+def test_sector_bases_block_diagonalize_the_full_hessian_at_a_symmetric_state() -> None:
+    """Four orthonormal sectors span the full unknown space; K at a mirror-symmetric state has no coupling
+    between them, so λ_min(K, M) = min over sectors (checked against a dense eigen-solve)."""
+    Q, F, (src, fx, fy) = _quarter_and_full(TFT_SCENE, (1, 1), n=200)
+    q = 0.03 * np.random.default_rng(4).standard_normal(Q.n_unknowns)
+    qf = F.unknowns(expand_quarter(Q.displacement(q), src, fx, fy))
+    B = [R.toarray() for R in sector_bases(F, src, fx, fy).values()]
+    Rall = np.hstack(B)
+    np.testing.assert_allclose(Rall.T @ Rall, np.eye(F.n_unknowns), atol=1e-14)
+    K = F.hessians(qf)[0].toarray()
+    for a in range(4):
+        for b in range(a + 1, 4):
+            assert np.abs(B[a].T @ K @ B[b]).max() <= 1e-13 * np.abs(K).max()
+    s = 1.0 / np.sqrt(F.mass)
+    lam_full = np.linalg.eigvalsh(s[:, None] * K * s[None, :]).min()
+    lam_sec = []
+    for R in B:
+        ms = 1.0 / np.sqrt((R * R).T @ F.mass)
+        lam_sec.append(np.linalg.eigvalsh(ms[:, None] * (R.T @ K @ R) * ms[None, :]).min())
+    assert abs(min(lam_sec) - lam_full) <= 1e-10 * abs(lam_full)
+
+
+def test_quarter_solve_reproduces_the_full_sheet_solve() -> None:
+    """Same mesh (the full mesh is the mirror image of the quarter), both converged with rtol = 1e-10:
+    energy and macro observables agree to round-off / the convergence level; the quarter solve's
+    full-space check finds no unstable non-symmetric mode."""
+    a = solve_tension_field(TFT_SCENE, FOLDING, rtol=1e-10)
+    b = solve_tension_field(TFT_SCENE, FOLDING, rtol=1e-10, symmetry="none")
+    assert a.meta.converged and b.meta.converged, (a.meta.message, b.meta.message)
+    assert a.meta.extra["full_space_check"]["stable"]
+    assert not a.meta.extra["full_continuation"]
+    assert a.meta.extra["lambda_min"] >= -a.meta.extra["nc_tol"]
+    assert a.meta.residual <= 1e-10
+    np.testing.assert_array_equal(np.sort(a.points, axis=0), np.sort(b.points, axis=0))
+    assert abs(a.energy - b.energy) <= 1e-12 * abs(b.energy)
+    for key in ("phi2_direct_center", "delta_center", "slaving_center", "min_principal_stress_over_T",
+                "mean_abs_compression_over_T", "grip_displacement"):
+        assert abs(a.scalars[key] - b.scalars[key]) <= 1e-10 * abs(b.scalars[key]), key
+    ga, gb = a.scalars["U_plane"] - a.energy, b.scalars["U_plane"] - b.energy
+    assert abs(ga - gb) <= 1e-6 * gb  # a difference of two nearly equal energies: 1e-16 |U| / gain
+
+
+def test_full_space_check_catches_a_symmetric_saddle(folded) -> None:
+    """With the wrong parity (ζ odd in x and y) the symmetric minimizer is a saddle of the full energy:
+    the sector check must find λ_min < −κ and the full-sheet continuation must reach the (+, +) state."""
+    sol = solve_tension_field(TFT_SCENE, FOLDING, zeta_parity=(-1, -1))
+    chk = sol.meta.extra["full_space_check"]
+    assert not chk["stable"] and chk["lambda_min"] < -sol.meta.extra["nc_tol"]
+    assert chk["per_sector"]["++"] >= -sol.meta.extra["nc_tol"]  # stable within its own subspace
+    assert sol.meta.extra["full_continuation"]
+    assert sol.meta.converged, sol.meta.message
+    assert sol.meta.extra["lambda_min"] >= -sol.meta.extra["nc_tol"]
+    assert abs(sol.energy - folded.energy) <= 1e-12 * abs(folded.energy)
+
+
+def test_continuation_start_reaches_the_random_start_state() -> None:
+    """ci 0 from the prolonged ci −1 state and from planar + random ζ₀: same converged state, fewer steps."""
+    res = Resolution("ci", 0)
+    a = solve_tension_field(TFT_SCENE, res)
+    b = solve_tension_field(TFT_SCENE, res, start="random")
+    assert a.meta.converged and b.meta.converged, (a.meta.message, b.meta.message)
+    assert a.meta.extra["start"] == "continuation" and a.meta.extra["start_from"] == "ci-1"
+    assert b.meta.extra["start"] == "random"
+    assert abs(a.energy - b.energy) <= 1e-12 * abs(b.energy)
+    pa, pb = a.scalars["phi2_direct_center"], b.scalars["phi2_direct_center"]
+    assert abs(pa - pb) <= 1e-6 * pb
+    assert a.meta.iterations < b.meta.iterations
 
 
 @pytest.mark.slow
