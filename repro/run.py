@@ -6,7 +6,8 @@ that raises, or does not converge, becomes an observation with that status, and 
 it is INCONCLUSIVE with the cause — the rest of the sweep goes on.
 
 Discretization error: every scene is solved on the tier's resolution ladder ``LADDER`` (levels −2, −1, 0:
-mesh densities ρ₀/16, ρ₀/4, ρ₀ of the tier, i.e. the mesh size halves at each step); each claim's value
+mesh densities ρ₀/16, ρ₀/4, ρ₀ of the tier, i.e. the mesh size halves at each step), shifted up for a
+solver whose ``LADDER_SHIFT`` asks for it (one shift per claim: ``resolution_for``); each claim's value
 is computed on each level, and the Richardson / grid-convergence-index estimate of the finest level's
 error (``repro.fit.richardson``) is its discretization uncertainty.
 """
@@ -61,10 +62,20 @@ class Job:
                 + (f" eps={sc.eps:.3g}" if sc.eps else "") + f" [{self.resolution.key()}]")
 
 
-def resolution_for(solver: str, scene: Scene, tier: str, level: int) -> Resolution:
-    """The resolution a ladder level means for this solver and state (its ``LADDER_SHIFT`` applied)."""
-    shift = getattr(get_solver(solver), "ladder_shift", {}).get(scene.state, 0)
-    return Resolution(tier, level + shift)
+def resolution_for(solver: str, c: Claim, tier: str, level: int) -> Resolution:
+    """The resolution a ladder level means for this solver and claim: its ``LADDER_SHIFT`` for the
+    claim's states, the largest of them, applied to *every* scene of the claim.
+
+    NOTE: one shift per claim, not per scene: a claim that compares two states (U_TFT against U_plane,
+    x*_TFT / x*_plane) must compare them on the same mesh.
+    """
+    shifts = getattr(get_solver(solver), "ladder_shift", {})
+    return Resolution(tier, level + max((shifts.get(st, 0) for st in c.needs), default=0))
+
+
+def _ladder_text(solver: str, c: Claim, tier: str) -> str:
+    """The ladder's levels for this solver and claim, e.g. "−1/0/+1 of ci" (each ×4 triangles)."""
+    return "/".join(f"{resolution_for(solver, c, tier, lv).level:+d}" for lv in LADDER) + f" of {tier}"
 
 
 def _planar_twin(scene: Scene) -> Scene:
@@ -100,7 +111,7 @@ def jobs_for(claims: Iterable[Claim], solvers: Iterable[str], tier: str, scale_T
             for scenes in sets:
                 for level in LADDER:
                     for sc in scenes:
-                        add(Job(name, sc, resolution_for(name, sc, tier, level)))
+                        add(Job(name, sc, resolution_for(name, c, tier, level)))
     # cheap first: coarse levels, then by state
     return sorted(jobs.values(), key=lambda j: (j.resolution.level, j.scene.state != "planar"))
 
@@ -273,7 +284,7 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None
         scenes = claim_scenes(c, set_name, scale_T)
         out = []
         for sc in scenes:
-            r = store.get(Job(solver, sc, resolution_for(solver, sc, tier, level)).key(version))
+            r = store.get(Job(solver, sc, resolution_for(solver, c, tier, level)).key(version))
             if r is None:
                 raise _Missing(f"no stored observation for {sc.state} L={sc.L:g} T={sc.T:g} at level {level}")
             out.append(r)
@@ -314,7 +325,7 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None
         res.level_values = "; ".join(parts)
         d = V.decide(kind, worst, 0.0, c.paper_value, c.tolerance)
         res.verdict, res.reason = d.verdict, d.reason
-        res.evidence = "densities ρ₀/16, ρ₀/4, ρ₀ of the tier: " + res.level_values
+        res.evidence = f"levels {_ladder_text(solver, c, tier)}: " + res.level_values
         return res
 
     def number(observable: str) -> tuple[float, float, float, float, list[float]]:
@@ -336,7 +347,7 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None
     res.level_values = ", ".join(f"{v:.6g}" for v in vals)
     d = V.decide(kind, value, res.uncertainty, c.paper_value, c.tolerance)
     res.verdict, res.reason = d.verdict, d.reason
-    ev = [f"ladder (ρ₀/16, ρ₀/4, ρ₀): {res.level_values}; observed order {order:.2f}"]
+    ev = [f"ladder (levels {_ladder_text(solver, c, tier)}): {res.level_values}; observed order {order:.2f}"]
     for comp in c.companions:
         try:
             v, uf, ud, _, cv = number(comp)
