@@ -170,7 +170,8 @@ CLAIMS: tuple[Claim, ...] = (
           _TFT,
           refuted="the small-strain relaxed sheet (fem) is positively homogeneous, σ ∝ T̃ and u ∝ T̃, so its exponent is "
                   "exactly 1; a sub-linear exponent can only come from the geometric nonlinearity of the 3D "
-                  "Green–Lagrange sheet (dmesh: below 1 and falling under refinement, not converged)",
+                  "Green–Lagrange sheet (dmesh: 0.95, 0.85, 0.81 on ci −1, 0, +1 — falling towards 4/5 under refinement, "
+                  "not converged)",
           refuted_by=("fem",)),
     Claim("tft_energy_below_plane", "Eq. 7; Fig. 5; §VI.A",
           "U_TFT < U_plane, by a small fraction: (U_plane − U_TFT)/|U_plane| > 0.",
@@ -187,8 +188,8 @@ CLAIMS: tuple[Claim, ...] = (
           "tft", "", "mesh_variation", 0.0, 1e-3,
           "the paper's own criterion (App. A)",
           _TFT, observables=("delta_center", "U", "x_star_mid"),
-          refuted="U_TFT and x*_TFT converge (fem), but Δ̃_TFT(0) drifts by ≈ 9 % (fem) and ≈ 40 % (dmesh) between the "
-                  "ladder's ρ₀/16 and ρ₀, far above 1e-3",
+          refuted="U_TFT and x*_TFT converge (fem), but Δ̃_TFT(0) drifts by ≈ 9 % (fem, ci −2…0) and ≈ 36 % (dmesh, "
+                  "ci −1…+1) across a 16× range of densities, far above 1e-3",
           refuted_by=("fem", "dmesh")),
     Claim("tft_sqrt_foot", "§II.C; §V.B",
           "Φ²_TFT grows linearly with the distance from the end of the wrinkled zone (Φ ∝ √).",
