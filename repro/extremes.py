@@ -76,7 +76,7 @@ EXTREMES: tuple[Extreme, ...] = (
             lambda o: o["eps_c"] > 0),
     Extreme("buckling_thin", _B.replace(T=1e-6), 0,
             "T̃ = 1e-6 (t/W ≈ 1e-7 at ε = ε_c): the threshold in ε does not depend on T̃", lambda o: o["eps_c"] > 0),
-    # NOTE: tension-field extremes run one level coarser (level −1): a solve at level 0 takes 30–110 s
+    # NOTE: tension-field extremes run one level coarser (level −1; dmesh: its LADDER_SHIFT applies, so 0)
     Extreme("tft_T_tiny", _F.replace(T=1e-6), -1,
             "T̃ = 1e-6: converges; compression-free (min σ₂/T ≥ −1e-3)", lambda o: o["min_principal_over_T"] >= -1e-3),
     Extreme("tft_T_large", _F.replace(T=0.3), -1,
@@ -110,13 +110,16 @@ def _solve_in_child(q: Any, solver: str, scene: Scene, res: Resolution) -> None:
 
 def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float = 120.0) -> dict[str, Any]:
     """Outcome of one extreme scene for one solver (a child process, killed after ``timeout`` s)."""
-    row: dict[str, Any] = {"extreme": ex.id, "solver": solver, "state": ex.scene.state, "level": ex.level,
+    # the solver's LADDER_SHIFT for the state applies here too (dmesh's zero-bending sheet cannot fold
+    # below ci −1, so a coarser "extreme" would only test that)
+    level = ex.level + getattr(get_solver(solver), "ladder_shift", {}).get(ex.scene.state, 0)
+    row: dict[str, Any] = {"extreme": ex.id, "solver": solver, "state": ex.scene.state, "level": level,
                            "expectation": ex.expectation}
     if ex.scene.state not in get_solver(solver).states:
         return {**row, "outcome": "skipped", "detail": f"not runnable yet: needs {ex.scene.state}", "wall_time": 0.0}
     ctx = mp.get_context("fork")
     q = ctx.Queue()
-    p = ctx.Process(target=_solve_in_child, args=(q, solver, ex.scene, Resolution(tier, ex.level)))
+    p = ctx.Process(target=_solve_in_child, args=(q, solver, ex.scene, Resolution(tier, level)))
     t0 = time.perf_counter()
     p.start()
     p.join(timeout)

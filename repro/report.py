@@ -261,7 +261,7 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     ext = store.table("extremes")
     if not ext.empty:
         md.append("## Stiff and extreme scenes (`python -m repro extremes`)\n")
-        md.append(_md_table(ext[["extreme", "solver", "outcome", "wall_time", "expectation", "detail"]]
+        md.append(_md_table(ext[["extreme", "solver", "level", "outcome", "wall_time", "expectation", "detail"]]
                             .assign(wall_time=lambda d: d.wall_time.map(lambda t: f"{t:.1f} s"))))
     bench = sorted((_ROOT / "benchmarks").glob("RESULTS_*.md"))
     if bench:
