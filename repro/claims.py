@@ -36,7 +36,7 @@ OBSERVABLES = frozenset({
     "peak_compression_avg", "d_avg", "delta_center", "delta_center_over_T", "delta_center_over_nuT",
     "phi2_slaving_center", "U", "U_over_T2", "realized_tension_over_T", "min_principal_over_T",
     "taut_fraction", "wrinkled_fraction", "slack_fraction", "phi2_foot_exponent", "phiprime2_exponent",
-    "phi2_direct_center", "slaving_mismatch", "strain_gap_over_nuT",
+    "phi2_direct_center", "slaving_mismatch", "strain_gap_over_nuT", "energy_gain_fraction",
     "eps_c", "eps_c2", "mode_gap", "t_over_W_c", "mode_peak_distance", "mode_wavelength",
     "mode_wavelength_spectral", "mode_in_compressed_fraction", "mode_half_wavelength",
     # wrinkled state (not runnable yet)
@@ -170,14 +170,17 @@ CLAIMS: tuple[Claim, ...] = (
           _TFT,
           refuted="the small-strain relaxed sheet (fem) is positively homogeneous, σ ∝ T̃ and u ∝ T̃, so its exponent is "
                   "exactly 1; a sub-linear exponent can only come from the geometric nonlinearity of the 3D "
-                  "Green–Lagrange sheet (dmesh: 0.95, 0.85, 0.81 on ci −1, 0, +1 — falling towards 4/5 under refinement, "
-                  "not converged)",
+                  "Green–Lagrange sheet (dmesh: 0.95, 0.85, 0.81, 0.79 on ci −1, 0, +1, +2 — falling through 4/5 under "
+                  "refinement, not converged)",
           refuted_by=("fem",)),
     Claim("tft_energy_below_plane", "Eq. 7; Fig. 5; §VI.A",
           "U_TFT < U_plane, by a small fraction: (U_plane − U_TFT)/|U_plane| > 0.",
-          "tft", "U", "greater", 0.0, 0.0,
+          "tft", "energy_gain_fraction", "greater", 0.0, 0.0,
           "a strict inequality; the fraction itself is reported",
-          ("tension_field", "planar"), reference="plane", combine="gain_fraction"),
+          _TFT,
+          note="U_plane is the planar (Hookean) state on the tension-field solve's own mesh, which each solver "
+               "returns: w_relaxed ≤ w_Hooke on one admissible set is then a theorem of the discrete problem, and "
+               "the two energies' discretization errors largely cancel in the difference"),
     Claim("tft_taut_zone_shorter", "Fig. 4",
           "The TFT taut zone is shorter than the planar one: x*_TFT / x*_plane < 1.",
           "tft", "x_star_mid", "less", 1.0, 0.0,
@@ -188,8 +191,8 @@ CLAIMS: tuple[Claim, ...] = (
           "tft", "", "mesh_variation", 0.0, 1e-3,
           "the paper's own criterion (App. A)",
           _TFT, observables=("delta_center", "U", "x_star_mid"),
-          refuted="U_TFT and x*_TFT converge (fem), but Δ̃_TFT(0) drifts by ≈ 9 % (fem, ci −2…0) and ≈ 36 % (dmesh, "
-                  "ci −1…+1) across a 16× range of densities, far above 1e-3",
+          refuted="U_TFT and x*_TFT converge (fem), but Δ̃_TFT(0) drifts by ≈ 9 % (fem, ci −2…0) and ≈ 13 % (dmesh, "
+                  "ci 0…+2) across a 16× range of densities, far above 1e-3",
           refuted_by=("fem", "dmesh")),
     Claim("tft_sqrt_foot", "§II.C; §V.B",
           "Φ²_TFT grows linearly with the distance from the end of the wrinkled zone (Φ ∝ √).",

@@ -76,15 +76,16 @@ EXTREMES: tuple[Extreme, ...] = (
             lambda o: o["eps_c"] > 0),
     Extreme("buckling_thin", _B.replace(T=1e-6), 0,
             "T̃ = 1e-6 (t/W ≈ 1e-7 at ε = ε_c): the threshold in ε does not depend on T̃", lambda o: o["eps_c"] > 0),
-    # NOTE: tension-field extremes run one level coarser (level −1; dmesh: its LADDER_SHIFT applies, so 0)
-    Extreme("tft_T_tiny", _F.replace(T=1e-6), -1,
+    # NOTE: tension-field extremes run at the bottom of the claim ladder (level −2; with dmesh's LADDER_SHIFT
+    # its level 0, where a solve takes seconds at T̃ = 0.01 but ≈ 8× longer at small T̃)
+    Extreme("tft_T_tiny", _F.replace(T=1e-6), -2,
             "T̃ = 1e-6: converges; compression-free (min σ₂/T ≥ −1e-3)", lambda o: o["min_principal_over_T"] >= -1e-3),
-    Extreme("tft_T_large", _F.replace(T=0.3), -1,
+    Extreme("tft_T_large", _F.replace(T=0.3), -2,
             "T̃ = 0.3: converges or fails clearly; compression-free", lambda o: o["min_principal_over_T"] >= -1e-3),
-    Extreme("tft_nu_zero", _F.replace(nu=0.0), -1,
+    Extreme("tft_nu_zero", _F.replace(nu=0.0), -2,
             "ν = 0: no compression to relax: the TFT state is the planar one (σ_yy ≡ 0, Δ̃ = 0)",
             lambda o: abs(o["peak_compression_mid"]) <= 1e-6 and abs(o["delta_center"]) <= 1e-9),
-    Extreme("tft_long", _F.replace(L=32.0), -2, "L̃ = 32: converges, compression-free",
+    Extreme("tft_long", _F.replace(L=32.0), -3, "L̃ = 32: converges, compression-free",
             lambda o: o["min_principal_over_T"] >= -1e-3),
     Extreme("wrinkled_eps_1e-4", Scene(state="wrinkled", eps=1e-4), 0,
             "ε = 1e-4 ≫ ε_c: the planar state is stable; the wrinkled solve must return it (no wrinkles)"),

@@ -168,6 +168,9 @@ def inplane_observables(sol: Solution) -> tuple[dict[str, float], dict[str, np.n
         prof[f"solver_{k}_x"], prof[f"solver_{k}"] = np.asarray(v[0]), np.asarray(v[1])
     for k, v in sol.scalars.items():
         out.setdefault(k, float(v))
+    if sc.state == "tension_field" and "U_plane" in out and out["U_plane"] != 0:
+        # Eq. 7: the energy the relaxation gains over the planar state on the same mesh, per |U_plane|
+        out["energy_gain_fraction"] = (out["U_plane"] - out["U"]) / abs(out["U_plane"])
     if "phi2_direct_center" in out:  # a solver that measures the wasted length directly (Eq. 9)
         phi2 = out["phi2_direct_center"]
         slav = out["phi2_slaving_center"]

@@ -128,7 +128,7 @@ def gl_departure(obs: pd.DataFrame, names: tuple[str, ...] = ("peak_compression_
 #: Relative discretization error below which an observable counts as mesh-converged (App. A's criterion).
 CONVERGED_REL = 1e-3
 TFT_CROSS = (("x*_TFT (x_star_mid)", "x_star_mid"),
-             ("(U_plane − U_TFT)/|U_plane|", "gain_fraction"),
+             ("(U_plane − U_TFT)/|U_plane|", "energy_gain_fraction"),
              ("U_TFT / T̃²", "U_over_T2"),
              ("Δ̃_TFT(0)", "delta_center"))
 
@@ -142,13 +142,12 @@ def tft_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
     dmesh's Green–Lagrange O(T̃) departure enters it (see the geometric-nonlinearity table); the energy
     gain fraction is a ratio on the same mesh and largely cancels it.
     """
-    if obs.empty or "U_plane" not in obs:
+    if obs.empty or "energy_gain_fraction" not in obs:
         return pd.DataFrame()
     sel = obs[(obs.state == "tension_field") & (obs.L == 8.0) & (obs.nu == 0.4) & (obs["T"] == 0.01)
               & (obs.status == "ok") & (obs.converged.astype(bool))].copy()
     if sel.empty:
         return pd.DataFrame()
-    sel["gain_fraction"] = (sel.U_plane - sel.U) / sel.U_plane.abs()
     est: dict[tuple[str, str], tuple[float, float, str]] = {}
     for solver, g in sel.groupby("solver"):
         g = g.sort_values("level").tail(3)

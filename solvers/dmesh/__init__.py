@@ -8,7 +8,8 @@ SMALL_STRAIN = False
 
 #: Refinement levels this solver needs above a tier's ladder to be in the asymptotic range: the
 #: buckling mode's half-wave (≈ 0.075 W) spans only ~3 mesh points at ci level 0
-#: (benchmarks/RESULTS_buckling_dmesh.md), so dmesh buckling runs one level finer; the zero-bending
-#: sheet cannot fold at all on ci −2 (h ≈ 0.17: the planar state is a stable discrete minimum there,
-#: benchmarks/RESULTS_tension_field_dmesh.md), so its ladder starts at ci −1.
-LADDER_SHIFT = {"buckling": 1, "tension_field": 1}
+#: (benchmarks/RESULTS_buckling_dmesh.md), so dmesh buckling runs one level finer.  The zero-bending
+#: sheet cannot fold at all on ci −2 (h ≈ 0.17: the planar state is a stable discrete minimum there) and
+#: folds only partly on ci −1 (energy gain 7× smaller than on ci 0, Φ²(0) 4× smaller), so its ladder is
+#: ci 0, +1, +2 (benchmarks/RESULTS_tension_field_dmesh.md §1, §4: ≈ 2, 15, 100 s per solve).
+LADDER_SHIFT = {"buckling": 1, "tension_field": 2}

@@ -8,9 +8,9 @@ from solvers import get_solver
 
 
 def test_mixed_state_claim_compares_states_on_one_mesh() -> None:
-    """tft_energy_below_plane compares U_TFT with U_plane: for dmesh (tension field shifted by +1) the
+    """tft_taut_zone_shorter compares x*_TFT with x*_plane: for dmesh (tension field shifted up) the
     planar reference must be solved on the same shifted levels, not on the planar ladder."""
-    c = by_id("tft_energy_below_plane")
+    c = by_id("tft_taut_zone_shorter")
     shift = get_solver("dmesh").ladder_shift["tension_field"]
     assert shift >= 1 and get_solver("dmesh").ladder_shift.get("planar", 0) == 0
     jobs = R.jobs_for([c], ["dmesh"], "ci")

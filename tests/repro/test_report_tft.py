@@ -9,7 +9,7 @@ from repro.report import CONVERGED_REL, tft_cross_check
 
 def _obs(solver: str, x_star: list[float], U: list[float], converged: bool = True) -> list[dict]:
     return [{"solver": solver, "state": "tension_field", "L": 8.0, "nu": 0.4, "T": 0.01, "status": "ok",
-             "converged": converged, "level": lv, "x_star_mid": xs, "U": u, "U_plane": -1.0,
+             "converged": converged, "level": lv, "x_star_mid": xs, "U": u, "energy_gain_fraction": -1.0 - u,
              "U_over_T2": u / 1e-4, "delta_center": 0.02}
             for lv, xs, u in zip((-2, -1, 0), x_star, U)]
 
