@@ -85,6 +85,9 @@ def main(argv: list[str] | None = None) -> int:
 
             store = Store(results_dir(args.tier, args.results))
             df = run_extremes(args.tier, solvers, args.timeout, args.expr if args.cmd == "extremes" else None)
+            if df.empty:
+                print("error: -k selected no extreme scene", file=sys.stderr)
+                return 2
             old = store.table("extremes")
             if not old.empty:  # a selection (-k) replaces its own rows and keeps the others
                 keep = ~old.set_index(["extreme", "solver"]).index.isin(df.set_index(["extreme", "solver"]).index)

@@ -109,8 +109,13 @@ def _solve_in_child(q: Any, solver: str, scene: Scene, res: Resolution) -> None:
         q.put(("error", False, f"{type(exc).__name__}: {exc}"[:300], {}, 0.0))
 
 
-def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float = 120.0) -> dict[str, Any]:
-    """Outcome of one extreme scene for one solver (a child process, killed after ``timeout`` s)."""
+def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float = 120.0,
+                start_method: str = "spawn") -> dict[str, Any]:
+    """Outcome of one extreme scene for one solver (a child process, killed after ``timeout`` s).
+
+    ``start_method``: how the child starts (``multiprocessing``); "fork" only where the parent has run
+    no threaded solve (see the NOTE below) — the tests use it to see their monkeypatched solvers.
+    """
     # the solver's LADDER_SHIFT for the state applies here too (dmesh's zero-bending sheet cannot fold
     # below ci −1, so a coarser "extreme" would only test that)
     level = ex.level + getattr(get_solver(solver), "ladder_shift", {}).get(ex.scene.state, 0)
@@ -118,7 +123,11 @@ def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float = 120
                            "expectation": ex.expectation}
     if ex.scene.state not in get_solver(solver).states:
         return {**row, "outcome": "skipped", "detail": f"not runnable yet: needs {ex.scene.state}", "wall_time": 0.0}
-    ctx = mp.get_context("fork")
+    # NOTE: "spawn" by default, not "fork": a child forked after the parent ran a threaded solve (GNU
+    # OpenMP, as CHOLMOD uses, is not fork-safe) deadlocks in its first parallel call (measured: a 0.9 s
+    # dmesh tension-field scene hung until killed after a dmesh solve in the parent).  A fresh
+    # interpreter costs ≈ 1 s per scene.
+    ctx = mp.get_context(start_method)
     q = ctx.Queue()
     p = ctx.Process(target=_solve_in_child, args=(q, solver, ex.scene, Resolution(tier, level)))
     t0 = time.perf_counter()
@@ -148,10 +157,13 @@ def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float = 120
 
 def run_extremes(tier: str = "ci", solvers: tuple[str, ...] = SOLVER_NAMES, timeout: float = 120.0,
                  only: str | None = None) -> pd.DataFrame:
+    """Run the extreme scenes; ``only``: a pytest-style -k expression on ``<solver>-<extreme id>``."""
+    from repro.kexpr import matches
+
     rows = []
     for ex in EXTREMES:
-        if only and only not in ex.id:
-            continue
         for s in solvers:
+            if only and not matches(only, f"{s}-{ex.id}"):
+                continue
             rows.append(run_extreme(ex, s, tier, timeout))
     return pd.DataFrame(rows)

@@ -220,6 +220,8 @@ def buckling_observables(sol: Solution, planar_profile: dict[str, np.ndarray] | 
     sc, sp = sol.scene, sol.spectrum
     assert sp is not None, "buckling solution without a spectrum"
     vals = np.asarray(sp.values, dtype=float)
+    if vals.size == 0:  # no mode found (the solver says why, and is not converged): nothing to measure
+        return {"eps_c": math.nan, "n_modes_found": 0.0}, {"eigenvalues": vals}
     out: dict[str, float] = {"eps_c": float(vals[0]), "n_modes_found": float(vals.size)}
     out["eps_c2"] = float(vals[1]) if vals.size > 1 else math.nan
     out["mode_gap"] = float(1.0 - vals[1] / vals[0]) if vals.size > 1 else math.nan

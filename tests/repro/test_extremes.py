@@ -18,27 +18,57 @@ def test_hang_is_killed(monkeypatch):
     monkeypatch.setattr(E, "get_solver", lambda name: _Hang())
     ex = E.Extreme("hang", Scene(), 0, "must not hang")
     t0 = time.perf_counter()
-    row = E.run_extreme(ex, "fem", timeout=1.0)
+    row = E.run_extreme(ex, "fem", timeout=1.0, start_method="fork")
     assert row["outcome"] == "timeout" and time.perf_counter() - t0 < 10
 
 
 def test_exception_is_a_clear_error(monkeypatch):
     monkeypatch.setattr(E, "get_solver", lambda name: FakeSolver(fail_T=0.01))
-    row = E.run_extreme(E.Extreme("boom", Scene(), 0, "x"), "fem", timeout=30)
+    row = E.run_extreme(E.Extreme("boom", Scene(), 0, "x"), "fem", timeout=30, start_method="fork")
     assert row["outcome"] == "error" and "Singular matrix" in row["detail"]
 
 
 def test_unconverged_and_violated_expectations(monkeypatch):
     monkeypatch.setattr(E, "get_solver", lambda name: FakeSolver(unconverged_T=0.01))
-    assert E.run_extreme(E.Extreme("u", Scene(), 0, "x"), "fem", timeout=30)["outcome"] == "not converged"
+    assert E.run_extreme(E.Extreme("u", Scene(), 0, "x"), "fem", timeout=30, start_method="fork")["outcome"] == "not converged"
     monkeypatch.setattr(E, "get_solver", lambda name: FakeSolver())
     bad = E.Extreme("w", Scene(), 0, "impossible", lambda o: o["peak_compression_mid"] > 1e9)
-    assert E.run_extreme(bad, "fem", timeout=30)["outcome"] == "wrong"
+    assert E.run_extreme(bad, "fem", timeout=30, start_method="fork")["outcome"] == "wrong"
     nan = E.Extreme("n", Scene(), 0, "nan is never ok", lambda o: np.isfinite(o["delta_center_over_nuT"] * np.nan))
-    assert E.run_extreme(nan, "fem", timeout=30)["outcome"] == "wrong"
+    assert E.run_extreme(nan, "fem", timeout=30, start_method="fork")["outcome"] == "wrong"
 
 
 def test_missing_state_is_skipped(monkeypatch):
     monkeypatch.setattr(E, "get_solver", lambda name: FakeSolver())
-    row = E.run_extreme(E.Extreme("s", Scene(state="buckling"), 0, "x"), "fem")
+    row = E.run_extreme(E.Extreme("s", Scene(state="buckling"), 0, "x"), "fem", start_method="fork")
     assert row["outcome"] == "skipped"
+
+
+def test_buckling_observables_of_an_empty_spectrum() -> None:
+    """A buckling solve that found no mode (and says so) gives NaN observables, not an exception."""
+    import math
+
+    import numpy as np
+
+    from repro.observables import buckling_observables
+    from solvers.api import Spectrum
+
+    class _Sol:
+        scene = Scene(state="buckling")
+        spectrum = Spectrum(values=np.zeros(0), sample_mode=lambda k, x, y: np.zeros_like(x))
+
+    out, prof = buckling_observables(_Sol())  # type: ignore[arg-type]
+    assert math.isnan(out["eps_c"]) and out["n_modes_found"] == 0.0 and prof["eigenvalues"].size == 0
+
+
+def test_child_after_a_threaded_solve_in_the_parent() -> None:
+    """Regression: with "fork", a child started after a dmesh tension-field solve in the parent (CHOLMOD's
+    OpenMP pool, when installed) hung until killed; the default start method must not."""
+    from solvers import get_solver
+    from solvers.api import Resolution
+
+    # ci 0 (≈ 3 s): measured to hang a forked child afterwards (ci −1 did not)
+    get_solver("dmesh").solve(Scene(state="tension_field"), Resolution("ci", 0))
+    ex = E.Extreme("nu0", Scene(state="tension_field", nu=0.0), -2, "x")
+    row = E.run_extreme(ex, "dmesh", timeout=60)
+    assert row["outcome"] == "ok", row
