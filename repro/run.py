@@ -15,6 +15,7 @@ error (``repro.fit.richardson``) is its discretization uncertainty.
 from __future__ import annotations
 
 import math
+import multiprocessing as mp
 import sys
 import time
 import traceback
@@ -194,7 +195,9 @@ def run_jobs(store: Store, jobs: list[Job], n_workers: int = 1, quiet: bool = Fa
     second = [j for j in todo if j.scene.state == "buckling"]
     for batch in (first, second):
         if n_workers > 1 and len(batch) > 1:
-            with ProcessPoolExecutor(max_workers=n_workers) as pool:
+            # spawn, not fork: a worker forked after a threaded solve in this process can deadlock
+            # (GNU OpenMP is not fork-safe; see repro.extremes.run_extreme)
+            with ProcessPoolExecutor(max_workers=n_workers, mp_context=mp.get_context("spawn")) as pool:
                 args = [(j, planar_profile(j)) for j in batch]
                 for job, (row, prof) in zip(batch, pool.map(_worker, args)):
                     finish(job, row, prof)
