@@ -38,6 +38,27 @@ class Extreme:
     check: Callable[[dict[str, float]], bool] | None = None
 
 
+def uniaxial_contraction(T: float, nu: float, small_strain: bool, Y: float = 1.0) -> float:
+    """Transverse contraction Δ̃ of a uniform strip under the nominal tension T̃ (Saint-Venant limit).
+
+    Small strain: Δ̃ = ν T̃/Y.  Green–Lagrange (St Venant–Kirchhoff membrane, dmesh's energy): S_yy = 0 gives
+    E_yy = −ν E_xx and S_xx = Y E_xx; the nominal stress λ_x S_xx = T with λ_x = √(1 + 2E_xx) fixes E_xx,
+    and Δ̃ = 1 − λ_y = 1 − √(1 − 2ν E_xx).
+    """
+    if small_strain:
+        return nu * T / Y
+    from scipy.optimize import brentq
+
+    e_xx = brentq(lambda e: Y * e * math.sqrt(1.0 + 2.0 * e) - T, 0.0, T / Y)
+    return 1.0 - math.sqrt(1.0 - 2.0 * nu * e_xx)
+
+
+def _saint_venant(o: dict) -> bool:
+    """Δ̃(0) equals the uniform strip's contraction of the solver's own kinematics within 0.1 %."""
+    ref = uniaxial_contraction(o["T"], o["nu"], bool(o["small_strain"]))
+    return abs(o["delta_center"] - ref) <= 1e-3 * ref
+
+
 def _close(name: str, ref: float, rel: float) -> Callable[[dict], bool]:
     return lambda o: abs(o[name] - ref) <= rel * abs(ref)
 
@@ -61,8 +82,9 @@ EXTREMES: tuple[Extreme, ...] = (
             "L̃ = 1: the two clamp zones overlap; converges, no Poisson bulk (Δ̃(0) < νT̃)",
             lambda o: o["delta_center_over_nuT"] < 1.0),
     Extreme("planar_long", _P.replace(L=32.0), 0,
-            "L̃ = 32: long sheet; converges, Δ̃(0) = νT̃ within 0.1 % (Saint-Venant)",
-            lambda o: abs(o["delta_center_over_nuT"] - 1) <= 1e-3),
+            "L̃ = 32: long sheet; converges, Δ̃(0) within 0.1 % of the uniform strip's (Saint-Venant): νT̃ in "
+            "small strain, 1 − √(1 − 2νE_xx) for the Green–Lagrange sheet (``uniaxial_contraction``)",
+            _saint_venant),
     Extreme("planar_very_coarse", _P, -5, "very coarse mesh (~10 triangles): a result or a clear error, no NaN",
             lambda o: math.isfinite(o["U"])),
     Extreme("planar_fine", _P, 2, "fine mesh (16× the ci tier): converges",
@@ -142,6 +164,8 @@ def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float = 120
         return {**row, "outcome": "error", "detail": f"child exited with code {p.exitcode} (crash or out of memory)",
                 "wall_time": wall}
     status, converged, msg, obs, _ = q.get()
+    # what a check may need besides the observables: the scene and the solver's kinematics
+    obs = {**obs, "T": ex.scene.T, "nu": ex.scene.nu, "small_strain": float(getattr(get_solver(solver), "small_strain", True))}
     if status == "error":
         return {**row, "outcome": "error", "detail": msg, "wall_time": wall}
     if not converged:

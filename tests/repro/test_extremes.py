@@ -72,3 +72,17 @@ def test_child_after_a_threaded_solve_in_the_parent() -> None:
     ex = E.Extreme("nu0", Scene(state="tension_field", nu=0.0), -2, "x")
     row = E.run_extreme(ex, "dmesh", timeout=60)
     assert row["outcome"] == "ok", row
+
+
+def test_uniaxial_contraction_closed_form() -> None:
+    """The Saint-Venant reference of planar_long: νT̃ in small strain; for the Green–Lagrange strip the
+    series Δ̃ = ν(T − T²) + ν²T²/2 + O(T³) (from E√(1+2E) = T and Δ̃ = 1 − √(1 − 2νE))."""
+    import pytest
+
+    nu = 0.4
+    assert E.uniaxial_contraction(0.01, nu, True) == pytest.approx(0.004, rel=1e-15)
+    for T in (1e-4, 1e-3, 3e-3):
+        series = nu * (T - T**2) + 0.5 * nu**2 * T**2
+        assert E.uniaxial_contraction(T, nu, False) == pytest.approx(series, abs=5 * T**3)
+    # the Green–Lagrange strip contracts less than νT̃ at the paper's load (≈ −0.8 % at T̃ = 0.01)
+    assert 0.990 < E.uniaxial_contraction(0.01, nu, False) / (nu * 0.01) < 0.994
