@@ -170,8 +170,8 @@ CLAIMS: tuple[Claim, ...] = (
           _TFT,
           refuted="the small-strain relaxed sheet (fem) is positively homogeneous, σ ∝ T̃ and u ∝ T̃, so its exponent is "
                   "exactly 1; a sub-linear exponent can only come from the geometric nonlinearity of the 3D "
-                  "Green–Lagrange sheet (dmesh: 0.95, 0.85, 0.81, 0.79 on ci −1, 0, +1, +2 — falling through 4/5 under "
-                  "refinement, not converged)",
+                  "Green–Lagrange sheet (dmesh: 0.85, 0.81, 0.79 on ci 0, +1, +2 — falling through 4/5 under refinement, "
+                  "not converged)",
           refuted_by=("fem",)),
     Claim("tft_energy_below_plane", "Eq. 7; Fig. 5; §VI.A",
           "U_TFT < U_plane, by a small fraction: (U_plane − U_TFT)/|U_plane| > 0.",
