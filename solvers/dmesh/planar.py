@@ -37,6 +37,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from solvers.api import Resolution, Scene, SolveMeta, Solution
+from solvers.dmesh.constraints import clamp_constraints, prolongation
 from solvers.dmesh.mesh import TriangleLocator, mirror_quarter, rectangle_mesh, vertex_average
 from solvers.dmesh.newton import LinearSolver, NewtonResult, make_linear_solver, newton_minimize
 from solvers.dmesh.stretching import (
@@ -162,47 +163,11 @@ def build_planar_problem(
     the clamp vertices on y = 0 (removing the rigid translation in y; u_y is odd in y by symmetry).
     """
     ref = reference_triangles(points, triangles)
-    n = ref.n_vertices
     X = ref.points
     L, T = scene.L, scene.T
-    tol = 1e-9
-    right = np.flatnonzero(np.abs(X[:, 0] - 0.5 * L) < tol)
-    left = np.flatnonzero(np.abs(X[:, 0] + 0.5 * L) < tol) if not symmetric else np.zeros(0, np.int64)
-    fixed = np.zeros(2 * n, dtype=bool)
-    u_bc = np.zeros(2 * n)
-    grip_dofs: list[np.ndarray] = []
-    grip_sign: list[np.ndarray] = []
-    for verts, sign in ((right, 1.0), (left, -1.0)):
-        if verts.size == 0:
-            continue
-        fixed[2 * verts] = True
-        if scene.loading == "displacement":
-            u_bc[2 * verts] = sign * 0.5 * T * L
-        else:
-            grip_dofs.append(2 * verts)
-            grip_sign.append(np.full(verts.size, sign))
-        if scene.clamp == "clamped":
-            fixed[2 * verts + 1] = True
-        elif not symmetric:
-            mid = verts[np.abs(X[verts, 1]) < tol]
-            fixed[2 * mid + 1] = True
-    if symmetric:
-        fixed[2 * np.flatnonzero(np.abs(X[:, 0]) < tol)] = True
-        fixed[2 * np.flatnonzero(np.abs(X[:, 1]) < tol) + 1] = True
-    free = np.flatnonzero(~fixed)
-    rows = [free]
-    cols = [np.arange(free.size)]
-    vals = [np.ones(free.size)]
-    n_q = free.size
-    if scene.loading == "load":
-        gd = np.concatenate(grip_dofs)
-        rows.append(gd)
-        cols.append(np.full(gd.size, n_q))
-        vals.append(np.concatenate(grip_sign))
-        n_q += 1
-    P = sp.csr_matrix(
-        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(2 * n, n_q)
-    )
+    c = clamp_constraints(X, scene, 2, quarter=symmetric)
+    right, left, u_bc = c.right, c.left, c.u_bc
+    P, _ = prolongation(c, scene.loading == "load")
     clamp_width = 0.5 if symmetric else 1.0
     n_clamps = 1 if symmetric else 2
     work_rate = T * clamp_width * n_clamps if scene.loading == "load" else 0.0

@@ -69,6 +69,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from solvers.api import Resolution, Scene, Solution, SolveMeta
+from solvers.dmesh.constraints import TOL, clamp_constraints, prolongation
 from solvers.dmesh.mesh import TriangleLocator, mirror_quarter, mirror_quarter_sources, vertex_average
 from solvers.dmesh.planar import planar_mesh, solve_planar
 from solvers.dmesh.stretching import (
@@ -198,34 +199,9 @@ def build_tension_field_problem(points: np.ndarray, triangles: np.ndarray, scene
     n = ref.n_vertices
     X = ref.points
     L, T = scene.L, scene.T
-    tol = 1e-9
-    right = np.flatnonzero(np.abs(X[:, 0] - 0.5 * L) < tol)
-    left = np.flatnonzero(np.abs(X[:, 0] + 0.5 * L) < tol)
-    fixed = np.zeros(3 * n, dtype=bool)
-    u_bc = np.zeros(3 * n)
-    grip_rows, grip_vals = [], []
-    for verts, sign in ((right, 1.0), (left, -1.0)):
-        fixed[3 * verts] = True
-        fixed[3 * verts + 2] = True  # ζ = 0 at the clamps
-        if scene.loading == "displacement":
-            u_bc[3 * verts] = sign * 0.5 * T * L
-        else:
-            grip_rows.append(3 * verts)
-            grip_vals.append(np.full(verts.size, sign))
-        if scene.clamp == "clamped":
-            fixed[3 * verts + 1] = True
-        else:
-            fixed[3 * verts[np.abs(X[verts, 1]) < tol] + 1] = True
-    free = np.flatnonzero(~fixed)
-    rows, cols, vals = [free], [np.arange(free.size)], [np.ones(free.size)]
-    n_q = free.size
-    if scene.loading == "load":
-        gr = np.concatenate(grip_rows)
-        rows.append(gr)
-        cols.append(np.full(gr.size, n_q))
-        vals.append(np.concatenate(grip_vals))
-        n_q += 1
-    P = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(3 * n, n_q))
+    c = clamp_constraints(X, scene, 3, quarter=False)
+    right, left, u_bc = c.right, c.left, c.u_bc
+    P, free = prolongation(c, scene.loading == "load")
     vmass = np.bincount(ref.triangles.ravel(), weights=np.repeat(ref.area / 3.0, 3), minlength=n)
     mass = P.multiply(P).T @ np.repeat(vmass, 3)  # diagonal of Pᵀ M P (M lumped; one nonzero per row of P)
     return TensionFieldProblem(
@@ -254,37 +230,20 @@ def build_quarter_problem(
     n = ref.n_vertices
     X = ref.points
     L, T = scene.L, scene.T
-    tol = 1e-9
-    if X[:, 0].min() < -tol or X[:, 1].min() < -tol:
+    if X[:, 0].min() < -TOL or X[:, 1].min() < -TOL:
         raise ValueError("build_quarter_problem needs the quarter mesh x ≥ 0, y ≥ 0")
-    right = np.flatnonzero(np.abs(X[:, 0] - 0.5 * L) < tol)
-    on_x = np.abs(X[:, 0]) < tol
-    on_y = np.abs(X[:, 1]) < tol
-    fixed = np.zeros(3 * n, dtype=bool)
-    u_bc = np.zeros(3 * n)
-    fixed[3 * right] = True
-    fixed[3 * right + 2] = True
-    if scene.loading == "displacement":
-        u_bc[3 * right] = 0.5 * T * L
-    if scene.clamp == "clamped":
-        fixed[3 * right + 1] = True
-    fixed[3 * np.flatnonzero(on_x)] = True  # u_x odd in x
-    fixed[3 * np.flatnonzero(on_y) + 1] = True  # u_y odd in y
+    c = clamp_constraints(X, scene, 3, quarter=True)
+    right, u_bc = c.right, c.u_bc
+    on_x = np.abs(X[:, 0]) < TOL
+    on_y = np.abs(X[:, 1]) < TOL
     if zeta_parity[0] < 0:
-        fixed[3 * np.flatnonzero(on_x) + 2] = True
+        c.fixed[3 * np.flatnonzero(on_x) + 2] = True
     if zeta_parity[1] < 0:
-        fixed[3 * np.flatnonzero(on_y) + 2] = True
-    free = np.flatnonzero(~fixed)
+        c.fixed[3 * np.flatnonzero(on_y) + 2] = True
     n_images = (np.where(on_x, 1, 2) * np.where(on_y, 1, 2)).astype(float)
+    # one grip unknown, no images: its entries stay 1 (grip_vals)
+    P, free = prolongation(c, scene.loading == "load", 1.0 / np.sqrt(np.repeat(n_images, 3)))
     scale = np.sqrt(n_images[free // 3])
-    rows, cols, vals = [free], [np.arange(free.size)], [1.0 / scale]
-    n_q = free.size
-    if scene.loading == "load":
-        rows.append(3 * right)
-        cols.append(np.full(right.size, n_q))
-        vals.append(np.ones(right.size))  # one grip unknown, no images: scale 1
-        n_q += 1
-    P = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(3 * n, n_q))
     multiplicity = 4.0
     vmass = np.bincount(ref.triangles.ravel(), weights=np.repeat(ref.area / 3.0, 3), minlength=n)
     mass = multiplicity * (P.multiply(P).T @ np.repeat(vmass, 3))
