@@ -132,7 +132,7 @@ def solve_study() -> None:
         t0 = time.perf_counter()
         sol = bk.solve(SCENE, Resolution("ci", lev))
         dt = time.perf_counter() - t0
-        sc = {k: round(v, 4) for k, v in sol.scalars.items() if k != "eps_c"}
+        sc = {k: round(v, 4) for k, v in sol.diagnostics.items() if k != "eps_c"}
         print(f"  ci{lev:+d}: eps_c={sol.spectrum.values[0]:.6e} wall={dt:5.1f}s converged={sol.meta.converged} "
               f"values={[f'{v:.5e}' for v in sol.spectrum.values]} kinds={sol.spectrum.kinds}\n      {sc}", flush=True)
         rows.append((f"ci{lev:+d}", float(sol.spectrum.values[0])))

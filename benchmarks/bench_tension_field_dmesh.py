@@ -65,7 +65,7 @@ def observables(sol) -> dict:
         s = sol.sample_stress(x, 0 * x)[1] / T
         xs_sig.append(_first_crossing(d, s, 0.01, below=True))
     xb, phi = sol.profiles["phi2_direct"]
-    p0 = sol.scalars["phi2_direct_center"]
+    p0 = sol.diagnostics["phi2_direct_center"]
     xs_phi = []
     for side in (1.0, -1.0):
         order = np.argsort(-side * xb)
@@ -80,11 +80,11 @@ def observables(sol) -> dict:
         "n_tri": m.extra["n_triangles_mesh"], "converged": m.converged, "iters": m.iterations,
         "nc_steps": m.extra["n_negative_curvature_steps"], "residual": m.residual,
         "lambda_min": m.extra["lambda_min"], "nc_tol": m.extra["nc_tol"], "wall": round(m.wall_time, 2),
-        "U": sol.energy, "U_plane": sol.scalars["U_plane"], "gain": sol.scalars["U_plane"] - sol.energy,
-        "delta": sol.scalars["delta_center"], "phi2": p0, "phi2_eq9": sol.scalars["phi2_eq9_center"],
-        "slaving": sol.scalars["slaving_center"], "xstar_sig": float(np.mean(xs_sig)),
-        "xstar_phi": float(np.mean(xs_phi)), "smin": sol.scalars["min_principal_stress_over_T"],
-        "comp": sol.scalars["mean_abs_compression_over_T"], "T_real": sol.realized_tension,
+        "U": sol.energy, "U_plane": sol.diagnostics["U_plane"], "gain": sol.diagnostics["U_plane"] - sol.energy,
+        "delta": sol.diagnostics["delta_center"], "phi2": p0, "phi2_eq9": sol.diagnostics["phi2_eq9_center"],
+        "slaving": sol.diagnostics["slaving_center"], "xstar_sig": float(np.mean(xs_sig)),
+        "xstar_phi": float(np.mean(xs_phi)), "smin": sol.diagnostics["min_principal_stress_over_T"],
+        "comp": sol.diagnostics["mean_abs_compression_over_T"], "T_real": sol.realized_tension,
         "message": m.message,
     }
 

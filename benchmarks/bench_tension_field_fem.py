@@ -30,7 +30,7 @@ KEYS = ("x_star", "U", "compression_violation", "Delta_0", "Phi2_slaving_0", "Ph
 
 
 def row(sol, wall: float) -> str:
-    s, m = sol.scalars, sol.meta
+    s, m = sol.diagnostics, sol.meta
     its = "+".join(str(st["iterations"]) for st in m.extra["stages"]) or str(m.iterations)
     return (f"| {sol.resolution.key()} | {m.extra['n_triangles']} | {m.converged} | {m.iterations} ({its})"
             f" | {m.residual:.1e} | {wall:.1f} | {s['x_star']:.5f} | "
@@ -60,13 +60,13 @@ def main() -> None:
     fin = sols[args.finest]
     print("\nRelative differences to the finest level:")
     for lev, sol in sols.items():
-        d = {k: abs(sol.scalars[k] - fin.scalars[k]) / abs(fin.scalars[k])
+        d = {k: abs(sol.diagnostics[k] - fin.diagnostics[k]) / abs(fin.diagnostics[k])
              for k in ("x_star", "U", "Delta_0")}
         print(f"  level {lev:+d}: " + ", ".join(f"{k} {v:.1e}" for k, v in d.items()))
     levs = sorted(sols)
     print("\nObserved order in h from successive differences d_k = |X(k+1) − X(k)|, p = log2(d_k / d_{k+1}):")
     for k in ("x_star", "U", "Delta_0", "Phi2_slaving_0", "Phi2_strain_0"):
-        d = [abs(sols[b].scalars[k] - sols[a].scalars[k]) for a, b in zip(levs[:-1], levs[1:])]
+        d = [abs(sols[b].diagnostics[k] - sols[a].diagnostics[k]) for a, b in zip(levs[:-1], levs[1:])]
         p = [np.log2(d[i] / d[i + 1]) if d[i + 1] > 0 else float("nan") for i in range(len(d) - 1)]
         print(f"  {k}: differences " + ", ".join(f"{v:.2e}" for v in d) + "; orders "
               + ", ".join(f"{v:.2f}" for v in p))
@@ -74,14 +74,14 @@ def main() -> None:
     alt = tf.solve_tension_field(scene, Resolution("ci", args.finest), etas=(1e-1, 1e-3, 1e-5, 1e-7),
                                  time_budget=args.budget if args.finest > 0 else None)
     print(f"  converged={alt.meta.converged} its={alt.meta.iterations} res={alt.meta.residual:.1e} "
-          + " ".join(f"{k}: rel diff {abs(alt.scalars[k] - fin.scalars[k]) / abs(fin.scalars[k]):.1e}"
+          + " ".join(f"{k}: rel diff {abs(alt.diagnostics[k] - fin.diagnostics[k]) / abs(fin.diagnostics[k]):.1e}"
                      for k in ("x_star", "U", "Delta_0", "Phi2_strain_0")))
     if args.skip_extras:
         return
     print("\n## Profiles at the finest level: Φ² foot near the end of the wrinkled zone (right half)\n")
     x, P2s = fin.profiles["Phi2_strain"]
     _, P2d = fin.profiles["Phi2_slaving"]
-    x_end = fin.scene.L / 2 - fin.scalars["x_star"]  # end of the wrinkled zone on the midline
+    x_end = fin.scene.L / 2 - fin.diagnostics["x_star"]  # end of the wrinkled zone on the midline
     for dist in (0.05, 0.1, 0.2, 0.4, 0.8, 1.6, 3.2):
         xi = x_end - dist
         print(f"  distance {dist:4.2f} from x = L/2 − x*: Φ²_strain = {np.interp(xi, x, P2s):.6f}, "
@@ -97,10 +97,10 @@ def main() -> None:
                           ("seed 1", {}, scene.replace(seed=1)), ("seed 2", {}, scene.replace(seed=2))):
         t = time.perf_counter()
         sol = tf.solve_tension_field(sc, res, **kw)
-        vals.append([sol.scalars[k] for k in KEYS])
+        vals.append([sol.diagnostics[k] for k in KEYS])
         print(f"  {label:7s} converged={sol.meta.converged} its={sol.meta.iterations} "
               f"res={sol.meta.residual:.1e} "
-              f"wall={time.perf_counter() - t:.1f}s " + " ".join(f"{k}={sol.scalars[k]:.6g}" for k in KEYS))
+              f"wall={time.perf_counter() - t:.1f}s " + " ".join(f"{k}={sol.diagnostics[k]:.6g}" for k in KEYS))
     v = np.array(vals)
     print("  spread (max−min): " + " ".join(f"{k}={np.ptp(v[:, i]):.2e}" for i, k in enumerate(KEYS)))
     print("\n## Δ̃_TFT(0) versus T̃ (ci-2)\n")
@@ -108,9 +108,9 @@ def main() -> None:
     D = []
     for T in Ts:
         sol = tf.solve_tension_field(scene.replace(T=float(T)), res)
-        D.append(sol.scalars["Delta_0"])
-        print(f"  T={T}: converged={sol.meta.converged} Delta_0={sol.scalars['Delta_0']:.8g} "
-              f"Delta_0/T={sol.scalars['Delta_0'] / T:.8g} x*={sol.scalars['x_star']:.6f}")
+        D.append(sol.diagnostics["Delta_0"])
+        print(f"  T={T}: converged={sol.meta.converged} Delta_0={sol.diagnostics['Delta_0']:.8g} "
+              f"Delta_0/T={sol.diagnostics['Delta_0'] / T:.8g} x*={sol.diagnostics['x_star']:.6f}")
     slope = np.polyfit(np.log(Ts), np.log(D), 1)[0]
     print(f"  fitted exponent d ln Δ̃(0) / d ln T̃ = {slope:.6f}")
 

@@ -140,7 +140,7 @@ def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float = 120
     """
     # the solver's LADDER_SHIFT for the state applies here too (dmesh's zero-bending sheet cannot fold
     # below ci −1, so a coarser "extreme" would only test that)
-    level = ex.level + getattr(get_solver(solver), "ladder_shift", {}).get(ex.scene.state, 0)
+    level = ex.level + get_solver(solver).ladder_shift.get(ex.scene.state, 0)
     row: dict[str, Any] = {"extreme": ex.id, "solver": solver, "state": ex.scene.state, "level": level,
                            "expectation": ex.expectation}
     if ex.scene.state not in get_solver(solver).states:
@@ -165,7 +165,7 @@ def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float = 120
                 "wall_time": wall}
     status, converged, msg, obs, _ = q.get()
     # what a check may need besides the observables: the scene and the solver's kinematics
-    obs = {**obs, "T": ex.scene.T, "nu": ex.scene.nu, "small_strain": float(getattr(get_solver(solver), "small_strain", True))}
+    obs = {**obs, "T": ex.scene.T, "nu": ex.scene.nu, "small_strain": float(get_solver(solver).small_strain)}
     if status == "error":
         return {**row, "outcome": "error", "detail": msg, "wall_time": wall}
     if not converged:

@@ -166,17 +166,28 @@ def inplane_observables(sol: Solution) -> tuple[dict[str, float], dict[str, np.n
         _foot_observables(sc.nu * sc.T, s, prof["phi2_slaving"], out, prof)
     for k, v in sol.profiles.items():
         prof[f"solver_{k}_x"], prof[f"solver_{k}"] = np.asarray(v[0]), np.asarray(v[1])
-    for k, v in sol.scalars.items():
-        out.setdefault(k, float(v))
-    if sc.state == "tension_field" and "U_plane" in out and out["U_plane"] != 0:
-        # Eq. 7: the energy the relaxation gains over the planar state on the same mesh, per |U_plane|
-        out["energy_gain_fraction"] = (out["U_plane"] - out["U"]) / abs(out["U_plane"])
-    if "phi2_direct_center" in out:  # a solver that measures the wasted length directly (Eq. 9)
-        phi2 = out["phi2_direct_center"]
+    out.update(solver_diagnostics(sol))
+    if sol.reference_planar_energy is not None:
+        out["U_plane"] = float(sol.reference_planar_energy)
+        if sc.state == "tension_field" and out["U_plane"] != 0:
+            # Eq. 7: the energy the relaxation gains over the planar state on the same mesh, per |U_plane|
+            out["energy_gain_fraction"] = (out["U_plane"] - out["U"]) / abs(out["U_plane"])
+    if sol.confinement is not None and sc.state == "tension_field":
+        # a solver that measures the wasted length directly (Eq. 9)
+        phi2 = out["phi2_direct_center"] = float(sol.confinement(np.array([0.0]))[0])
         slav = out["phi2_slaving_center"]
         out["slaving_mismatch"] = (phi2 - slav) / slav if slav > 0 else math.nan
         out["strain_gap_over_nuT"] = (out["delta_center"] - phi2) / (sc.nu * sc.T) if sc.nu > 0 else math.nan
     return out, prof
+
+
+def solver_diagnostics(sol: Solution) -> dict[str, float]:
+    """A solver's free diagnostics as ``solver_<name>`` columns: they can never replace an observable."""
+    out: dict[str, float] = {}
+    for k, v in sol.diagnostics.items():
+        if isinstance(v, (bool, int, float, np.integer, np.floating)):
+            out[f"solver_{k}"] = float(v)
+    return out
 
 
 def _foot_observables(nuT: float, s: np.ndarray, phi2: np.ndarray, out: dict, prof: dict) -> None:

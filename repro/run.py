@@ -41,7 +41,7 @@ __all__ = ["LADDER", "Job", "ClaimResult", "jobs_for", "solve_and_observe", "run
            "SMALL_STRAIN_FACTOR"]
 
 LADDER = (-2, -1, 0)
-_SCENE_COLUMNS = ("state", "L", "nu", "T", "eps", "loading", "clamp", "n_modes", "seed")
+_SCENE_COLUMNS = ("state", "L", "nu", "T", "eps", "loading", "clamp", "n_modes", "seed", "start")
 
 
 def results_dir(tier: str, base: Path | str = "results") -> Path:
@@ -70,7 +70,7 @@ def resolution_for(solver: str, c: Claim, tier: str, level: int) -> Resolution:
     NOTE: one shift per claim, not per scene: a claim that compares two states (U_TFT against U_plane,
     x*_TFT / x*_plane) must compare them on the same mesh.
     """
-    shifts = getattr(get_solver(solver), "ladder_shift", {})
+    shifts = get_solver(solver).ladder_shift
     return Resolution(tier, level + max((shifts.get(st, 0) for st in c.needs), default=0))
 
 
@@ -450,7 +450,7 @@ def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = S
         # NOTE: no twin for tension-field claims: a dmesh TFT solve costs as much at T̃·1e-4 as at T̃ (tens of
         # seconds), and the small-strain limit of the relaxed sheet is itself what tft_contraction_exponent
         # asks about; there the solvers are compared at the claim's T̃ as they are.
-        if capable and not getattr(get_solver(s), "small_strain", True) and "tension_field" not in c.needs:
+        if capable and not get_solver(s).small_strain and "tension_field" not in c.needs:
             run_jobs(store, jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR), n_workers, quiet, ver)
             twins[s] = _small_strain_limit(results[-1], evaluate(c, s, store, tier, ver[s], SMALL_STRAIN_FACTOR))
     apply_agreement(results, twins)

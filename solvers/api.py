@@ -26,7 +26,7 @@ import hashlib
 import json
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Protocol, runtime_checkable
+from typing import Any, Callable, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -36,12 +36,16 @@ __all__ = [
     "CLAMPS",
     "TIERS",
     "PAPER_TRIANGLES_AT_L8",
+    "STARTS",
+    "start_wavenumber",
     "SceneError",
     "NotSupported",
     "Scene",
     "Resolution",
     "SolveMeta",
     "Spectrum",
+    "MinimumCertificate",
+    "Branch",
     "Solution",
     "Solver",
 ]
@@ -58,6 +62,18 @@ PAPER_TRIANGLES_AT_L8 = 695_000
 #: Named resolution tiers: fraction of the paper's triangle density.  ``ci`` is sized for a 2-core
 #: machine in seconds, ``standard`` for a minute, ``paper`` is the paper's density (on demand only).
 TIERS: dict[str, float] = {"ci": 1.0 / 64.0, "standard": 1.0 / 8.0, "paper": 1.0}
+
+
+#: Starts of the nonlinear wrinkled solve (``Scene.start``), besides ``"sine<k>"``.
+STARTS = ("default", "threshold", "random")
+
+
+def start_wavenumber(start: str) -> int | None:
+    """k of a ``"sine<k>"`` start (k full periods of ζ₀ across the width), else None."""
+    if isinstance(start, str) and start.startswith("sine") and start[4:].isdigit():
+        k = int(start[4:])
+        return k if 1 <= k <= 200 else None
+    return None
 
 
 class SceneError(ValueError):
@@ -103,6 +119,12 @@ class Scene:
         Number of buckling modes to compute (≥ 1), for ``buckling``.
     seed : int
         Seed of any random perturbation (initial guesses of ``tension_field``/``wrinkled``).
+    start : str
+        Start of the nonlinear ``wrinkled`` solve (a path, not physics: wrinkle-number selection is
+        path dependent, so a branch study solves one scene from several starts): ``"default"`` (the
+        solver's documented path: continuation from the threshold mode), ``"threshold"`` (the threshold
+        mode(s) plus seeded noise), ``"sine<k>"`` (ζ₀ ∝ b(x)·cos(2πk y): k full periods across the
+        width, k in [1, 200]) or ``"random"`` (seeded noise only).  Other states ignore it.
     """
 
     state: str = "planar"
@@ -114,6 +136,7 @@ class Scene:
     clamp: str = "clamped"
     n_modes: int = 6
     seed: int = 0
+    start: str = "default"
 
     def __post_init__(self) -> None:
         if self.state not in STATES:
@@ -142,6 +165,8 @@ class Scene:
             raise SceneError(f"n_modes must be an integer in [1, 200], got {self.n_modes!r}")
         if not isinstance(self.seed, (int, np.integer)):
             raise SceneError(f"seed must be an integer, got {self.seed!r}")
+        if start_wavenumber(self.start) is None and self.start not in STARTS:
+            raise SceneError(f"start must be one of {STARTS} or 'sine<k>' with k in [1, 200], got {self.start!r}")
         for name, v in (("L", L), ("nu", nu), ("T", T), ("eps", eps)):
             object.__setattr__(self, name, v)
 
@@ -236,6 +261,42 @@ class Spectrum:
     kinds: list[str] = field(default_factory=list)
 
 
+@dataclass(frozen=True)
+class MinimumCertificate:
+    """Evidence that a returned state is a local minimum of the *full-space* energy, not a saddle.
+
+    ``gradient_norm`` is ‖∇U‖ at the returned state in the solver's own (documented) norm, relative to
+    the load scale; ``n_negative`` the number of negative eigenvalues of the constrained full-space
+    Hessian, counted by inertia (Sylvester's law on an LDLᵀ factorization), whatever symmetry class the
+    solve itself used (``symmetry``: e.g. "quarter, y-even", "half", "full").  ``certified`` is
+    "gradient small and n_negative == 0".
+    """
+
+    gradient_norm: float
+    n_negative: int
+    symmetry: str
+    certified: bool
+    lowest_eigenvalue: float = math.nan
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class Branch:
+    """One distinct local minimum found from one start (wrinkled state: the branch study).
+
+    ``label`` names the start ("threshold mode", "sine n=7", "random seed 3"); ``wavelength`` is λ at
+    the centre (zero crossings of ζ(0, y) nearest y = 0, units of W); ``n_wrinkles`` the number of
+    half-waves across the width at x = 0.
+    """
+
+    label: str
+    energy: float
+    wavelength: float
+    n_wrinkles: int
+    certified: bool
+    n_negative: int
+
+
 @dataclass
 class Solution:
     """A solver's answer to one scene at one resolution.
@@ -246,7 +307,19 @@ class Solution:
     ``energy`` is the enthalpy U = E − Work in units of Y W² for load control, and the elastic energy E
     for displacement control.  ``realized_tension`` is the mean σ_xx over the clamp (units of Y).
     ``points`` (n, 2) and ``triangles`` (m, 3) describe the solver's own mesh (for figures).
-    ``scalars`` holds solver-specific measured scalars (e.g. a directly measured confinement).
+
+    Typed facts the harness reads (``None`` where a state has none):
+      * ``reference_planar_energy`` — U of the planar (Hookean) state on this solve's own mesh, so that
+        a gain U_plane − U is a difference on one discretization (Eq. 7);
+      * ``confinement(x)`` → Φ²(x), the transverse arclength wasted by wrinkles/folds measured directly
+        (Eq. 9), for states whose ζ does not resolve the wrinkles (tension field);
+      * ``certificate`` — the full-space minimum certificate (tension field, wrinkled);
+      * ``branches`` — every distinct minimum the solve found from its starts (wrinkled);
+      * ``h_across`` — the mesh spacing across the width at x = 0 (units of W), and
+        ``rows_needed`` — the rows per wavelength λ/h this discretization needs for 1 % on λ, A and U
+        (measured by the solver's own convergence test): below it a wrinkled solve is *under-resolved*.
+    ``diagnostics`` holds free solver-specific numbers; the harness stores them as ``solver_<name>``
+    columns, so they can never replace a harness observable.
     """
 
     scene: Scene
@@ -259,15 +332,29 @@ class Solution:
     energy: float | None = None
     realized_tension: float | None = None
     spectrum: Spectrum | None = None
-    scalars: dict[str, float] = field(default_factory=dict)
+    reference_planar_energy: float | None = None
+    confinement: Callable[[np.ndarray], np.ndarray] | None = None
+    certificate: MinimumCertificate | None = None
+    branches: tuple[Branch, ...] = ()
+    h_across: float | None = None
+    rows_needed: float | None = None
+    diagnostics: dict[str, float] = field(default_factory=dict)
     profiles: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
 
 
 @runtime_checkable
 class Solver(Protocol):
-    """solve(scene, resolution) → Solution.  ``states`` lists the states it implements."""
+    """The whole contract between the harness and a solver.
+
+    ``solve(scene, resolution)`` → Solution (raises ``NotSupported`` for a state not in ``states``).
+    ``small_strain``: whether the kinematics are linear (else the cross-solver check uses the claim's
+    small-strain limit).  ``ladder_shift[state]``: refinement levels this solver needs above a tier's
+    ladder for that state to be in the asymptotic range (measured; 0 if absent).
+    """
 
     name: str
     states: tuple[str, ...]
+    small_strain: bool
+    ladder_shift: Mapping[str, int]
 
     def solve(self, scene: Scene, resolution: Resolution) -> Solution: ...

@@ -549,5 +549,5 @@ def solve(scene: Scene, resolution: Resolution) -> Solution:
         scene=scene, resolution=resolution, meta=meta, points=ops.points.copy(),
         triangles=ops.triangles.copy(),
         spectrum=Spectrum(values=eig.values.copy(), sample_mode=sample_mode, certificate=cert, kinds=kinds),
-        scalars=scalars,
+        diagnostics=scalars,
     )

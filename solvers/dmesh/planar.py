@@ -320,7 +320,7 @@ def solve_planar(
         sample_displacement=sample_displacement,
         energy=float(energy_full),
         realized_tension=realized,
-        scalars={"delta_mid": delta_mid, "grip_displacement": problem.grip(q)},
+        diagnostics={"delta_mid": delta_mid, "grip_displacement": problem.grip(q)},
     )
 
 

@@ -49,7 +49,7 @@ Reported fields
   of each flat facet, referred to the reference configuration — the macroscale TFT stress is its average.
 * ``sample_displacement``: vertex (u_x, u_y, ζ), interpolated; (u_x, u_y) is the displacement of the
   planar projection (Δ̃, Eq. 10, uses u_y at the free edges); ζ is mesh-scale rough.
-* ``scalars["phi2_direct_center"]``: Φ²(0), the excess transverse arclength wasted by the folds (Eq. 9 and
+* ``confinement(x)`` (and ``diagnostics["phi2_direct_center"]`` at x = 0): Φ²(0), the excess transverse arclength wasted by the folds (Eq. 9 and
   the remark after Eq. 13), measured directly from the deformed facets as
       Φ²(x) = (1/W) ∫ [ |∂_y 𝐱| − |∂_y 𝐱_∥| ] dy,     𝐱 = 𝐗 + 𝐮,  𝐱_∥ = its planar projection,   (P1)
   i.e. the length of a transverse material line minus the length of its planar projection — exact for the
@@ -293,10 +293,16 @@ def _slab_profile(ref: ReferenceTriangles, w: np.ndarray, L: float, slab: float)
     return 0.5 * (edges[1:] + edges[:-1]), num / np.diff(edges)  # W = 1
 
 
-def _center_average(ref: ReferenceTriangles, w: np.ndarray, slab: float) -> float:
+def _center_average(ref: ReferenceTriangles, w: np.ndarray, slab: float, x0: float = 0.0) -> float:
+    """Area average of ``w`` over the triangles whose centroid lies within ``slab``/2 of x = x0."""
     xc = ref.points[ref.triangles, 0].mean(axis=1)
-    sel = np.abs(xc) <= 0.5 * slab
+    sel = np.abs(xc - x0) <= 0.5 * slab
     return float(np.sum(ref.area[sel] * w[sel]) / (np.sum(ref.area[sel])))
+
+
+def _slab_average_at(ref: ReferenceTriangles, w: np.ndarray, slab: float, x: np.ndarray) -> np.ndarray:
+    """Φ²(x) of Eq. (P1): ``_center_average`` around each x (the Solution's ``confinement``)."""
+    return np.array([_center_average(ref, w, slab, float(x0)) for x0 in np.atleast_1d(x)])
 
 
 def _start(problem: TensionFieldProblem, scene: Scene, resolution: Resolution, mesh, amplitude: float,
@@ -629,7 +635,9 @@ def solve_tension_field(
         sample_displacement=sample_displacement,
         energy=float(energy_full),
         realized_tension=realized,
-        scalars={
+        reference_planar_energy=float(U_plane),
+        confinement=lambda x: _slab_average_at(ref, w_arc, SLAB, x),
+        diagnostics={
             "phi2_direct_center": _center_average(ref, w_arc, SLAB),
             "phi2_eq9_center": _center_average(ref, w_eq9, SLAB),
             "delta_center": delta_center,

@@ -17,7 +17,7 @@ are solved separately; the union of their spectra is the full-domain spectrum (t
 NOTE: the sampled planar stress is symmetrized over the four mirror images before use; the relative
 size of the antisymmetric part that this removes is reported as ``certificate["prestress_asymmetry"]``.
 
-Observables in ``Solution.scalars`` (mode 0 unless named): ``eps_c``, ``gap_ratio`` (μ₂/μ₁),
+Observables in ``Solution.diagnostics`` (mode 0 unless named): ``eps_c``, ``gap_ratio`` (μ₂/μ₁),
 ``gap_ratio_same_class`` (next μ of mode 0's parity class / μ₁), ``pair_splitting`` (1 − μ/μ₁ for the top
 μ of the opposite x-parity: the even/odd pair of the two clamp zones), ``wavelength_zero_crossings``
 and ``wavelength_spectral`` (of ζ(x_peak, y)),
@@ -402,6 +402,6 @@ def solve(scene: Scene, resolution: Resolution) -> Solution:
         energy=planar.energy,
         realized_tension=planar.realized_tension,
         spectrum=spectrum,
-        scalars=scalars,
+        diagnostics=scalars,
         profiles=profiles,
     )

@@ -294,7 +294,7 @@ def solve_planar(
     Solution
         ``energy`` is U = E − 2 T W u_x(L/2) (load) or E (displacement), units of Y W²;
         ``realized_tension`` is the consistent reaction force per width on the clamp (mean σ_xx);
-        ``scalars``: ``clamp_displacement`` u_x(L/2) and ``Delta_center`` Δ̃(0) = u_y(0,−½) − u_y(0,½).
+        ``diagnostics``: ``clamp_displacement`` u_x(L/2) and ``Delta_center`` Δ̃(0) = u_y(0,−½) − u_y(0,½).
     """
     if scene.state != "planar":
         raise SceneError(f"fem.planar solves state 'planar', got {scene.state!r}")
@@ -395,7 +395,7 @@ def solve_planar(
         sample_displacement=planar_field.displacement,
         energy=energy_elastic - work,
         realized_tension=realized,
-        scalars={"clamp_displacement": a, "Delta_center": float(uy_edge[0] - uy_edge[1])},
+        diagnostics={"clamp_displacement": a, "Delta_center": float(uy_edge[0] - uy_edge[1])},
     )
 
 

@@ -47,11 +47,11 @@ NOTE: a wall-time bound makes the iteration count of an *unconverged* solve mach
 converged solves do not depend on it.
 
 The initial guess is the planar (Hookean) solution, computed on the same mesh (it also gives the
-planar reference values U_plane, x*_plane reported in ``scalars``), or, with mesh sequencing, the
+planar reference values U_plane, x*_plane reported in ``diagnostics``), or, with mesh sequencing, the
 solution on the next coarser mesh; ``scene.seed ≠ 0`` adds a seeded random smooth transverse
 contraction to it, to probe non-uniqueness of the displacement.
 
-Scalars (``Solution.scalars``): x_star (first zero, from the clamp, of the Hookean trial σ_yy(x, 0) =
+Scalars (``Solution.diagnostics``): x_star (first zero, from the clamp, of the Hookean trial σ_yy(x, 0) =
 (ε_yy + ν ε_xx)/(1−ν²), which is the relaxed σ_yy where the midline is taut and ≤ 0 where it is
 wrinkled; mean of both clamps), U (= energy), U_plane and x_star_plane (planar state, same mesh),
 sigma_min_over_T (min principal relaxed stress over the quadrature points / T̃; ≥ 0 by construction),
@@ -810,9 +810,6 @@ def _observables(
         "Delta_plane_0": float(Delta_plane[i0]),
         "Phi2_slaving_0": float(Delta[i0] - nu * T),
         "Phi2_strain_0": float(Phi2_strain[i0]),
-        # the harness's name for a directly measured confinement Φ²(0) (Eq. 9): here the wasted length
-        # read off the wrinkling strain, the continuum analogue of dmesh's measured folds
-        "phi2_direct_center": float(Phi2_strain[i0]),
     }
     profiles = {
         "Delta": (xg, Delta),
@@ -962,6 +959,12 @@ def solve_tension_field(
             "zone_codes": dict(relaxed.REGIME_NAMES),
         },
     )
+    x_phi, phi2 = profiles["phi2_direct"]
+
+    def confinement(x: np.ndarray) -> np.ndarray:
+        """Φ²(x) read off the wrinkling strain (Eq. 9), interpolated on the profile's grid."""
+        return np.interp(np.asarray(x, dtype=float), x_phi, phi2)
+
     return Solution(
         scene=scene,
         resolution=resolution,
@@ -972,7 +975,9 @@ def solve_tension_field(
         sample_displacement=sample_displacement,
         energy=U,
         realized_tension=realized,
-        scalars=scalars,
+        reference_planar_energy=U_plane,
+        confinement=confinement,
+        diagnostics=scalars,
         profiles=profiles,
     )
 

@@ -229,7 +229,7 @@ def test_solver_interface_fills_the_spectrum() -> None:
     assert np.isclose(np.max(np.abs(z)), 1.0) and np.max(z) == pytest.approx(1.0)
     zc = sp_.sample_mode(0, np.array([-4.0, 4.0]), np.array([0.0, 0.0]))
     np.testing.assert_allclose(zc, 0.0, atol=1e-14)  # ζ = 0 on the clamps
-    assert sol.scalars["eps_c"] == sp_.values[0]
+    assert sol.diagnostics["eps_c"] == sp_.values[0]
 
 
 @pytest.mark.slow

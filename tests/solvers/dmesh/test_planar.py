@@ -121,7 +121,7 @@ def test_sliding_clamps_give_the_exact_finite_strain_uniaxial_state(loading: str
     assert np.max(np.abs(s[0] / ex["Sxx"] - 1.0)) < 1e-7
     assert np.max(np.abs(s[1:])) < 1e-7 * ex["Sxx"]
     assert sol.realized_tension == pytest.approx(ex["P"], rel=1e-7)
-    assert sol.scalars["delta_mid"] == pytest.approx(ex["delta"], rel=1e-7)
+    assert sol.diagnostics["delta_mid"] == pytest.approx(ex["delta"], rel=1e-7)
     assert sol.energy == pytest.approx(ex["energy"], rel=1e-7)
     d = sol.sample_displacement(x, y)
     lam = uniaxial_stretch(T, loading)
@@ -134,7 +134,7 @@ def test_sliding_linear_limit_and_measured_finite_strain_departure() -> None:
     for T in (1e-6, 0.01):
         sol = solve(Scene(L=8.0, nu=NU, T=T, loading="load", clamp="sliding"), COARSE)
         s = sol.sample_stress(np.array([1.0]), np.array([0.2]))
-        out[T] = (s[0, 0] / T, sol.scalars["delta_mid"] / T)
+        out[T] = (s[0, 0] / T, sol.diagnostics["delta_mid"] / T)
     assert out[1e-6][0] == pytest.approx(1.0, abs=1e-5)
     assert out[1e-6][1] == pytest.approx(NU, abs=1e-5)
     dep_s = out[0.01][0] - 1.0

@@ -110,28 +110,28 @@ def test_sheet_without_compression_stays_flat_and_equals_planar(scene: Scene) ->
     assert sol.meta.extra["lambda_min"] >= -sol.meta.extra["nc_tol"]
     h = FOLDING.h(scene.L)
     # the seeded ζ₀ = 10⁻³ h ξ must have decayed, not grown
-    assert sol.scalars["max_abs_zeta"] < 1e-3 * h
+    assert sol.diagnostics["max_abs_zeta"] < 1e-3 * h
     assert abs(sol.energy - planar.energy) <= 1e-9 * abs(planar.energy)
     x = np.linspace(-3.9, 3.9, 31)
     y = np.linspace(-0.45, 0.45, 7)
     X, Yg = (a.ravel() for a in np.meshgrid(x, y))
     np.testing.assert_allclose(sol.sample_displacement(X, Yg)[:2], planar.sample_displacement(X, Yg)[:2],
                                atol=1e-6 * scene.T * scene.L)
-    assert sol.scalars["phi2_direct_center"] < 1e-9
+    assert sol.diagnostics["phi2_direct_center"] < 1e-9
 
 
 # ---------------------------------------------------------------- compression: folds
 def test_compressed_sheet_does_not_fall_back_to_the_flat_saddle(folded) -> None:
     sol = folded
     h = FOLDING.h(TFT_SCENE.L)
-    U_plane = sol.scalars["U_plane"]
+    U_plane = sol.diagnostics["U_plane"]
     assert sol.meta.converged, sol.meta.message
     assert sol.meta.extra["lambda_min"] >= -sol.meta.extra["nc_tol"]
     # strictly below the planar saddle by far more than round-off (~1e-16 |U|)
     assert U_plane - sol.energy > 1e-8 * abs(U_plane)
     # folds grew far beyond the seeded ζ₀ = 10⁻³ h ξ (a fall-back would shrink them)
-    assert sol.scalars["max_abs_zeta"] > 1e-1 * h * np.sqrt(TFT_SCENE.T)
-    assert sol.scalars["phi2_direct_center"] > 0.0
+    assert sol.diagnostics["max_abs_zeta"] > 1e-1 * h * np.sqrt(TFT_SCENE.T)
+    assert sol.diagnostics["phi2_direct_center"] > 0.0
     # load control: the clamp reaction equals the dead load at equilibrium
     assert abs(sol.realized_tension - TFT_SCENE.T) <= 1e-6 * TFT_SCENE.T
 
@@ -153,7 +153,7 @@ def test_folding_reduces_compression(folded) -> None:
     s_min = mean - np.sqrt((0.5 * (S[:, 0, 0] - S[:, 1, 1])) ** 2 + S[:, 0, 1] ** 2)
     w = problem.ref.area / problem.ref.area.sum()
     planar_compression = float(np.sum(w * np.maximum(-s_min, 0.0)) / TFT_SCENE.T)
-    assert planar_compression - sol.scalars["mean_abs_compression_over_T"] > 1e-3 * planar_compression
+    assert planar_compression - sol.diagnostics["mean_abs_compression_over_T"] > 1e-3 * planar_compression
 
 
 def test_energy_decreases_monotonically(folded) -> None:
@@ -167,7 +167,7 @@ def test_exact_planar_start_needs_the_negative_curvature_step() -> None:
     sol = solve_tension_field(TFT_SCENE, FOLDING, amplitude=0.0)
     assert sol.meta.extra["n_negative_curvature_steps"] >= 1
     assert sol.meta.extra["step_kinds"][0] == "negative_curvature"
-    assert sol.scalars["U_plane"] - sol.energy > 1e-8 * abs(sol.scalars["U_plane"])
+    assert sol.diagnostics["U_plane"] - sol.energy > 1e-8 * abs(sol.diagnostics["U_plane"])
 
 
 def test_confinement_density_of_a_uniform_fold() -> None:
@@ -267,8 +267,8 @@ def test_quarter_solve_reproduces_the_full_sheet_solve() -> None:
     assert abs(a.energy - b.energy) <= 1e-12 * abs(b.energy)
     for key in ("phi2_direct_center", "delta_center", "slaving_center", "min_principal_stress_over_T",
                 "mean_abs_compression_over_T", "grip_displacement"):
-        assert abs(a.scalars[key] - b.scalars[key]) <= 1e-10 * abs(b.scalars[key]), key
-    ga, gb = a.scalars["U_plane"] - a.energy, b.scalars["U_plane"] - b.energy
+        assert abs(a.diagnostics[key] - b.diagnostics[key]) <= 1e-10 * abs(b.diagnostics[key]), key
+    ga, gb = a.diagnostics["U_plane"] - a.energy, b.diagnostics["U_plane"] - b.energy
     assert abs(ga - gb) <= 1e-6 * gb  # a difference of two nearly equal energies: 1e-16 |U| / gain
 
 
@@ -294,7 +294,7 @@ def test_continuation_start_reaches_the_random_start_state() -> None:
     assert a.meta.extra["start"] == "continuation" and a.meta.extra["start_from"] == "ci-1"
     assert b.meta.extra["start"] == "random"
     assert abs(a.energy - b.energy) <= 1e-12 * abs(b.energy)
-    pa, pb = a.scalars["phi2_direct_center"], b.scalars["phi2_direct_center"]
+    pa, pb = a.diagnostics["phi2_direct_center"], b.diagnostics["phi2_direct_center"]
     assert abs(pa - pb) <= 1e-6 * pb
     assert a.meta.iterations < b.meta.iterations
 
@@ -308,8 +308,8 @@ def test_macro_observables_are_seed_independent() -> None:
     res = Resolution("ci", 0)
     a = solve_tension_field(TFT_SCENE, res)
     b = solve_tension_field(TFT_SCENE.replace(seed=1), res)
-    gain_a = a.scalars["U_plane"] - a.energy
-    gain_b = b.scalars["U_plane"] - b.energy
+    gain_a = a.diagnostics["U_plane"] - a.energy
+    gain_b = b.diagnostics["U_plane"] - b.energy
     assert abs(gain_a - gain_b) <= 0.1 * max(gain_a, gain_b)
-    pa, pb = a.scalars["phi2_direct_center"], b.scalars["phi2_direct_center"]
+    pa, pb = a.diagnostics["phi2_direct_center"], b.diagnostics["phi2_direct_center"]
     assert abs(pa - pb) <= 0.1 * max(pa, pb)

@@ -364,8 +364,8 @@ def test_solve_returns_certified_spectrum(ribbon_solution) -> None:
     assert sp_.certificate["certified"]
     assert len(sp_.values) == 4 and np.all(np.diff(sp_.values) <= 0) and sp_.values[0] > 0
     assert len(sp_.kinds) == 4 and set(sp_.kinds) <= {"bulk", "corner"}
-    assert sol.scalars["eps_c"] == sp_.values[0]
-    z = sp_.sample_mode(0, np.array([sol.scalars["x_peak"]]), np.array([sol.scalars["y_peak"]]))
+    assert sol.diagnostics["eps_c"] == sp_.values[0]
+    z = sp_.sample_mode(0, np.array([sol.diagnostics["x_peak"]]), np.array([sol.diagnostics["y_peak"]]))
     assert abs(abs(z[0]) - 1.0) < 0.05
     assert sp_.certificate["prestress_asymmetry"] < 1e-6  # the planar solver's state is mirror-symmetric
 
@@ -392,7 +392,7 @@ def test_ribbon_mode_avoids_free_edges_so_forms_agree(ribbon_solution) -> None:
     its amplitude on the free edges is small, so the Gaussian-curvature term — a boundary term on the
     free edges once ζ = ∂ₓζ = 0 on the clamps — barely contributes and ∫(Δζ)² gives the same ε_c."""
     sol = ribbon_solution
-    assert sol.scalars["edge_amplitude"] < 1e-2
+    assert sol.diagnostics["edge_amplitude"] < 1e-2
     assert sol.spectrum.kinds[0] == "bulk"
     scene = sol.scene
     pre, _ = bk.planar_prestress(scene, sol.resolution)
@@ -404,7 +404,7 @@ def test_ribbon_mode_avoids_free_edges_so_forms_agree(ribbon_solution) -> None:
 
 def test_wavelength_estimates_agree(ribbon_solution) -> None:
     """Zero-crossing and spectral wavelength estimates of ζ(x_peak, y) agree within 15 %."""
-    s = ribbon_solution.scalars
+    s = ribbon_solution.diagnostics
     assert abs(s["wavelength_zero_crossings"] - s["wavelength_spectral"]) < 0.15 * s["wavelength_spectral"]
 
 

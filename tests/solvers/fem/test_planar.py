@@ -59,7 +59,7 @@ def test_sliding_grips_give_uniform_uniaxial_stress(
     np.testing.assert_allclose(s, np.array([[T], [0.0], [0.0]]) * np.ones_like(x), rtol=0, atol=1e-10 * T)
     u = sol.sample_displacement(x, y)
     np.testing.assert_allclose(u, np.array([T * x, -nu * T * y, 0 * x]), rtol=0, atol=1e-10 * T * L)
-    np.testing.assert_allclose(sol.scalars["Delta_center"], nu * T, rtol=1e-10, atol=1e-15)
+    np.testing.assert_allclose(sol.diagnostics["Delta_center"], nu * T, rtol=1e-10, atol=1e-15)
     np.testing.assert_allclose(sol.realized_tension, T, rtol=1e-10)
     E = 0.5 * T**2 * L
     np.testing.assert_allclose(sol.energy, -E if loading == "load" else E, rtol=1e-10)
@@ -165,7 +165,7 @@ def test_clapeyron_load_control() -> None:
     sol = solve_planar(Scene(L=8.0, nu=0.4, T=0.01, loading="load"), COARSE)
     E = sol.meta.extra["elastic_energy"]
     np.testing.assert_allclose(sol.energy, -E, rtol=1e-10)
-    np.testing.assert_allclose(2 * sol.scene.T * sol.scalars["clamp_displacement"], 2 * E, rtol=1e-10)
+    np.testing.assert_allclose(2 * sol.scene.T * sol.diagnostics["clamp_displacement"], 2 * E, rtol=1e-10)
     np.testing.assert_allclose(sol.realized_tension, sol.scene.T, rtol=1e-10)
 
 
@@ -198,7 +198,7 @@ def test_planar_state_is_linear_in_T(loading: str, T: float) -> None:
         sol.sample_displacement(x, y) / T, ref.sample_displacement(x, y) / T0, rtol=0, atol=1e-10
     )
     np.testing.assert_allclose(sol.energy / T**2, ref.energy / T0**2, rtol=1e-10)
-    np.testing.assert_allclose(sol.scalars["Delta_center"] / T, ref.scalars["Delta_center"] / T0, rtol=1e-10)
+    np.testing.assert_allclose(sol.diagnostics["Delta_center"] / T, ref.diagnostics["Delta_center"] / T0, rtol=1e-10)
     np.testing.assert_allclose(sol.realized_tension / T, ref.realized_tension / T0, rtol=1e-10)
 
 
@@ -222,7 +222,7 @@ def test_quarter_domain_reproduces_full_sheet(loading: str, element: str, clamp:
     )
     np.testing.assert_allclose(q.energy, f.energy, rtol=1e-9)
     np.testing.assert_allclose(q.realized_tension, f.realized_tension, rtol=1e-9)
-    np.testing.assert_allclose(q.scalars["Delta_center"], f.scalars["Delta_center"], rtol=1e-9)
+    np.testing.assert_allclose(q.diagnostics["Delta_center"], f.diagnostics["Delta_center"], rtol=1e-9)
     # The full-sheet solve is symmetric by itself: σ_xx, σ_yy even, σ_xy odd under x → −x and y → −y.
     # (Interior random points only: on a mesh line the sampled, element-wise stress is one-sided.)
     x, y = x[:-5], y[:-5]
@@ -243,7 +243,7 @@ def test_load_control_is_rescaled_displacement_control(clamp: str) -> None:
     k = T / disp.realized_tension
     x, y = random_sheet_points(8.0)
     np.testing.assert_allclose(load.sample_stress(x, y), k * disp.sample_stress(x, y), rtol=0, atol=1e-10 * T)
-    np.testing.assert_allclose(load.scalars["clamp_displacement"], k * T * 8.0 / 2, rtol=1e-10)
+    np.testing.assert_allclose(load.diagnostics["clamp_displacement"], k * T * 8.0 / 2, rtol=1e-10)
     np.testing.assert_allclose(load.energy, -disp.energy * k**2, rtol=1e-10)
     if clamp == "clamped":
         assert disp.realized_tension > T  # clamping (u_y = 0) stiffens the sheet

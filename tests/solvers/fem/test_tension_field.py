@@ -114,7 +114,7 @@ def test_seeded_initial_guess_gives_same_stress() -> None:
     np.testing.assert_allclose(b.sample_stress(X.ravel(), Yg.ravel()), a.sample_stress(X.ravel(), Yg.ravel()),
                                atol=1e-6 * base.T)
     assert a.energy == pytest.approx(b.energy, rel=1e-9)
-    print("Delta_0 planar guess", a.scalars["Delta_0"], "seeded guess", b.scalars["Delta_0"])
+    print("Delta_0 planar guess", a.diagnostics["Delta_0"], "seeded guess", b.diagnostics["Delta_0"])
 
 
 # ------------------------------------------------------------------ Lamé annulus (known TFT solution)
@@ -209,17 +209,17 @@ def ribbon() -> object:
 def test_ribbon_converged_and_compression_free(ribbon) -> None:
     m = ribbon.meta
     assert m.converged and m.residual <= tf.RTOL, m.message
-    assert ribbon.scalars["sigma_min_over_T"] >= -1e-12
+    assert ribbon.diagnostics["sigma_min_over_T"] >= -1e-12
     # the planar state on the same mesh is compressed (the reason TFT exists, Part I / §III)
-    assert ribbon.scalars["sigma_min_plane_over_T"] < 0.0
-    fr = [ribbon.scalars[k] for k in ("taut_fraction", "wrinkled_fraction", "slack_fraction")]
+    assert ribbon.diagnostics["sigma_min_plane_over_T"] < 0.0
+    fr = [ribbon.diagnostics[k] for k in ("taut_fraction", "wrinkled_fraction", "slack_fraction")]
     assert sum(fr) == pytest.approx(1.0, abs=1e-12)
     assert ribbon.realized_tension == pytest.approx(0.01, rel=1e-8)
 
 
 def test_ribbon_energy_theorems(ribbon) -> None:
     """U_TFT ≤ U_plane (pointwise w ≤ w_Hooke) and the enthalpy never increases along Newton."""
-    assert ribbon.energy <= ribbon.scalars["U_plane"]
+    assert ribbon.energy <= ribbon.diagnostics["U_plane"]
     U = np.array(ribbon.meta.extra["enthalpy_history"])
     assert np.all(np.diff(U) <= 1e-13 * abs(U[0]))
 
@@ -257,7 +257,7 @@ def test_regularization_does_not_change_macro_observables() -> None:
     b = tf.solve_tension_field(sc, COARSE, regularization=1e-8)
     assert a.meta.converged and b.meta.converged
     assert b.energy == pytest.approx(a.energy, rel=1e-9)
-    assert b.scalars["x_star"] == pytest.approx(a.scalars["x_star"], abs=1e-6)
+    assert b.diagnostics["x_star"] == pytest.approx(a.diagnostics["x_star"], abs=1e-6)
     X, Yg = np.meshgrid(np.linspace(-3.9, 3.9, 15), np.linspace(-0.5, 0.5, 5))
     np.testing.assert_allclose(b.sample_stress(X.ravel(), Yg.ravel()), a.sample_stress(X.ravel(), Yg.ravel()),
                                atol=1e-6 * sc.T)
@@ -277,7 +277,7 @@ def _reduced(sol, scene: Scene, res: Resolution) -> tuple[tf.RelaxedProblem, np.
 def ribbon_observables(sol) -> dict[str, float]:
     """x*_TFT, U_TFT, Δ̃_TFT(0), min principal stress / T̃ of a ribbon solution."""
     keys = ("x_star", "U", "Delta_0", "sigma_min_over_T")
-    return {k: sol.scalars[k] for k in keys}
+    return {k: sol.diagnostics[k] for k in keys}
 
 
 def test_meta_residual_is_the_exact_relaxed_residual(ribbon) -> None:
@@ -352,7 +352,7 @@ def test_quarter_equals_full_sheet() -> None:
     assert q.meta.converged and f.meta.converged
     assert q.meta.extra["n_triangles"] == f.meta.extra["n_triangles"] == 4 * q.meta.extra["n_triangles_solved"]
     for k in ("x_star", "U", "U_plane", "Delta_0", "Phi2_strain_0", "taut_fraction", "x_star_plane"):
-        assert q.scalars[k] == pytest.approx(f.scalars[k], rel=1e-9), k
+        assert q.diagnostics[k] == pytest.approx(f.diagnostics[k], rel=1e-9), k
     assert q.realized_tension == pytest.approx(f.realized_tension, rel=1e-9)
     rng = np.random.default_rng(1)
     x, y = rng.uniform(-4.0, 4.0, 500), rng.uniform(-0.5, 0.5, 500)
@@ -376,8 +376,8 @@ def test_ribbon_ci_minus1_converges_schedule_independent() -> None:
     b = tf.solve_tension_field(sc, res, etas=(1e-1, 1e-3, 1e-5, 1e-7))
     for s in (a, b):
         assert s.meta.converged and s.meta.residual <= tf.RTOL, s.meta.message
-        assert s.scalars["sigma_min_over_T"] >= -1e-12
-        assert s.energy <= s.scalars["U_plane"]
+        assert s.diagnostics["sigma_min_over_T"] >= -1e-12
+        assert s.energy <= s.diagnostics["U_plane"]
         U = np.array(s.meta.extra["enthalpy_history"])
         assert np.all(np.diff(U) <= 1e-13 * abs(U[0]))
     oa, ob = ribbon_observables(a), ribbon_observables(b)
