@@ -1,31 +1,76 @@
 """Results on disk: one observation row per scene × solver × resolution, one claim row per claim × solver.
 
-Layout of a results folder (one per tier): ``observations.csv``, ``claims.csv``,
-``profiles/<row key>.npz``.  Every file is written atomically (temporary file, fsync, ``os.replace``),
-and each table ends with a line ``# sha256=<digest of the lines above>``: a truncated or hand-edited
-table is detected (``ResultsCorrupt``) and never read as data.  Rows are keyed by solver, scene, resolution and code
-version, so a rerun reuses finished rows and an interrupted sweep resumes where it stopped.
+Layout of a results folder (one per tier, ``results/<tier>``): ``observations.csv``, ``claims.csv``,
+``work_precision.csv``, ``extremes.csv``, ``profiles/<row key>.npz`` and ``.lock``.
+
+Guarantees (what each one rests on):
+
+- **A kill never leaves a half-written file.**  Every file is written atomically (temporary file in the
+  same folder, fsync, ``os.replace``); readers see the old file or the whole new one.
+- **A damaged table is never read as data.**  Each table ends with ``# sha256=<digest of the lines
+  above>``; a truncated or hand-edited table raises ``ResultsCorrupt`` naming the file.  A damaged
+  profile archive raises ``ResultsCorrupt`` too (never a ``BadZipFile``).
+- **Concurrent writers lose no row.**  ``put`` and ``upsert`` run under an exclusive ``flock`` on
+  ``<root>/.lock``, re-read the table from disk inside the lock and merge into it before the atomic
+  replace; any number of processes may write into one folder.  Readers need no lock; ``get`` and the
+  table readers re-read a table whenever its checksum line changed (so they see other processes' rows).
+- **Every row says its tier.**  A ``Store`` belongs to one tier (``Store(root, tier)``, or inferred from the
+  folder name ``results/<tier>``); every row written is stamped with a ``tier`` column, a row of another
+  tier is refused on write and a table holding one is refused on read (``TierMismatch``, naming the file
+  and both tiers: e.g. ci tables copied into ``results/standard``).  Rows record their ``code_version``
+  (observations always; claims, work–precision and extremes once their writers add it) and
+  ``check_provenance`` lists, in words, every row whose tier or code version is not the current one.
+
+Observation rows are keyed by solver, scene, resolution and code version, so a rerun reuses finished
+rows and an interrupted sweep resumes where it stopped.
 """
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import hashlib
 import io
+import math
 import os
+import shutil
 import tempfile
+import zipfile
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterable, Iterator, Mapping
 
 import numpy as np
 import pandas as pd
 
-__all__ = ["ResultsCorrupt", "Store", "code_version", "atomic_write_bytes", "row_key"]
+__all__ = ["ResultsError", "ResultsCorrupt", "TierMismatch", "ResultsFolderError", "Store", "code_version",
+           "atomic_write_bytes", "row_key", "TIERS", "CLAIM_KEYS", "EXTREME_KEYS", "WORK_PRECISION_KEYS"]
 
 _ROOT = Path(__file__).resolve().parent.parent
 
+#: Tier names (as ``solvers.api.TIERS``; repeated here so that this module imports no solver code).
+TIERS: tuple[str, ...] = ("ci", "standard", "paper")
+#: The columns that identify a row of each upserted table.
+CLAIM_KEYS: tuple[str, ...] = ("claim", "solver")
+EXTREME_KEYS: tuple[str, ...] = ("extreme", "solver")
+WORK_PRECISION_KEYS: tuple[str, ...] = ("solver", "state", "observable", "level")
+_TABLES = ("observations", "claims", "work_precision", "extremes")
 
-class ResultsCorrupt(RuntimeError):
+
+class ResultsError(RuntimeError):
+    """A results folder or file that cannot be used as it is (the message says which, and what to do)."""
+
+
+class ResultsCorrupt(ResultsError):
     """A results file does not match its checksum (truncated, or edited by hand)."""
+
+
+class TierMismatch(ResultsError):
+    """A row whose tier is not the tier of the results folder it is written to or read from."""
+
+
+class ResultsFolderError(ResultsError):
+    """The results folder is missing, not a folder, or not writable."""
 
 
 def code_version(solver: str | None = None) -> str:
@@ -34,7 +79,10 @@ def code_version(solver: str | None = None) -> str:
     h = hashlib.sha1()
     pkg = _ROOT / "solvers" / solver if solver else _ROOT / "solvers"
     shared = [_ROOT / "solvers" / "api.py", _ROOT / "solvers" / "__init__.py"] if solver else []
-    files = sorted(set(pkg.rglob("*.py")) | set(shared)) + [_ROOT / "repro" / "observables.py"]
+    # the observables: a package (repro/observables/), or the module it was split from
+    obs = sorted((_ROOT / "repro" / "observables").glob("*.py")) + [
+        p for p in [_ROOT / "repro" / "observables.py"] if p.exists()]
+    files = sorted(set(pkg.rglob("*.py")) | set(shared)) + obs
     for f in files:
         h.update(f.relative_to(_ROOT).as_posix().encode())
         h.update(f.read_bytes())
@@ -45,100 +93,388 @@ def row_key(solver: str, scene_key: str, resolution_key: str, version: str) -> s
     return f"{solver}-{scene_key}-{resolution_key}-{version}"
 
 
+_UMASK: int | None = None
+
+
+def _file_mode() -> int:
+    """0o666 less the process umask: the mode ``open()`` would give (``mkstemp`` gives 0o600)."""
+    global _UMASK
+    if _UMASK is None:
+        _UMASK = os.umask(0o022)
+        os.umask(_UMASK)
+    return 0o666 & ~_UMASK
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` so that readers see either the old file or the whole new one."""
+    """Write ``data`` to ``path`` so that readers see either the old file or the whole new one.
+
+    The file gets the user's usual permissions (not ``mkstemp``'s 0600).  An ``OSError`` carries
+    ``path`` as its filename (a full disk fails in ``write``, whose error names no file).
+    """
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as fh:
+            os.fchmod(fh.fileno(), _file_mode())
             fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    except OSError as exc:
+        _unlink_quietly(tmp)
+        if exc.errno is not None and exc.filename is None:
+            raise OSError(exc.errno, exc.strerror, str(path)) from exc
         raise
+    except BaseException:
+        _unlink_quietly(tmp)
+        raise
+
+
+def _unlink_quietly(path: str) -> None:
+    try:
+        os.unlink(path)
+    except FileNotFoundError:
+        pass
 
 
 _TRAILER = b"# sha256="
 
 
-def _write_table(path: Path, df: pd.DataFrame) -> None:
+def _write_table(path: Path, df: pd.DataFrame) -> str:
+    """Write ``df`` with its checksum line; return the digest (the table's identity)."""
     # NOTE: the checksum travels inside the same file, so one atomic replace covers data and checksum
     # together: a kill at any instant leaves either the old table or the new one, both verifiable.
     data = df.to_csv(index=False).encode()
-    atomic_write_bytes(path, data + _TRAILER + hashlib.sha256(data).hexdigest().encode() + b"\n")
+    digest = hashlib.sha256(data).hexdigest()
+    atomic_write_bytes(path, data + _TRAILER + digest.encode() + b"\n")
+    return digest
 
 
-def _read_table(path: Path) -> pd.DataFrame:
-    if not path.exists():
-        return pd.DataFrame()
-    raw = path.read_bytes()
+def _read_table(path: Path) -> tuple[pd.DataFrame, str | None]:
+    """The table at ``path`` and its digest (``None`` when there is no file)."""
+    try:
+        raw = path.read_bytes()
+    except (FileNotFoundError, NotADirectoryError):
+        return pd.DataFrame(), None
     head, sep, digest = raw.rpartition(_TRAILER)
-    if not sep or digest.strip().decode(errors="replace") != hashlib.sha256(head).hexdigest():
+    text = digest.strip().decode(errors="replace")
+    if not sep or text != hashlib.sha256(head).hexdigest():
         raise ResultsCorrupt(f"{path} does not match its checksum line: truncated or edited; "
                              f"move it aside (or delete the folder) to recompute")
     if not head.strip():
-        return pd.DataFrame()
-    return pd.read_csv(io.BytesIO(head))
+        return pd.DataFrame(), text
+    return pd.read_csv(io.BytesIO(head)), text
+
+
+def _tail_digest(path: Path) -> str | None:
+    """The digest in a table's checksum line, read from its last bytes only (cheap change detection:
+    the digest identifies the content, which an mtime of coarse resolution or a reused inode does not)."""
+    try:
+        with open(path, "rb") as fh:
+            size = fh.seek(0, os.SEEK_END)
+            fh.seek(max(0, size - 128))
+            tail = fh.read()
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    _, sep, digest = tail.rpartition(_TRAILER)
+    return digest.strip().decode(errors="replace") if sep else "<no checksum line>"
+
+
+def _infer_tier(root: Path, tier: str | None) -> str:
+    if tier is not None:
+        if tier not in TIERS:
+            raise ValueError(f"tier must be one of {TIERS}, got {tier!r}")
+        return tier
+    if root.name in TIERS:
+        return root.name
+    raise ValueError(f"cannot tell the tier of results folder {root}: name it results/<tier> "
+                     f"(one of {', '.join(TIERS)}) or pass Store(root, tier=...)")
+
+
+def _is_missing(v: Any) -> bool:
+    return v is None or (isinstance(v, float) and math.isnan(v))
+
+
+def _norm(v: Any) -> Any:
+    """A key value in a form that compares equal across CSV round trips (1 == 1.0, np.int64(1) == 1)."""
+    if isinstance(v, np.generic):
+        v = v.item()
+    if isinstance(v, float) and v.is_integer():
+        return int(v)
+    return v
+
+
+def _key_tuples(df: pd.DataFrame, keys: Iterable[str]) -> list[tuple]:
+    cols = [df[k] if k in df else pd.Series([None] * len(df), index=df.index) for k in keys]
+    return [tuple(_norm(v) for v in t) for t in zip(*cols)] if len(df) else []
 
 
 class Store:
-    """The results folder of one tier."""
+    """The results folder of one tier (see the module docstring for what it guarantees).
 
-    def __init__(self, root: Path | str) -> None:
+    Parameters
+    ----------
+    root : folder of the tier's tables, e.g. ``results/ci``; created on the first write.
+    tier : the tier its rows belong to; default: the folder's name, which must then be a tier name.
+    """
+
+    def __init__(self, root: Path | str, tier: str | None = None) -> None:
         self.root = Path(root)
+        self.tier = _infer_tier(self.root, tier)
         self.obs_path = self.root / "observations.csv"
         self.claims_path = self.root / "claims.csv"
-        self._obs = _read_table(self.obs_path)
+        self._cache: dict[Path, tuple[str | None, pd.DataFrame]] = {}
         self._index: dict[str, dict[str, Any]] = {}
-        if not self._obs.empty:
-            for rec in self._obs.to_dict("records"):
-                self._index[rec["key"]] = rec
+        self._index_digest: str | None = None
+        self._refresh_index()  # a corrupt or mislabelled table is refused when the store is opened
+
+    # -- reading ------------------------------------------------------------------------------------
+    def path(self, name: str) -> Path:
+        """The file of table ``name`` (``"observations"``, ``"claims"``, ``"extremes"``, …)."""
+        return self.root / f"{name}.csv"
+
+    def _load(self, path: Path) -> pd.DataFrame:
+        """The table at ``path`` as it is on disk now (re-read only when its checksum line changed)."""
+        digest = _tail_digest(path)
+        cached = self._cache.get(path)
+        if cached is not None and cached[0] == digest:
+            return cached[1]
+        df, digest = _read_table(path)
+        self._check_tier_on_read(path, df)
+        self._cache[path] = (digest, df)
+        return df
+
+    def _check_tier_on_read(self, path: Path, df: pd.DataFrame) -> None:
+        if df.empty or "tier" not in df:
+            return
+        tiers = df["tier"].dropna().astype(str)
+        foreign = tiers[tiers != self.tier]
+        if len(foreign):
+            found = ", ".join(f"{t!r} ({n} rows)" for t, n in foreign.value_counts().items())
+            raise TierMismatch(f"{path} holds rows of tier {found}, but it is in the results folder of tier "
+                               f"{self.tier!r}: copied from another tier's folder? Move it back to "
+                               f"results/<its tier>/ (or aside) and rerun")
+
+    def _refresh_index(self) -> None:
+        df = self._load(self.obs_path)
+        digest = self._cache[self.obs_path][0]
+        if digest != self._index_digest:
+            self._index = {rec["key"]: rec for rec in df.to_dict("records")} if not df.empty else {}
+            self._index_digest = digest
+
+    def verify(self) -> list[str]:
+        """Read every table of the folder (checksum and tier); return the names of those present.
+
+        Raises ``ResultsCorrupt`` or ``TierMismatch`` on the first table that fails.
+        """
+        present = []
+        for path in sorted(self.root.glob("*.csv")) if self.root.is_dir() else []:
+            self._load(path)
+            present.append(path.stem)
+        return present
+
+    # -- writing ------------------------------------------------------------------------------------
+    @contextmanager
+    def _lock(self) -> Iterator[None]:
+        """Exclusive lock of the folder for one read–merge–write (not reentrant: never nest it)."""
+        self.root.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.root / ".lock", os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+            yield
+        finally:
+            os.close(fd)  # releases the lock
+
+    def _stamp_row(self, path: Path, row: Mapping[str, Any]) -> dict[str, Any]:
+        row = dict(row)
+        if _is_missing(row.get("tier")):
+            row["tier"] = self.tier
+        elif str(row["tier"]) != self.tier:
+            raise TierMismatch(f"refusing to write a row of tier {row['tier']!r} into {path}, the results "
+                               f"folder of tier {self.tier!r}")
+        return row
+
+    def _stamp_frame(self, path: Path, df: pd.DataFrame) -> pd.DataFrame:
+        df = df.copy()
+        if "tier" not in df:
+            df["tier"] = self.tier
+        df["tier"] = df["tier"].astype(object).where(df["tier"].notna(), self.tier)
+        bad = df["tier"].astype(str) != self.tier
+        if bad.any():
+            found = ", ".join(sorted(set(df.loc[bad, "tier"].astype(str))))
+            raise TierMismatch(f"refusing to write {int(bad.sum())} rows of tier {found} into {path}, the "
+                               f"results folder of tier {self.tier!r}")
+        return df
+
+    def _replace(self, path: Path, df: pd.DataFrame) -> None:
+        """Write ``df`` as the table at ``path`` (caller holds the lock) and remember it as read."""
+        digest = _write_table(path, df)
+        self._cache[path] = (digest, df)
+
+    def check_writable(self) -> None:
+        """Raise ``ResultsFolderError`` (one line naming the folder and what to do) unless rows can be
+        written here: the folder exists or can be made, is a folder, and accepts a file."""
+        for p in [self.root, *self.root.parents]:
+            if p.exists() and not p.is_dir():
+                raise ResultsFolderError(f"{p} is a file, not a folder: pass --results a folder "
+                                         f"(results are stored in <results>/{self.tier}/)")
+            if p.exists():
+                break
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+            with self._lock():
+                fd, probe = tempfile.mkstemp(dir=self.root, prefix=".probe.")
+                os.close(fd)
+                os.unlink(probe)
+        except OSError as exc:
+            if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+                raise
+            raise ResultsFolderError(f"cannot write into results folder {self.root}: {exc.strerror or exc}; "
+                                     f"make it writable or pass --results a folder you can write") from exc
+
+    def free_bytes(self) -> int:
+        """Free space on the results folder's file system (of its nearest existing parent)."""
+        p = self.root
+        while not p.exists() and p != p.parent:
+            p = p.parent
+        return shutil.disk_usage(p).free
 
     # -- observations -------------------------------------------------------------------------------
     def get(self, key: str) -> dict[str, Any] | None:
+        """The observation row ``key`` (written by this process or any other), or None."""
+        self._refresh_index()
         return self._index.get(key)
 
     def put(self, row: dict[str, Any], profiles: dict[str, np.ndarray] | None = None) -> None:
-        """Store one finished observation: its profiles first, then the row (both atomically)."""
+        """Store one finished observation: its profiles first, then the row, merged under the folder's
+        lock into the table as it is on disk (so rows other processes wrote meanwhile are kept)."""
+        row = self._stamp_row(self.obs_path, row)
         key = row["key"]
         if profiles:
             buf = io.BytesIO()
             np.savez_compressed(buf, **{k: np.asarray(v) for k, v in profiles.items()})
             atomic_write_bytes(self.root / "profiles" / f"{key}.npz", buf.getvalue())
-        self._index[key] = dict(row)
-        self._obs = pd.DataFrame(list(self._index.values()))
-        _write_table(self.obs_path, self._obs)
+        with self._lock():
+            self._refresh_index()
+            self._index[key] = row
+            self._replace(self.obs_path, pd.DataFrame(list(self._index.values())))
+            self._index_digest = self._cache[self.obs_path][0]
 
     def profiles(self, key: str) -> dict[str, np.ndarray]:
+        """The profiles stored with row ``key`` ({} if none); ``ResultsCorrupt`` if the archive is damaged."""
         path = self.root / "profiles" / f"{key}.npz"
         if not path.exists():
             return {}
-        with np.load(path) as z:
-            return {k: z[k] for k in z.files}
+        try:
+            with np.load(path) as z:
+                return {k: z[k] for k in z.files}
+        except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
+            raise ResultsCorrupt(f"{path} is damaged ({type(exc).__name__}: {exc}); run "
+                                 f"Store.discard({key!r}) or delete the file and its row to recompute") from exc
+
+    def discard(self, key: str) -> None:
+        """Forget observation ``key`` (its row and its profiles), e.g. after a damaged profile: the next
+        run recomputes it."""
+        with self._lock():
+            self._refresh_index()
+            if self._index.pop(key, None) is not None:
+                self._replace(self.obs_path, pd.DataFrame(list(self._index.values())))
+                self._index_digest = self._cache[self.obs_path][0]
+            _unlink_quietly(str(self.root / "profiles" / f"{key}.npz"))
 
     def observations(self, latest: bool = True) -> pd.DataFrame:
         """The observation table; with ``latest``, only the newest row per solver × scene × resolution
         (rows of older code versions stay on disk for provenance but are not mixed into figures)."""
-        df = self._obs.copy()
+        self._refresh_index()
+        df = self._load(self.obs_path).copy()
         if latest and not df.empty:
             cols = [c for c in ("solver", "state", "L", "nu", "T", "eps", "loading", "clamp", "n_modes", "seed",
                                 "tier", "level") if c in df]
             df = df.drop_duplicates(subset=cols, keep="last")
         return df
 
-    # -- claims -------------------------------------------------------------------------------------
+    # -- the other tables ---------------------------------------------------------------------------
+    def upsert(self, name: str, df: pd.DataFrame, keys: Iterable[str]) -> pd.DataFrame:
+        """Merge ``df`` into table ``name``: under the lock, rows of the table on disk with the same
+        ``keys`` are replaced, the others kept; every row is stamped with the store's tier.  Returns the
+        merged table."""
+        keys = tuple(keys)
+        path = self.path(name)
+        missing = [k for k in keys if k not in df]
+        if missing and not df.empty:
+            raise ValueError(f"rows for {path} lack the key columns {missing}")
+        if df.empty:
+            return self.table(name)
+        df = self._stamp_frame(path, df)
+        with self._lock():
+            old = self._load(path)
+            if not old.empty:
+                new = set(_key_tuples(df, keys))
+                keep = [t not in new for t in _key_tuples(old, keys)]
+                if any(keep):
+                    df = pd.concat([old[keep], df], ignore_index=True)
+            self._replace(path, df)
+        return df.copy()
+
     def write_claims(self, df: pd.DataFrame) -> None:
-        _write_table(self.claims_path, df)
+        """Merge claim rows into ``claims.csv``, keyed by (claim, solver): other rows are kept."""
+        self.upsert("claims", df, CLAIM_KEYS)
 
     def claims(self) -> pd.DataFrame:
-        return _read_table(self.claims_path)
+        return self.table("claims")
 
-    # -- other tables (extreme scenes, work–precision) ----------------------------------------------
     def write_table(self, name: str, df: pd.DataFrame) -> None:
-        _write_table(self.root / f"{name}.csv", df)
+        """Replace table ``name`` as a whole (prefer ``upsert``: this drops rows other writers added)."""
+        df = self._stamp_frame(self.path(name), df)
+        with self._lock():
+            self._replace(self.path(name), df)
 
     def table(self, name: str) -> pd.DataFrame:
-        return _read_table(self.root / f"{name}.csv")
+        return self._load(self.path(name)).copy()
+
+    # -- provenance ---------------------------------------------------------------------------------
+    def check_provenance(self, expected_versions: Mapping[str, str] | None = None) -> list[str]:
+        """Warnings, one sentence each, for stored rows that do not say they are of this tier and of
+        the current code (``expected_versions``: solver name → ``code_version(solver)``).
+
+        Rows of another tier raise ``TierMismatch`` (they are refused, not warned about).  Observations
+        are judged by their latest row per scene (what the report shows); older rows are history.
+        """
+        out: list[str] = []
+        for name in _TABLES:
+            df = self.observations() if name == "observations" else self.table(name)
+            if df.empty:
+                continue
+            out += self._tier_warnings(name, df) + self._version_warnings(name, df, expected_versions or {})
+        return out
+
+    def _tier_warnings(self, name: str, df: pd.DataFrame) -> list[str]:
+        n = len(df) if "tier" not in df else int(df["tier"].isna().sum())
+        if not n:
+            return []
+        return [f"{self.path(name)}: {n} rows record no tier (written before tiers were recorded); "
+                f"they are read as tier {self.tier!r} — {self._rerun_hint(name)} to restamp them"]
+
+    def _version_warnings(self, name: str, df: pd.DataFrame, expected: Mapping[str, str]) -> list[str]:
+        if not expected or "solver" not in df:
+            return []
+        out = []
+        for solver, current in expected.items():
+            rows = df[df["solver"].astype(str) == solver]
+            if rows.empty:
+                continue
+            hint = self._rerun_hint(name, solver)
+            if "code_version" not in rows:
+                out.append(f"{self.path(name)}: {len(rows)} {solver} rows record no code version (written "
+                           f"before versions were recorded) — {hint} to recompute them with code {current}")
+                continue
+            vers = rows["code_version"].astype(object).where(rows["code_version"].notna(), "none")
+            for v, n in vers.astype(str)[vers.astype(str) != current].value_counts().items():
+                out.append(f"{self.path(name)}: {n} {solver} rows computed by code version {v}, not the "
+                           f"current {current} — {hint} to recompute them")
+        return out
+
+    def _rerun_hint(self, name: str, solver: str | None = None) -> str:
+        cmd = {"observations": "run", "claims": "run", "work_precision": "bench", "extremes": "extremes"}.get(name, "all")
+        return f"rerun `python -m repro {cmd} --tier {self.tier}" + (f" --solver {solver}" if solver else "") + "`"

@@ -19,6 +19,8 @@ class FakeSolver:
 
     name = "fem"
     states = ("planar",)
+    small_strain = True
+    ladder_shift: dict[str, int] = {}
 
     def __init__(self, fail_T=None, unconverged_T=None, delay=0.0, marker_dir=None):
         self.fail_T, self.unconverged_T, self.delay, self.marker_dir = fail_T, unconverged_T, delay, marker_dir
