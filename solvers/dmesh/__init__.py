@@ -1,6 +1,7 @@
 """Discrete triangulated-mesh energy minimizer (Surface Evolver style).  States: ``STATE_MODULES``."""
 
-STATE_MODULES: dict[str, str] = {"planar": "planar", "buckling": "buckling", "tension_field": "tension_field"}
+STATE_MODULES: dict[str, str] = {"planar": "planar", "buckling": "buckling", "tension_field": "tension_field",
+                                 "wrinkled": "wrinkled"}
 
 #: The discrete energy integrates the Green–Lagrange strain (geometrically nonlinear, like Surface
 #: Evolver's ``linear_elastic``): it departs from small-strain elasticity at O(T̃).
@@ -12,4 +13,8 @@ SMALL_STRAIN = False
 #: sheet cannot fold at all on ci −2 (h ≈ 0.17: the planar state is a stable discrete minimum there) and
 #: folds only partly on ci −1 (energy gain 7× smaller than on ci 0, Φ²(0) 4× smaller), so its ladder is
 #: ci 0, +1, +2 (benchmarks/RESULTS_tension_field_dmesh.md §1, §4: ≈ 2, 15, 100 s per solve).
-LADDER_SHIFT = {"buckling": 1, "tension_field": 2}
+#: Wrinkled: λ must be resolved by ROWS_NEEDED rows (solvers/dmesh/wrinkled.py); at ε/ε_c = 0.06 (λ ≈ 0.13 W
+#: measured on ci 0, T̃ = 0.01, L̃ = 8) the row spacing 0.5/ny is 0.036 W on ci 0 (3.6 rows per λ), 0.018 on
+#: ci +1 and 0.009 on ci +2 (14 rows): the ladder ci 0, +1, +2 puts its finest level above ROWS_NEEDED for
+#: the ci scenes with ε/ε_c ≥ 0.06 (benchmarks/RESULTS_wrinkled_dmesh.md).
+LADDER_SHIFT = {"buckling": 1, "tension_field": 2, "wrinkled": 2}

@@ -84,6 +84,8 @@ __all__ = [
     "bending_energy",
     "bending_gradient",
     "bending_hessian",
+    "bending_element_hessians",
+    "restrict_stencil",
 ]
 
 #: Components of the symmetric 2 × 2 tensors stored per triangle: (xx, xy, yy).
@@ -431,26 +433,86 @@ def bending_hessian(
     u = _as_displacement(st, u).astype(float)
     comps = tuple(int(c) for c in components)
     kc = len(comps)
-    h = 1e-30
     rows_all, cols_all, vals_all = [], [], []
-    for g in st.groups:
-        Ul, X = _local(st, g, u)
+    for g, Hl in bending_element_hessians(st, u, B, nu, comps):
         F, K = g.vertices.shape
-        area = st.area[g.faces]
-        Hl = np.empty((F, K, kc, K, kc))
-        for k in range(K):
-            for jb, beta in enumerate(comps):
-                Uc = Ul.astype(complex)
-                Uc[:, k, beta] += 1j * h
-                _, _, Gc = _group_terms(g.coef, Uc, X, area, B, nu, grad=True)
-                Hl[:, :, :, k, jb] = Gc.imag[:, :, list(comps)] / h
         dof = (kc * g.vertices[:, :, None] + np.arange(kc)[None, None, :]).reshape(F, K * kc)
         rows_all.append(np.repeat(dof, K * kc, axis=1).ravel())
         cols_all.append(np.tile(dof, (1, K * kc)).ravel())
-        vals_all.append(Hl.reshape(F, K * kc, K * kc).ravel())
+        vals_all.append(Hl.ravel())
     nd = kc * st.n_vertices
     Hm = sp.coo_matrix(
         (np.concatenate(vals_all), (np.concatenate(rows_all), np.concatenate(cols_all))), shape=(nd, nd)
     ).tocsr()
     Hm.sum_duplicates()
     return (0.5 * (Hm + Hm.T)).tocsr()
+
+
+def bending_element_hessians(
+    st: BendingStencil, u: np.ndarray, B: float, nu: float, components: tuple[int, ...] = (0, 1, 2),
+    method: str = "full",
+) -> list[tuple[StencilGroup, np.ndarray]]:
+    """Patch Hessians of every stencil group: [(group, H (F, K·k, K·k))], local dof = k·slot + component.
+
+    ``method="full"``: the complex-step derivative of the analytic gradient in every patch dof (what
+    :func:`bending_hessian` assembles).  ``method="own"`` (all three components only): complex steps in the
+    triangle's own 9 dofs only; the block between two other patch vertices k, l ≥ 3 is exactly
+
+        H_kα,lβ = Σ_ij,kl (c_ij,kα n_α) M_ij,kl (c_kl,lβ n_β),   M = ∂²(energy density)/∂b²,
+
+    since b = n·q is linear in those vertices and n depends on the own vertices only; and the own/other
+    blocks follow by symmetry.  Same matrix to round-off at 9 instead of 3K complex evaluations.
+    """
+    u = _as_displacement(st, u).astype(float)
+    comps = tuple(int(c) for c in components)
+    kc = len(comps)
+    if method not in ("full", "own"):
+        raise ValueError(f"method must be 'full' or 'own', got {method!r}")
+    if method == "own" and comps != (0, 1, 2):
+        raise ValueError("method='own' needs all three components")
+    h = 1e-30
+    out = []
+    for g in st.groups:
+        Ul, X = _local(st, g, u)
+        F, K = g.vertices.shape
+        area = st.area[g.faces]
+        Hl = np.empty((F, K, kc, K, kc))
+        slots = range(K) if method == "full" else range(3)
+        for k in slots:
+            for jb, beta in enumerate(comps):
+                Uc = Ul.astype(complex)
+                Uc[:, k, beta] += 1j * h
+                _, _, Gc = _group_terms(g.coef, Uc, X, area, B, nu, grad=True)
+                Hl[:, :, :, k, jb] = Gc.imag[:, :, list(comps)] / h
+        if method == "own" and K > 3:
+            Hl[:, :3, :, 3:, :] = Hl[:, 3:, :, :3, :].transpose(0, 3, 4, 1, 2)
+            r = X + Ul[:, :3]
+            N = np.cross(r[:, 1] - r[:, 0], r[:, 2] - r[:, 0])
+            n = N / np.linalg.norm(N, axis=1)[:, None]
+            J = g.coef[:, :, 3:, :] * n[:, None, None, :]  # (F, 3 ij, K−3, 3 α): ∂b_ij/∂u_kα
+            M = np.array([[1.0, 0.0, nu], [0.0, 2.0 * (1.0 - nu), 0.0], [nu, 0.0, 1.0]])
+            MJ = np.einsum("ij,fjlb->filb", M, J)
+            F3 = F * 0 + J.shape[2] * 3
+            Hl[:, 3:, :, 3:, :] = (np.matmul(J.reshape(F, 3, F3).transpose(0, 2, 1), MJ.reshape(F, 3, F3))
+                                   * (B * area)[:, None, None]).reshape(F, K - 3, 3, K - 3, 3)
+        out.append((g, Hl.reshape(F, K * kc, K * kc)))
+    return out
+
+
+def restrict_stencil(st: BendingStencil, faces: np.ndarray) -> BendingStencil:
+    """The stencil of a subset of triangles (their patches unchanged, vertices still those of ``st``).
+
+    Used for the symmetry-reduced energy: on a mirror-symmetric mesh and state the energy of the quarter's
+    triangles is exactly a quarter of the total.
+    """
+    faces = np.asarray(faces, np.int64)
+    new_index = np.full(st.n_triangles, -1, dtype=np.int64)
+    new_index[faces] = np.arange(faces.size)
+    groups = []
+    for g in st.groups:
+        keep = new_index[g.faces] >= 0
+        if np.any(keep):
+            groups.append(StencilGroup(faces=new_index[g.faces[keep]], vertices=g.vertices[keep],
+                                       coef=g.coef[keep]))
+    return BendingStencil(points=st.points, triangles=st.triangles[faces], area=st.area[faces],
+                          groups=tuple(groups), kind=st.kind[faces], clamps=st.clamps)

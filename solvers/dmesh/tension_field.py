@@ -80,6 +80,7 @@ from solvers.dmesh.stretching import (
     stretching_energy,
     stretching_gradient,
 )
+from solvers.dmesh.symmetry import expand_quarter, sector_bases
 from solvers.dmesh.tft_hessian import ReducedAssembler, element_hessians
 from solvers.dmesh.tft_minimize import NCNewtonResult, nc_newton_minimize, second_order_check
 
@@ -255,17 +256,6 @@ def build_quarter_problem(
     )
 
 
-def expand_quarter(u_quarter: np.ndarray, source: np.ndarray, flip_x: np.ndarray, flip_y: np.ndarray,
-                   zeta_parity: tuple[int, int] = (1, 1)) -> np.ndarray:
-    """Full-sheet vertex displacements (n_full, 3) from the quarter's, by the mirrors of S1."""
-    u = np.asarray(u_quarter, float)[source].copy()
-    u[flip_x, 0] *= -1.0
-    u[flip_y, 1] *= -1.0
-    u[flip_x, 2] *= zeta_parity[0]
-    u[flip_y, 2] *= zeta_parity[1]
-    return u
-
-
 def confinement_density(ref: ReferenceTriangles, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Per-triangle wasted transverse length per unit reference length, Eq. (P1) and Eq. 9's integrand.
 
@@ -357,52 +347,6 @@ def coarser_foldable(resolution: Resolution, L: float) -> Resolution | None:
         return None
     c = Resolution(resolution.tier, resolution.level - 1)
     return c if c.h(L) <= FOLD_H else None
-
-
-def sector_bases(problem: TensionFieldProblem, source: np.ndarray, flip_x: np.ndarray, flip_y: np.ndarray,
-                 zeta_parity: tuple[int, int] = (1, 1)) -> dict[str, sp.csr_matrix]:
-    """Orthonormal bases R_s (n_q, n_s) of the four mirror-symmetry sectors of the full unknown space.
-
-    The mirrors act on a perturbation δ of a symmetric state as signed permutations, δ(k, i) →
-    σ_i δ(mirror(k), i) with σ^x = (−1, +1, p_x), σ^y = (+1, −1, p_y) for (u_x, u_y, ζ).  Sector (c_x, c_y)
-    ∈ {±1}² holds the δ with M_x δ = c_x δ, M_y δ = c_y δ; "++" is the symmetric subspace S1 itself.  The
-    Hessian at a symmetric state commutes with the mirrors, so K = ⊕_s R_sᵀ K R_s and λ_min(K, M) is the
-    smallest of the four sector eigenvalues — the full-space check at quarter-size cost.
-    """
-    n_full = problem.ref.n_vertices
-    nq_full = problem.n_unknowns
-    red = np.full(3 * n_full, -1, dtype=np.int64)
-    red[problem.free] = np.arange(problem.free.size)
-    n_src = int(source.max()) + 1
-    n_img = np.bincount(source, minlength=n_src).astype(float)
-    sig_x = np.array([-1.0, 1.0, float(zeta_parity[0])])
-    sig_y = np.array([1.0, -1.0, float(zeta_parity[1])])
-    out = {}
-    for cx in (1.0, -1.0):
-        for cy in (1.0, -1.0):
-            ex, ey = cx * sig_x, cy * sig_y  # effective parity of each component in this sector
-            rows, cols, vals = [], [], []
-            for i in range(3):
-                val = np.where(flip_x, ex[i], 1.0) * np.where(flip_y, ey[i], 1.0) / np.sqrt(n_img[source])
-                r = red[3 * np.arange(n_full) + i]
-                keep = r >= 0
-                # a quarter dof whose own image has the opposite sign is zero (odd on that mirror line)
-                onx = np.bincount(source, weights=flip_x.astype(float), minlength=n_src) == 0
-                ony = np.bincount(source, weights=flip_y.astype(float), minlength=n_src) == 0
-                bad = (onx & (ex[i] < 0)) | (ony & (ey[i] < 0))
-                keep &= ~bad[source]
-                rows.append(r[keep])
-                cols.append(3 * source[keep] + i)
-                vals.append(val[keep])
-            rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
-            if problem.loading == "load" and ex[0] < 0 < ey[0]:  # the grip is a symmetric (u_x odd) mode
-                rows = np.append(rows, nq_full - 1)
-                cols = np.append(cols, 3 * n_src)
-                vals = np.append(vals, 1.0)
-            used, cols = np.unique(cols, return_inverse=True)
-            R = sp.csr_matrix((vals, (rows, cols)), shape=(nq_full, used.size))
-            out[("+" if cx > 0 else "-") + ("+" if cy > 0 else "-")] = R
-    return out
 
 
 def full_space_check(problem: TensionFieldProblem, q: np.ndarray, nc_tol: float, seed: int,

@@ -55,7 +55,12 @@ class SPDFactor:
     ``factor`` raises ``np.linalg.LinAlgError`` if the matrix is found not positive definite.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, strict: bool = False) -> None:
+        # NOTE: CHOLMOD's default ("auto") mode picks a simplicial LDLᵀ for sparse enough matrices, and an
+        # LDLᵀ of an indefinite matrix succeeds silently (scikit-sparse 0.4.16): ``strict`` forces the
+        # supernodal LLᵀ, which raises on a matrix that is not positive definite.  The default keeps the
+        # behaviour the tension-field state was measured with.
+        self.strict = strict
         try:
             from sksparse.cholmod import analyze  # optional dependency, imported where needed
 
@@ -75,7 +80,7 @@ class SPDFactor:
 
             key = (A.shape[0], A.nnz)
             if self._symbolic is None or self._key != key:
-                self._symbolic = self._analyze(A)
+                self._symbolic = self._analyze(A, mode="supernodal") if self.strict else self._analyze(A)
                 self._key = key
             try:
                 f = self._symbolic.cholesky(A)
@@ -190,6 +195,7 @@ def nc_newton_minimize(
     max_backtracks: int = 40,
     seed: int = 0,
     stall_steps: int = 8,
+    strict_spd: bool = False,
 ) -> NCNewtonResult:
     """Minimize U by modified Newton (M1) with negative-curvature steps; see the module docstring.
 
@@ -212,11 +218,15 @@ def nc_newton_minimize(
         Bounds on steps (of both kinds) and wall time (s).
     stall_steps : int
         A negative-curvature check is also made when the residual has not halved for this many steps.
+    strict_spd : bool
+        Factorizations that are not positive definite raise (:class:`SPDFactor` ``strict``), so that μ and τ
+        grow until the Newton matrix is positive definite (the wrinkled state); False keeps CHOLMOD's
+        default mode.
     """
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
     timings = {"hessian": 0.0, "factor": 0.0, "energy_grad": 0.0, "eigen": 0.0}
-    chol = SPDFactor()
+    chol = SPDFactor(strict=strict_spd)
     q = np.array(q0, float)
     U = float(energy(q))
     g = np.asarray(gradient(q), float)
