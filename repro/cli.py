@@ -1,113 +1,275 @@
-"""Command line: ``python -m repro list | run | report``.
+"""Command line: ``python -m repro list | run | report | extremes | bench | all``.
 
-    python -m repro list [-k EXPR]                 the claims (and which solvers can run them)
-    python -m repro run [--tier ci] [-k EXPR] [--solver fem] [--jobs 2] [--report]
-    python -m repro report [--tier ci]             Markdown + HTML from the stored results
-    python -m repro extremes [--tier ci]           the stiff / extreme scenes, bounded in time
-    python -m repro bench [--tier ci]              error against run time (work–precision)
-    python -m repro all [--tier ci]                run + bench + extremes + report (the main job)
+    python -m repro list [-k EXPR] [--solver S]              the claims (and which solvers can run them)
+    python -m repro run [--tier ci] [-k EXPR] [--solver S] [--jobs 2] [--report]
+    python -m repro report [--tier ci]                       Markdown + HTML from the stored results
+    python -m repro extremes [--tier ci] [-k EXPR] [--solver S] [--timeout 60|none]
+    python -m repro bench [--tier ci] [-k EXPR] [--solver S]  error against run time (work–precision)
+    python -m repro all [--tier ci] [--solver S]             run + bench + extremes + report (the main job)
 
-``-k`` selects claim × solver pairs named ``<solver>-<claim id>`` the way ``pytest -k`` does.
+``-k`` selects the way ``pytest -k`` does, on names ``<solver>-<claim id>`` (list, run),
+``<solver>-<extreme id>`` (extremes) or ``<solver>-<state>`` (bench).  A repeated ``-k`` is combined:
+``-k a -k b`` means ``(a) and (b)``.  ``report`` renders every stored result and ``all`` runs every
+part, so they take no ``-k`` (``all`` honours ``--solver``).  ``bench`` and ``extremes`` merge their rows
+into their tables: rows of other solvers and scenes are kept.
+
+Exit codes:
+    0    done
+    1    an internal error (a traceback: please report it)
+    2    usage error: an option out of its range, a malformed or empty -k selection, an option the
+         command does not take
+    3    results folder problem: missing (report), a file, not writable, a table that fails its checksum
+         or holds rows of another tier
+    4    disk full while writing (finished rows are kept: free space and rerun)
+    130  interrupted (Ctrl-C): finished rows are kept, rerun to resume
 """
 
 from __future__ import annotations
 
 import argparse
+import errno
+import math
 import sys
-
-import pandas as pd
 from pathlib import Path
+from typing import Any, NoReturn, Sequence
 
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import TIERS
 
-__all__ = ["main"]
+__all__ = ["main", "EXIT_USAGE", "EXIT_RESULTS", "EXIT_DISK_FULL", "EXIT_INTERRUPTED"]
+
+EXIT_USAGE, EXIT_RESULTS, EXIT_DISK_FULL, EXIT_INTERRUPTED = 2, 3, 4, 130
+#: Refuse to start a command that writes when its file system has less free space than this.
+MIN_FREE_BYTES = 1 << 20
+
+
+class UsageError(Exception):
+    """A command line that cannot do what it says (exit code 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors on one line (argparse prints the whole usage block first)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _timeout(text: str) -> float | None:
+    """``--timeout``: seconds > 0 (finite), or ``none`` for no limit."""
+    if text.strip().lower() == "none":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a number of seconds > 0 (finite), or 'none' for no limit; "
+                                         f"got {text!r}")
+    return value
+
+
+def _jobs(text: str) -> int:
+    """``--jobs``: an integer ≥ 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer ≥ 1 (worker processes); got {text!r}")
+    return value
+
+
+_K_HELP = {"list": "<solver>-<claim id>", "run": "<solver>-<claim id>", "extremes": "<solver>-<extreme id>",
+           "bench": "<solver>-<state>"}
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m repro", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = _Parser(prog="python -m repro", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
     for name in ("list", "run", "report", "extremes", "bench", "all"):
         q = sub.add_parser(name)
-        q.add_argument("-k", dest="expr", default=None, help="pytest-style selection, e.g. 'threshold and fem'")
-        q.add_argument("--tier", default="ci", choices=tuple(TIERS), help="resolution tier (default: ci)")
-        q.add_argument("--results", default="results", help="results folder (default: ./results)")
-        q.add_argument("--solver", action="append", choices=SOLVER_NAMES, help="restrict to a solver (repeatable)")
+        # report and all take -k/--solver only to refuse them with a message (see _check_selection)
+        q.add_argument("-k", dest="exprs", action="append", default=None, metavar="EXPR",
+                       help=(f"pytest-style selection on {_K_HELP[name]}, e.g. 'threshold and fem'; repeated: "
+                             "combined with 'and'") if name in _K_HELP else argparse.SUPPRESS)
+        q.add_argument("--solver", action="append", choices=SOLVER_NAMES,
+                       help="restrict to a solver (repeatable)" if name != "report" else argparse.SUPPRESS)
+        if name != "list":
+            q.add_argument("--tier", default="ci", choices=tuple(TIERS), help="resolution tier (default: ci)")
+            q.add_argument("--results", default="results",
+                           help="results folder; the tier's tables are in <results>/<tier>/ (default: ./results)")
         if name in ("run", "all"):
-            q.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+            q.add_argument("--jobs", type=_jobs, default=1, help="worker processes, ≥ 1 (default 1)")
+        if name == "run":
             q.add_argument("--report", action="store_true", help="write the report afterwards")
+        if name in ("run", "bench", "extremes", "all"):
             q.add_argument("--quiet", action="store_true", help="no progress lines")
         if name in ("extremes", "all"):
-            q.add_argument("--timeout", type=float, default=60.0, help="seconds per scene and solver (default 60)")
+            q.add_argument("--timeout", type=_timeout, default=60.0, metavar="SECONDS",
+                           help="seconds per scene and solver, > 0, or 'none' for no limit (default 60)")
         if name in ("run", "report", "all"):
             q.add_argument("--out", default=None, help="report folder (default: ./report/<tier>)")
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
-    solvers = tuple(args.solver or SOLVER_NAMES)
-    from repro.kexpr import KExprError
+# -- checks before the first solve ------------------------------------------------------------------
+def _expr(args: argparse.Namespace) -> str | None:
+    """The -k expressions as one (``(a) and (b)``), checked for syntax."""
+    from repro.kexpr import KExprError, matches
+
+    exprs = args.exprs or []
+    expr = exprs[0] if len(exprs) == 1 else " and ".join(f"({e})" for e in exprs) if exprs else None
+    if expr is not None:
+        try:
+            matches(expr, "")
+        except KExprError as exc:
+            raise UsageError(f"-k: {exc}") from exc
+    return expr
+
+
+def _check_selection(args: argparse.Namespace) -> None:
+    if args.cmd == "report" and (args.exprs or args.solver):
+        raise UsageError("report renders every stored result and takes no -k/--solver; select what to "
+                         "(re)compute with `run -k ...`, then run `report`")
+    if args.cmd == "all" and args.exprs:
+        raise UsageError("all runs every part (claims, bench, extremes) and takes no -k; use -k with "
+                         "`run`, `bench` or `extremes`, then `report`")
+
+
+def _open_store(args: argparse.Namespace, write: bool) -> Any:
+    """The tier's Store, checked: a folder (made if missing when ``write``), writable when ``write``,
+    with room to write, every table matching its checksum and its tier."""
+    from repro.results import ResultsFolderError, Store
+
+    base = Path(args.results)
+    if base.exists() and not base.is_dir():
+        raise ResultsFolderError(f"--results {base} is a file, not a folder: pass the folder that holds "
+                                 f"<tier>/ (default ./results)")
+    root = base / args.tier
+    if not write and not root.is_dir():
+        raise ResultsFolderError(f"no results folder {root}: run `python -m repro run --tier {args.tier}` first, "
+                                 f"or pass --results the folder that holds {args.tier}/")
+    store = Store(root, tier=args.tier)
+    if write:
+        store.check_writable()
+        if store.free_bytes() < MIN_FREE_BYTES:
+            raise OSError(errno.ENOSPC, f"less than {MIN_FREE_BYTES >> 20} MiB free", str(root))
+    store.verify()
+    return store
+
+
+# -- the commands -----------------------------------------------------------------------------------
+def _list(expr: str | None, solvers: tuple[str, ...]) -> int:
     from repro.run import select
 
-    try:
-        pairs = select(args.expr, solvers=solvers)
-    except KExprError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    if args.cmd == "list":
-        states = {s: get_solver(s).states for s in solvers}
-        for c in dict.fromkeys(c for c, _ in pairs):
-            ok = [s for s in solvers if (c, s) in pairs and set(c.needs) <= set(states[s])]
-            print(f"{c.id:42s} {c.source:28s} {'runnable: ' + ','.join(ok) if ok else 'not runnable yet: needs ' + ','.join(c.needs)}")
-        return 0
-    from repro.report import build_report
-    from repro.results import ResultsCorrupt, Store
-    from repro.run import results_dir, run
-
-    try:
-        if args.cmd == "all":
-            args.report = True
-            df = run(args.expr, args.tier, solvers, args.results, args.jobs, args.quiet)
-            print(df[["claim", "solver", "verdict", "value", "uncertainty", "wall_time"]].to_string(index=False))
-        if args.cmd in ("bench", "all"):
-            from repro.workprecision import work_precision
-
-            store = Store(results_dir(args.tier, args.results))
-            df = work_precision(store, args.tier, solvers, quiet=getattr(args, "quiet", False))
-            store.write_table("work_precision", df)
-            print(df.to_string(index=False, max_rows=40))
-            if args.cmd == "bench":
-                return 0
-        if args.cmd in ("extremes", "all"):
-            from repro.extremes import run_extremes
-
-            store = Store(results_dir(args.tier, args.results))
-            df = run_extremes(args.tier, solvers, args.timeout, args.expr if args.cmd == "extremes" else None)
-            if df.empty:
-                print("error: -k selected no extreme scene", file=sys.stderr)
-                return 2
-            old = store.table("extremes")
-            if not old.empty:  # a selection (-k) replaces its own rows and keeps the others
-                keep = ~old.set_index(["extreme", "solver"]).index.isin(df.set_index(["extreme", "solver"]).index)
-                df = pd.concat([old[keep], df], ignore_index=True)
-            store.write_table("extremes", df)
-            print(df[["extreme", "solver", "outcome", "wall_time", "detail"]].to_string(index=False, max_colwidth=70))
-            if args.cmd == "extremes":
-                return 0
-        if args.cmd == "run":
-            if not pairs:
-                print("error: -k selected no claim", file=sys.stderr)
-                return 2
-            df = run(args.expr, args.tier, solvers, args.results, args.jobs, args.quiet)
-            print(df[["claim", "solver", "verdict", "value", "uncertainty", "wall_time"]].to_string(index=False))
-            if not args.report:
-                return 0
-        out = Path(args.out or Path("report") / args.tier)
-        md, html_path = build_report(Store(results_dir(args.tier, args.results)), out, args.tier)
-        print(f"report written: {md} and {html_path}")
-    except ResultsCorrupt as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 3
+    pairs = select(expr, solvers=solvers)
+    if not pairs:
+        raise UsageError(f"-k {expr!r} selected no claim (see `python -m repro list`)")
+    states = {s: get_solver(s).states for s in solvers}
+    for c in dict.fromkeys(c for c, _ in pairs):
+        ok = [s for s in solvers if (c, s) in pairs and set(c.needs) <= set(states[s])]
+        print(f"{c.id:42s} {c.source:28s} "
+              f"{'runnable: ' + ','.join(ok) if ok else 'not runnable yet: needs ' + ','.join(c.needs)}")
     return 0
+
+
+def _run_claims(args: argparse.Namespace, expr: str | None, solvers: tuple[str, ...]) -> None:
+    from repro.run import run, select
+
+    if not select(expr, solvers=solvers):
+        raise UsageError(f"-k {expr!r} selected no claim (see `python -m repro list`)")
+    _open_store(args, write=True)
+    df = run(expr, args.tier, solvers, args.results, args.jobs, args.quiet)
+    print(df[["claim", "solver", "verdict", "value", "uncertainty", "wall_time"]].to_string(index=False))
+
+
+def _bench(args: argparse.Namespace, expr: str | None, solvers: tuple[str, ...]) -> None:
+    from repro.results import WORK_PRECISION_KEYS
+    from repro.workprecision import series, work_precision
+
+    if not series(solvers, expr):
+        raise UsageError(f"-k {expr!r} selected no work–precision series (names: <solver>-<state>)")
+    store = _open_store(args, write=True)
+    df = work_precision(store, args.tier, solvers, quiet=args.quiet, only=expr)
+    store.upsert("work_precision", df, WORK_PRECISION_KEYS)  # other solvers' and states' rows are kept
+    print(df.to_string(index=False, max_rows=40) if not df.empty else "no series had three finite levels")
+
+
+def _extremes(args: argparse.Namespace, expr: str | None, solvers: tuple[str, ...]) -> None:
+    from repro.extremes import run_extremes, select_extremes
+
+    if not select_extremes(solvers, expr):
+        raise UsageError(f"-k {expr!r} selected no extreme scene (names: <solver>-<extreme id>)")
+    store = _open_store(args, write=True)
+    # each row is merged into extremes.csv as it finishes (an interrupted run keeps them)
+    df = run_extremes(args.tier, solvers, args.timeout, expr, store=store, quiet=args.quiet)
+    print(df[["extreme", "solver", "outcome", "wall_time", "detail"]].to_string(index=False, max_colwidth=70))
+
+
+def _report(args: argparse.Namespace) -> None:
+    from repro.report import build_report
+    from repro.results import ResultsFolderError, code_version
+
+    store = _open_store(args, write=False)
+    if store.claims().empty and store.observations().empty:
+        raise ResultsFolderError(f"nothing stored in {store.root}: run `python -m repro run --tier {args.tier}` "
+                                 f"first")
+    for w in store.check_provenance({s: code_version(s) for s in SOLVER_NAMES}):
+        print(f"warning: {w}", file=sys.stderr)
+    out = Path(args.out or Path("report") / args.tier)
+    md, html_path = build_report(store, out, args.tier)
+    print(f"report written: {md} and {html_path}")
+
+
+def _dispatch(args: argparse.Namespace) -> int:
+    _check_selection(args)
+    expr = _expr(args)
+    solvers = tuple(dict.fromkeys(args.solver or SOLVER_NAMES))
+    if args.cmd == "list":
+        return _list(expr, solvers)
+    if args.cmd in ("run", "all"):
+        _run_claims(args, expr, solvers)
+    if args.cmd in ("bench", "all"):
+        _bench(args, expr, solvers)
+    if args.cmd in ("extremes", "all"):
+        _extremes(args, expr, solvers)
+    if args.cmd == "report" or args.cmd == "all" or getattr(args, "report", False):
+        _report(args)
+    return 0
+
+
+def _oserror(exc: OSError) -> int:
+    """One line for an OSError of the user's file system, with its exit code."""
+    where = exc.filename or "the results folder"
+    if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+        print(f"error: no space left on the device writing {where} ({exc.strerror}): free some space and "
+              f"rerun; finished rows are kept", file=sys.stderr)
+        return EXIT_DISK_FULL
+    print(f"error: cannot write {where}: {exc.strerror or exc}; make it writable, or pass --results/--out "
+          f"a folder you can write", file=sys.stderr)
+    return EXIT_RESULTS
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command; return its exit code (see the module docstring)."""
+    from repro.results import ResultsError
+
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
+        return int(exc.code or 0)
+    try:
+        return _dispatch(args)
+    except KeyboardInterrupt:
+        print("interrupted; finished rows are kept, rerun to resume", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except UsageError as exc:
+        print(f"python -m repro {args.cmd}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except ResultsError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_RESULTS
+    except OSError as exc:
+        if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EPERM, errno.EROFS):
+            return _oserror(exc)
+        raise

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import math
 import multiprocessing as mp
+import signal
+import sys
 import time
 from dataclasses import dataclass
 from typing import Any, Callable
@@ -20,7 +22,7 @@ import pandas as pd
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import Resolution, Scene
 
-__all__ = ["Extreme", "EXTREMES", "run_extreme", "run_extremes"]
+__all__ = ["Extreme", "EXTREMES", "check_timeout", "run_extreme", "run_extremes", "select_extremes"]
 
 _P = Scene(state="planar")
 _B = Scene(state="buckling")
@@ -117,6 +119,9 @@ EXTREMES: tuple[Extreme, ...] = (
 
 
 def _solve_in_child(q: Any, solver: str, scene: Scene, res: Resolution) -> None:
+    # Ctrl-C reaches the whole process group: the parent handles it (kills this child and reports one
+    # line), so the child must not die printing a traceback of its own
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     from repro.observables import observe
 
     try:
@@ -131,13 +136,21 @@ def _solve_in_child(q: Any, solver: str, scene: Scene, res: Resolution) -> None:
         q.put(("error", False, f"{type(exc).__name__}: {exc}"[:300], {}, 0.0))
 
 
-def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float = 120.0,
+def check_timeout(timeout: float | None) -> None:
+    """A time limit is > 0 and finite seconds, or None (no limit); anything else is a ValueError."""
+    if timeout is not None and not (isinstance(timeout, (int, float)) and math.isfinite(timeout) and timeout > 0):
+        raise ValueError(f"timeout must be > 0 seconds (finite) or None for no limit, got {timeout!r}")
+
+
+def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float | None = 120.0,
                 start_method: str = "spawn") -> dict[str, Any]:
-    """Outcome of one extreme scene for one solver (a child process, killed after ``timeout`` s).
+    """Outcome of one extreme scene for one solver (a child process, killed after ``timeout`` s;
+    ``None``: no limit).
 
     ``start_method``: how the child starts (``multiprocessing``); "fork" only where the parent has run
     no threaded solve (see the NOTE below) — the tests use it to see their monkeypatched solvers.
     """
+    check_timeout(timeout)
     # the solver's LADDER_SHIFT for the state applies here too (dmesh's zero-bending sheet cannot fold
     # below ci −1, so a coarser "extreme" would only test that)
     level = ex.level + get_solver(solver).ladder_shift.get(ex.scene.state, 0)
@@ -154,12 +167,18 @@ def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float = 120
     p = ctx.Process(target=_solve_in_child, args=(q, solver, ex.scene, Resolution(tier, level)))
     t0 = time.perf_counter()
     p.start()
-    p.join(timeout)
+    try:
+        p.join(timeout)
+    finally:  # also on Ctrl-C: no child outlives its parent's wait
+        if p.is_alive():
+            p.kill()
+            p.join()
+            killed = True
+        else:
+            killed = False
     wall = time.perf_counter() - t0
-    if p.is_alive():
-        p.kill()
-        p.join()
-        return {**row, "outcome": "timeout", "detail": f"killed after {timeout:.0f} s", "wall_time": wall}
+    if killed:
+        return {**row, "outcome": "timeout", "detail": f"killed after {timeout:g} s", "wall_time": wall}
     if q.empty():
         return {**row, "outcome": "error", "detail": f"child exited with code {p.exitcode} (crash or out of memory)",
                 "wall_time": wall}
@@ -179,15 +198,33 @@ def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float = 120
     return {**row, "outcome": "ok" if ok else "wrong", "detail": summary, "wall_time": wall}
 
 
-def run_extremes(tier: str = "ci", solvers: tuple[str, ...] = SOLVER_NAMES, timeout: float = 120.0,
-                 only: str | None = None) -> pd.DataFrame:
-    """Run the extreme scenes; ``only``: a pytest-style -k expression on ``<solver>-<extreme id>``."""
+def select_extremes(solvers: tuple[str, ...] = SOLVER_NAMES, only: str | None = None) -> list[tuple[Extreme, str]]:
+    """(extreme, solver) pairs whose name ``<solver>-<extreme id>`` matches the -k expression ``only``."""
     from repro.kexpr import matches
 
+    return [(ex, s) for ex in EXTREMES for s in solvers if not only or matches(only, f"{s}-{ex.id}")]
+
+
+def run_extremes(tier: str = "ci", solvers: tuple[str, ...] = SOLVER_NAMES, timeout: float | None = 120.0,
+                 only: str | None = None, store: Any = None, quiet: bool = True) -> pd.DataFrame:
+    """Run the extreme scenes; ``only``: a pytest-style -k expression on ``<solver>-<extreme id>``.
+
+    Each row records its tier and the solver's code version; with a ``store`` (``repro.results.Store``)
+    each is merged into its ``extremes`` table as soon as it finishes, keyed by (extreme, solver), so an
+    interrupted run keeps what finished and other rows are never dropped.
+    """
+    from repro.results import EXTREME_KEYS, code_version
+
+    check_timeout(timeout)
+    pairs = select_extremes(solvers, only)
+    version = {s: code_version(s) for s in dict.fromkeys(s for _, s in pairs)}
     rows = []
-    for ex in EXTREMES:
-        for s in solvers:
-            if only and not matches(only, f"{s}-{ex.id}"):
-                continue
-            rows.append(run_extreme(ex, s, tier, timeout))
+    for i, (ex, s) in enumerate(pairs, 1):
+        row = {**run_extreme(ex, s, tier, timeout), "tier": tier, "code_version": version[s]}
+        rows.append(row)
+        if store is not None:
+            store.upsert("extremes", pd.DataFrame([row]), EXTREME_KEYS)
+        if not quiet:
+            print(f"[{i:3d}/{len(pairs)}] {s:5s} {ex.id:28s} {row['outcome']} ({row['wall_time']:.1f} s)",
+                  file=sys.stderr, flush=True)
     return pd.DataFrame(rows)

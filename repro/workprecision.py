@@ -21,7 +21,7 @@ from repro.run import Job, run_jobs, versions
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import Resolution, Scene
 
-__all__ = ["HEADLINE", "LEVELS", "work_precision", "time_to"]
+__all__ = ["HEADLINE", "LEVELS", "series", "work_precision", "time_to"]
 
 HEADLINE: dict[str, tuple[str, ...]] = {
     "planar": ("x_star_mid", "x_max_mid", "peak_compression_mid", "U"),
@@ -34,13 +34,29 @@ LEVELS: dict[str, tuple[int, ...]] = {"planar": (-3, -2, -1, 0, 1), "buckling": 
                                       "tension_field": (-2, -1, 0, 1)}
 
 
+def series(solvers: tuple[str, ...] = SOLVER_NAMES, only: str | None = None) -> list[tuple[str, str]]:
+    """(solver, state) pairs to measure: states the solver implements whose name ``<solver>-<state>``
+    matches the -k expression ``only``."""
+    from repro.kexpr import matches
+
+    return [(name, st) for name in solvers for st in HEADLINE
+            if st in get_solver(name).states and (not only or matches(only, f"{name}-{st}"))]
+
+
 def work_precision(store: Store, tier: str = "ci", solvers: tuple[str, ...] = SOLVER_NAMES,
-                   levels: dict[str, tuple[int, ...]] | None = None, quiet: bool = False) -> pd.DataFrame:
+                   levels: dict[str, tuple[int, ...]] | None = None, quiet: bool = False,
+                   only: str | None = None) -> pd.DataFrame:
+    """The work–precision rows of the selected series (``only``: -k on ``<solver>-<state>``), each with
+    its tier and the solver's code version; merge them into the store with ``Store.upsert``
+    (keys ``repro.results.WORK_PRECISION_KEYS``)."""
     version = versions(solvers)
     levels = levels or LEVELS
     rows = []
+    chosen = series(solvers, only)
     for name in solvers:
-        states = [s for s in HEADLINE if s in get_solver(name).states]
+        states = [st for s, st in chosen if s == name]
+        if not states:
+            continue
         jobs = []
         for st in states:
             for lv in levels[st]:
@@ -63,7 +79,8 @@ def work_precision(store: Store, tier: str = "ci", solvers: tuple[str, ...] = SO
                                  "n_triangles": int(r["n_triangles"]), "n_dofs": int(r["n_dofs"]),
                                  "wall_time": float(r["wall_time"]), "value": v, "reference": ref,
                                  "observed_order": order, "rel_error": rel,
-                                 "converged": bool(r["converged"])})
+                                 "converged": bool(r["converged"]), "tier": tier,
+                                 "code_version": version[name]})
     return pd.DataFrame(rows)
 
 
