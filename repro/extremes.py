@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import multiprocessing as mp
+import os
 import signal
 import sys
 import time
@@ -118,10 +119,25 @@ EXTREMES: tuple[Extreme, ...] = (
 )
 
 
-def _solve_in_child(q: Any, solver: str, scene: Scene, res: Resolution) -> None:
+def _exit_with_parent(parent: int, period: float = 0.5) -> None:
+    """Exit this process as soon as its parent is gone (SIGKILL or SIGTERM of the parent leaves no
+    orphan solving on): a daemon thread polls the parent's pid."""
+    import threading
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(period)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
+def _solve_in_child(q: Any, solver: str, scene: Scene, res: Resolution, parent: int | None = None) -> None:
     # Ctrl-C reaches the whole process group: the parent handles it (kills this child and reports one
     # line), so the child must not die printing a traceback of its own
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if parent is not None:
+        _exit_with_parent(parent)
     from repro.observables import observe
 
     try:
@@ -164,7 +180,7 @@ def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float | Non
     # interpreter costs ≈ 1 s per scene.
     ctx = mp.get_context(start_method)
     q = ctx.Queue()
-    p = ctx.Process(target=_solve_in_child, args=(q, solver, ex.scene, Resolution(tier, level)))
+    p = ctx.Process(target=_solve_in_child, args=(q, solver, ex.scene, Resolution(tier, level), os.getpid()))
     t0 = time.perf_counter()
     p.start()
     try:

@@ -86,3 +86,49 @@ def test_uniaxial_contraction_closed_form() -> None:
         assert E.uniaxial_contraction(T, nu, False) == pytest.approx(series, abs=5 * T**3)
     # the Green–Lagrange strip contracts less than νT̃ at the paper's load (≈ −0.8 % at T̃ = 0.01)
     assert 0.990 < E.uniaxial_contraction(0.01, nu, False) / (nu * 0.01) < 0.994
+
+
+def test_child_exits_when_its_parent_is_killed(tmp_path) -> None:
+    """SIGKILL of the process running an extreme scene leaves no child solving on (issue 12: orphans)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import textwrap
+    from pathlib import Path
+
+    pidfile = tmp_path / "child.pid"
+    script = tmp_path / "parent.py"
+    script.write_text(textwrap.dedent(f"""
+        import os, sys, time
+        sys.path.insert(0, {str(Path(__file__).resolve().parents[2])!r})
+        from repro import extremes as E
+        from solvers.api import Scene
+        from tests.repro.fakes import FakeSolver
+
+        class Hang(FakeSolver):
+            def solve(self, scene, resolution):
+                open({str(pidfile)!r}, "w").write(str(os.getpid()))
+                time.sleep(120)
+
+        E.get_solver = lambda name: Hang()
+        E.run_extreme(E.Extreme("hang", Scene(), 0, "x"), "fem", timeout=300, start_method="fork")
+    """))
+    parent = subprocess.Popen([sys.executable, str(script)])
+    deadline = time.time() + 60
+    while not pidfile.exists() and time.time() < deadline:
+        time.sleep(0.05)
+    child = int(pidfile.read_text())
+    parent.send_signal(signal.SIGKILL)
+    parent.wait()
+    deadline = time.time() + 10
+    alive = True
+    while alive and time.time() < deadline:
+        try:  # a zombie (exited, not yet reaped by whoever adopted it) counts as gone
+            alive = "State:\tZ" not in Path(f"/proc/{child}/status").read_text()
+            time.sleep(0.1)
+        except FileNotFoundError:
+            alive = False
+    if alive:
+        os.kill(child, signal.SIGKILL)
+    assert not alive, "the extreme scene's child outlived its killed parent"
