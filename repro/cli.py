@@ -22,6 +22,7 @@ Exit codes:
          or holds rows of another tier
     4    disk full while writing (finished rows are kept: free space and rerun)
     130  interrupted (Ctrl-C): finished rows are kept, rerun to resume
+    143  terminated (SIGTERM): the same
 """
 
 from __future__ import annotations
@@ -29,16 +30,18 @@ from __future__ import annotations
 import argparse
 import errno
 import math
+import signal
 import sys
+import threading
 from pathlib import Path
 from typing import Any, NoReturn, Sequence
 
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import TIERS
 
-__all__ = ["main", "EXIT_USAGE", "EXIT_RESULTS", "EXIT_DISK_FULL", "EXIT_INTERRUPTED"]
+__all__ = ["main", "EXIT_USAGE", "EXIT_RESULTS", "EXIT_DISK_FULL", "EXIT_INTERRUPTED", "EXIT_TERMINATED"]
 
-EXIT_USAGE, EXIT_RESULTS, EXIT_DISK_FULL, EXIT_INTERRUPTED = 2, 3, 4, 130
+EXIT_USAGE, EXIT_RESULTS, EXIT_DISK_FULL, EXIT_INTERRUPTED, EXIT_TERMINATED = 2, 3, 4, 130, 143
 #: Refuse to start a command that writes when its file system has less free space than this.
 MIN_FREE_BYTES = 1 << 20
 
@@ -258,8 +261,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = _parser().parse_args(argv)
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
         return int(exc.code or 0)
+    previous = _on_sigterm()
     try:
         return _dispatch(args)
+    except _Terminated:
+        print("terminated; finished rows are kept, rerun to resume", file=sys.stderr)
+        return EXIT_TERMINATED
     except KeyboardInterrupt:
         print("interrupted; finished rows are kept, rerun to resume", file=sys.stderr)
         return EXIT_INTERRUPTED
@@ -273,3 +280,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EPERM, errno.EROFS):
             return _oserror(exc)
         raise
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C so that the same clean-up runs (children killed, rows kept)."""
+
+
+def _on_sigterm() -> Any:
+    """Turn SIGTERM into ``_Terminated`` for this call of ``main``; return the handler it replaced."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum: int, frame: Any) -> None:
+        raise _Terminated
+
+    return signal.signal(signal.SIGTERM, handler)

@@ -23,7 +23,7 @@ import pandas as pd
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import Resolution, Scene
 
-__all__ = ["Extreme", "EXTREMES", "check_timeout", "run_extreme", "run_extremes", "select_extremes"]
+__all__ = ["Extreme", "EXTREMES", "check_timeout", "exit_with_parent", "run_extreme", "run_extremes", "select_extremes"]
 
 _P = Scene(state="planar")
 _B = Scene(state="buckling")
@@ -119,7 +119,7 @@ EXTREMES: tuple[Extreme, ...] = (
 )
 
 
-def _exit_with_parent(parent: int, period: float = 0.5) -> None:
+def exit_with_parent(parent: int, period: float = 0.5) -> None:
     """Exit this process as soon as its parent is gone (SIGKILL or SIGTERM of the parent leaves no
     orphan solving on): a daemon thread polls the parent's pid."""
     import threading
@@ -137,7 +137,7 @@ def _solve_in_child(q: Any, solver: str, scene: Scene, res: Resolution, parent: 
     # line), so the child must not die printing a traceback of its own
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if parent is not None:
-        _exit_with_parent(parent)
+        exit_with_parent(parent)
     from repro.observables import observe
 
     try:

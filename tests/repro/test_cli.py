@@ -263,10 +263,14 @@ def test_module_entry_point_errors_are_one_line(tmp_path):
     assert p.returncode == 3 and len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
 
 
-def test_ctrl_c_during_a_real_run(tmp_path):
-    """SIGINT after the first finished solve: exit 130, one line, no traceback, the finished rows kept."""
+@pytest.mark.parametrize("sig, code, word", [(signal.SIGINT, cli.EXIT_INTERRUPTED, "interrupted"),
+                                              (signal.SIGTERM, cli.EXIT_TERMINATED, "terminated")])
+def test_signal_during_a_real_run(tmp_path, sig, code, word):
+    """Ctrl-C (SIGINT to the process group) or SIGTERM after the first finished solve: one line, no
+    traceback, the exit code says which, and the finished rows are kept."""
     proc = subprocess.Popen([sys.executable, "-m", "repro", "run", "-k", "fem and plane_poisson", "--tier", "ci",
-                             "--results", str(tmp_path)], cwd=ROOT, stderr=subprocess.PIPE, text=True)
+                             "--results", str(tmp_path)], cwd=ROOT, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
     assert proc.stderr is not None
     deadline = time.time() + 90
     lines = []
@@ -275,8 +279,11 @@ def test_ctrl_c_during_a_real_run(tmp_path):
         lines.append(line)
         if line.startswith("[") or not line:
             break
-    proc.send_signal(signal.SIGINT)
+    if sig == signal.SIGINT:
+        os.killpg(proc.pid, sig)  # what the terminal does
+    else:
+        proc.send_signal(sig)
     rest = proc.stderr.read()
-    assert proc.wait(30) == cli.EXIT_INTERRUPTED, "".join(lines) + rest
-    assert "Traceback" not in rest and rest.strip().splitlines()[-1] == "interrupted; finished rows are kept, rerun to resume"
+    assert proc.wait(30) == code, "".join(lines) + rest
+    assert "Traceback" not in rest and rest.strip().splitlines()[-1] == f"{word}; finished rows are kept, rerun to resume"
     assert len(Store(tmp_path / "ci").observations()) >= 1
