@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["FitRefused", "FitResult", "fit_power_law", "fit_constant", "richardson", "MIN_POINTS",
-           "MIN_DECADES"]
+           "MIN_DECADES", "FITS", "claim_number"]
 
 MIN_POINTS = 3
 MIN_DECADES = 0.5
@@ -108,3 +108,48 @@ def richardson(values_coarse_to_fine: list[float], ratio: float = 2.0,
             err = safety * abs(d_fine) / (ratio**p_used - 1.0)
             return err, p, f[-1] + d_fine / (ratio**p_used - 1.0)
     return safety * abs(d_fine), math.nan, f[-1]
+
+
+# ---- the claims' fits, by name (``Claim.fit``) ----------------------------------------------------------
+# Each maps (x, y, u) — the sweep parameter, the observable and its per-point standard error (NaN where
+# none) — to (value, standard error).  ``mesh_variation`` is not a fit of a sweep (repro.evaluate).
+
+def _at_point(u: float) -> float:
+    return float(u) if math.isfinite(u) else 0.0
+
+
+def _value(x: np.ndarray, y: np.ndarray, u: np.ndarray) -> tuple[float, float]:
+    """The observable at the single scene of the set."""
+    return float(y[0]), _at_point(u[0])
+
+
+def _least(x: np.ndarray, y: np.ndarray, u: np.ndarray) -> tuple[float, float]:
+    """A lower bound's least favourable point: the minimum over the sweep."""
+    i = int(np.nanargmin(y))
+    return float(y[i]), _at_point(u[i])
+
+
+def _most(x: np.ndarray, y: np.ndarray, u: np.ndarray) -> tuple[float, float]:
+    """An upper bound's least favourable point: the maximum over the sweep."""
+    i = int(np.nanargmax(y))
+    return float(y[i]), _at_point(u[i])
+
+
+def _spread(x: np.ndarray, y: np.ndarray, u: np.ndarray) -> tuple[float, float]:
+    """Relative spread (max − min)/|mean| over the sweep; its regression error is taken as 0 (the
+    discretization error, from the ladder, is its uncertainty)."""
+    return float((y.max() - y.min()) / abs(float(np.mean(y)))), 0.0
+
+
+def _power_law(x: np.ndarray, y: np.ndarray, u: np.ndarray) -> tuple[float, float]:
+    """Exponent p of y ∝ x^p (``fit_power_law``)."""
+    f = fit_power_law(x, y)
+    return f.value, f.stderr
+
+
+FITS = {"value": _value, "greater": _least, "less": _most, "spread": _spread, "power_law": _power_law}
+
+
+def claim_number(fit: str, x: np.ndarray, y: np.ndarray, u: np.ndarray) -> tuple[float, float]:
+    """The number a claim's ``fit`` makes of one ladder level's sweep, with its regression error."""
+    return FITS[fit](np.asarray(x, dtype=float), np.asarray(y, dtype=float), np.asarray(u, dtype=float))

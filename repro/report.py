@@ -21,11 +21,13 @@ import pandas as pd
 
 from repro import verdict as V
 from repro.claims import CLAIMS
-from repro.fit import richardson
+from repro.plan import LADDER
 from repro.results import Store, atomic_write_bytes, code_version
-from repro.run import LADDER
+from repro.studies import (CONVERGED_REL, branch_table, gl_departure, resolution_study, tft_cross_check,
+                           wrinkled_cross_check)
+from solvers import SOLVER_NAMES
 
-__all__ = ["build_report", "provenance", "resolution_study"]
+__all__ = ["build_report", "provenance"]
 
 _ROOT = Path(__file__).resolve().parent.parent
 _MARK = {V.PASS: "PASS", V.FAIL: "FAIL", V.INCONCLUSIVE: "INCONCLUSIVE", V.SKIPPED: "skipped"}
@@ -65,7 +67,7 @@ def _claims_table(df: pd.DataFrame) -> pd.DataFrame:
     for c in CLAIMS:
         row = {"claim": c.id, "source": c.source, "paper": f"{c.fit}: {c.paper_value:.4g} (tol {c.tolerance:.2g})"}
         agree = ""
-        for s in ("fem", "dmesh"):
+        for s in SOLVER_NAMES:
             r = df[(df.claim == c.id) & (df.solver == s)]
             if r.empty:
                 row[s] = "not run"
@@ -74,105 +76,15 @@ def _claims_table(df: pd.DataFrame) -> pd.DataFrame:
             row[s] = (f"{_fmt(r.value, r.uncertainty)} **{_MARK.get(r.verdict, r.verdict)}**"
                       + (f" ({r.wall_time:.1f} s)" if r.verdict != V.SKIPPED else f" ({r.reason})"))
             agree = r.agreement if isinstance(r.agreement, str) and r.agreement else agree
-        row["agreement"] = agree.split(":")[0] if agree else ""
+        row["agreement"] = agree
         rows.append(row)
     return pd.DataFrame(rows)
 
 
-def resolution_study(obs: pd.DataFrame, state: str = "planar",
-                     names: tuple[str, ...] = ("x_star_mid", "x_max_mid", "peak_compression_mid")) -> pd.DataFrame:
-    """Per solver and observable of the default scene: values on the ladder, observed order, error."""
-    if obs.empty:
-        return pd.DataFrame()
-    sel = obs[(obs.state == state) & (obs.L == 8.0) & (obs.nu == 0.4) & (obs["T"] == 0.01) & (obs.status == "ok")]
-    rows = []
-    for solver, g in sel.groupby("solver"):
-        g = g.sort_values("level")
-        for name in names:
-            if name not in g or len(g) < 2:
-                continue
-            vals = [float(v) for v in g[name]]
-            err, order, extrap = richardson(vals)
-            rows.append({"solver": solver, "observable": name,
-                         "triangles": " → ".join(str(int(n)) for n in g.n_triangles),
-                         "values": " → ".join(f"{v:.6g}" for v in vals),
-                         "observed order": f"{order:.2f}" if math.isfinite(order) else "not monotone",
-                         "est. error of finest": f"{err:.2g}", "extrapolated": f"{extrap:.6g}",
-                         "wall time [s]": " / ".join(f"{t:.2f}" for t in g.wall_time)})
-    return pd.DataFrame(rows)
+def _default_wrinkled(tier: str):
+    from repro.scenes import SCENE_SETS
 
-
-def gl_departure(obs: pd.DataFrame, names: tuple[str, ...] = ("peak_compression_mid", "x_star_mid",
-                 "delta_center_over_nuT", "U_over_T2")) -> pd.DataFrame:
-    """Planar observables against T̃ per solver on the finest stored level, and their relative departure
-    from the smallest T̃: zero for the linear fem, O(T̃) for the Green–Lagrange dmesh (measured, not
-    absorbed into any tolerance)."""
-    if obs.empty:
-        return pd.DataFrame()
-    sel = obs[(obs.state == "planar") & (obs.L == 8.0) & (obs.nu == 0.4) & (obs.status == "ok")]
-    rows = []
-    for solver, g in sel.groupby("solver"):
-        g = g[g.level == g.level.max()].sort_values("T")
-        if g["T"].nunique() < 2:
-            continue
-        base = g.iloc[0]
-        for _, r in g.iterrows():
-            row = {"solver": solver, "T̃": f"{r['T']:g}", "level": int(r.level)}
-            for n in names:
-                rel = (r[n] - base[n]) / abs(base[n]) if base[n] else math.nan
-                row[n] = f"{r[n]:.6g} ({rel:+.2e})"
-            rows.append(row)
-    return pd.DataFrame(rows)
-
-
-#: Relative discretization error below which an observable counts as mesh-converged (App. A's criterion).
-CONVERGED_REL = 1e-3
-TFT_CROSS = (("x*_TFT (x_star_mid)", "x_star_mid"),
-             ("(U_plane − U_TFT)/|U_plane|", "energy_gain_fraction"),
-             ("U_TFT / T̃²", "U_over_T2"),
-             ("Δ̃_TFT(0)", "delta_center"))
-
-
-def tft_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
-    """x*_TFT, U_TFT and Δ̃_TFT(0) of the default scene from both routes, with error bars and agreement.
-
-    Per solver: the value on its finest converged ladder level ± the grid-convergence-index error of the
-    three finest (``fit.richardson``); "converged" iff that error is ≤ ``CONVERGED_REL`` of the value.
-    Agreement: ``verdict.agree`` (|v₁ − v₂| ≤ 2·√(u₁² + u₂²) + floor).  NOTE: U_TFT/T̃² is compared raw, so
-    dmesh's Green–Lagrange O(T̃) departure enters it (see the geometric-nonlinearity table); the energy
-    gain fraction is a ratio on the same mesh and largely cancels it.
-    """
-    if obs.empty or "energy_gain_fraction" not in obs:
-        return pd.DataFrame()
-    sel = obs[(obs.state == "tension_field") & (obs.L == 8.0) & (obs.nu == 0.4) & (obs["T"] == 0.01)
-              & (obs.status == "ok") & (obs.converged.astype(bool))].copy()
-    if sel.empty:
-        return pd.DataFrame()
-    est: dict[tuple[str, str], tuple[float, float, str]] = {}
-    for solver, g in sel.groupby("solver"):
-        g = g.sort_values("level").tail(3)
-        for _, name in TFT_CROSS:
-            vals = [float(v) for v in g[name]]
-            err, order, _ = richardson(vals)
-            v = vals[-1]
-            rel = err / abs(v) if v else math.inf
-            conv = "converged" if rel <= CONVERGED_REL else f"not converged (rel. err {rel:.1e})"
-            levels = "/".join(str(int(lv)) for lv in g.level)
-            p_txt = f"{order:.2f}" if math.isfinite(order) else "n/a"
-            est[(solver, name)] = (v, err, f"{v:.6g} ± {err:.2g} ({conv}; levels {levels}, order {p_txt})")
-    solvers = sorted(sel.solver.unique())
-    rows = []
-    for label, name in TFT_CROSS:
-        row = {"observable": label}
-        for s_ in solvers:
-            row[s_] = est[(s_, name)][2] if (s_, name) in est else "—"
-        if len(solvers) == 2 and all((s_, name) in est for s_ in solvers):
-            (v1, u1, _), (v2, u2, _) = est[(solvers[0], name)], est[(solvers[1], name)]
-            ok = V.agree(v1, u1, v2, u2)
-            row["agreement"] = (f"{'agree' if ok else 'DISAGREE'}: |Δ| = {abs(v1 - v2):.2g} "
-                                f"{'≤' if ok else '>'} 2·√(u₁²+u₂²) = {2 * V.combine(u1, u2):.2g}")
-        rows.append(row)
-    return pd.DataFrame(rows)
+    return SCENE_SETS["wrinkle_T_sweep"].base_for(tier)
 
 
 def _figures(store: Store, out: Path) -> list[tuple[str, Path]]:
@@ -229,7 +141,7 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
                       + (f"; value {_fmt(r.value, r.uncertainty)} (fit {_fmt(r.u_fit)}, discretization {_fmt(r.u_disc)})"
                          if isinstance(r.value, float) and math.isfinite(r.value) else "")
                       + (f"; {r.evidence}" if isinstance(r.evidence, str) and r.evidence else "")
-                      + (f"; {r.agreement}" if isinstance(r.agreement, str) and r.agreement.startswith(("agree", "DIS")) else ""))
+                      + (f"; {r.agreement_text}" if r.agreement in ("agree", "disagree") else ""))
         md.append("")
     md += ["## Resolution study (default scene, L̃ = 8, ν = 0.4, T̃ = 0.01)\n",
            "Values on the claim ladder, the observed order of convergence p = log₂(|f₂−f₁|/|f₃−f₂|) and the "
@@ -241,7 +153,20 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
            "x*_TFT, the energy gain and Δ̃_TFT(0) per solver (finest converged level ± GCI error of the three "
            f"finest; converged iff that error ≤ {CONVERGED_REL:g} of the value, the paper's App. A criterion), "
            "and the agreement rule of the verdicts.\n",
-           _md_table(tft_cross_check(obs))]
+           _md_table(tft_cross_check(obs)),
+           "### Wrinkled state\n",
+           _md_table(resolution_study(obs, "wrinkled", ("wrinkle_wavelength", "wrinkle_amplitude", "U",
+                                                       "peak_compression_mid", "rows_per_wavelength"),
+                                      scene=_default_wrinkled(tier))),
+           "### Wrinkled state: do the two solvers agree?\n",
+           "λ, A, U − U_TFT and the peak compression of the shared wrinkled scenes, per solver (finest level ± "
+           "GCI error of its ladder), and the agreement rule.  NOTE: `dmesh` is compared at the claim's T̃ "
+           "(no small-strain twin for wrinkled scenes: README, \"Agreement\").\n",
+           _md_table(wrinkled_cross_check(obs)),
+           "### Wrinkled state: every distinct minimum (branch study)\n",
+           "Each start of the branch-study scenes (`Scene.start`) and each parity a solver reduced to, with its "
+           "energy, λ, wrinkle count and full-space Hessian certificate.  The claims use the default start.\n",
+           _md_table(branch_table(obs))]
     md += ["\n## Geometric nonlinearity: departure from linear elasticity against T̃\n",
            "Each cell: value (relative departure from the smallest T̃).  `fem` solves linear plane-stress "
            "elasticity (exactly linear in T̃); `dmesh` integrates the Green–Lagrange strain, as Surface "
@@ -284,8 +209,9 @@ def _html(md_text: str, table: pd.DataFrame, prov: dict, figs: list, tier: str) 
              pd.DataFrame([prov]).to_html(index=False), "<h2>Claims</h2>"]
     if not table.empty:
         t = table.copy()
-        for s in ("fem", "dmesh"):
-            t[s] = t[s].str.replace("**", "", regex=False)
+        for s in SOLVER_NAMES:
+            if s in t:
+                t[s] = t[s].str.replace("**", "", regex=False)
         parts.append(t.to_html(index=False, escape=True))
     for cap, p in figs:
         parts.append(f"<figure><img src='figures/{html.escape(p.name)}' width='900'><figcaption>{html.escape(cap)}"

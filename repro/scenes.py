@@ -19,17 +19,32 @@ EPS_C_PAPER = 1e-6
 
 @dataclass(frozen=True)
 class SceneSet:
-    """A base scene and a sweep ``parameter`` over ``values`` (empty: the base scene alone)."""
+    """A base scene and a sweep ``parameter`` over ``values`` (empty: the base scene alone).
+
+    ``tier_bases`` / ``tier_values`` override the base scene / the sweep on named tiers, for the
+    wrinkled state, whose wavelength (λ ∝ ε^(1/4)) the coarse ``ci`` meshes resolve only closer to
+    threshold than the paper's ε range (the report prints what that costs in fidelity).
+    """
 
     name: str
     base: Scene
     parameter: str = ""
     values: tuple[float, ...] = ()
+    tier_values: tuple[tuple[str, tuple[float, ...]], ...] = ()
+    tier_bases: tuple[tuple[str, Scene], ...] = ()
 
-    def scenes(self) -> tuple[Scene, ...]:
+    def base_for(self, tier: str | None = None) -> Scene:
+        return dict(self.tier_bases).get(tier, self.base)
+
+    def values_for(self, tier: str | None = None) -> tuple[float, ...]:
+        return dict(self.tier_values).get(tier, self.values)
+
+    def scenes(self, tier: str | None = None) -> tuple[Scene, ...]:
+        """The scenes of this set on ``tier`` (None: the paper's values)."""
+        base = self.base_for(tier)
         if not self.parameter:
-            return (self.base,)
-        return tuple(self.base.replace(**{self.parameter: v}) for v in self.values)
+            return (base,)
+        return tuple(base.replace(**{self.parameter: v}) for v in self.values_for(tier))
 
     @property
     def state(self) -> str:
@@ -45,7 +60,8 @@ def _sets(*sets: SceneSet) -> dict[str, SceneSet]:
             raise ValueError(f"scene set {s.name!r}: unknown sweep parameter {s.parameter!r}")
         if bool(s.parameter) != bool(s.values):
             raise ValueError(f"scene set {s.name!r}: a sweep needs both a parameter and values")
-        s.scenes()  # validates every scene of the sweep
+        for tier in (None, *dict(s.tier_values), *dict(s.tier_bases)):
+            s.scenes(tier)  # validates every scene of the sweep
         out[s.name] = s
     return out
 
@@ -54,6 +70,15 @@ PLANE = Scene(state="planar")
 BUCKLING = Scene(state="buckling")
 TFT = Scene(state="tension_field")
 WRINKLED = Scene(state="wrinkled", eps=0.0037 * EPS_C_PAPER)
+
+#: ε/ε_c of the wrinkled ε sweep: the paper's range (t/W = 5e-6 … 4e-5 at T̃ = 0.01) on ``standard`` and
+#: ``paper``, five points over 1.2 decades; on ``ci`` a decade closer to threshold, where λ is long
+#: enough for the ci meshes (see README, "Tiers").
+WRINKLE_EPS_PAPER = (9.3e-4, 0.002, 0.0037, 0.0075, 0.015)
+WRINKLE_EPS_CI = (0.02, 0.035, 0.06, 0.11, 0.2)
+#: ε/ε_c of the wrinkled T̃ and L̃ sweeps on ``ci`` (the paper's 0.0037 elsewhere).
+WRINKLE_EPS_CI_FIXED = 0.06
+_WRINKLED_CI = (("ci", WRINKLED.replace(eps=WRINKLE_EPS_CI_FIXED * EPS_C_PAPER)),)
 
 SCENE_SETS: dict[str, SceneSet] = _sets(
     SceneSet("plane", PLANE),
@@ -65,8 +90,9 @@ SCENE_SETS: dict[str, SceneSet] = _sets(
     SceneSet("tft", TFT),
     # three loads over 1.2 decades: a TFT solve of the 3D mesh costs tens of seconds each (dmesh)
     SceneSet("tft_T_sweep", TFT, "T", (0.0025, 0.01, 0.04)),
-    SceneSet("wrinkle_eps_sweep", WRINKLED, "eps",
-             tuple(f * EPS_C_PAPER for f in (9.3e-4, 0.0037, 0.015))),
-    SceneSet("wrinkle_T_sweep", WRINKLED, "T", (0.0025, 0.005, 0.01, 0.02, 0.04)),
-    SceneSet("wrinkle_L_sweep", WRINKLED, "L", (4.0, 8.0, 16.0)),
+    SceneSet("wrinkle_eps_sweep", WRINKLED, "eps", tuple(f * EPS_C_PAPER for f in WRINKLE_EPS_PAPER),
+             tier_values=(("ci", tuple(f * EPS_C_PAPER for f in WRINKLE_EPS_CI)),)),
+    SceneSet("wrinkle_T_sweep", WRINKLED, "T", (0.005, 0.01, 0.02, 0.04), tier_bases=_WRINKLED_CI),
+    SceneSet("wrinkle_L_sweep", WRINKLED, "L", (4.0, 8.0, 16.0, 32.0), tier_bases=_WRINKLED_CI,
+             tier_values=(("ci", (4.0, 8.0, 16.0)),)),
 )

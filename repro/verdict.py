@@ -19,7 +19,12 @@ follows, where ``tol`` is the claim's tolerance:
   linearly to T̃ → 0 — because the two models differ at O(T̃) by physics; its verdict stays at the
   claim's own T̃ and the departure is reported beside it.  Agreement cannot be checked (and no verdict
   is changed) where a solver's uncertainty is not finite, or for a mesh-variation claim, which is a
-  property of each solver's own meshes.
+  property of each solver's own meshes.  Each solver's own verdict against the paper
+  (``solver_verdict``) and the verdict after this check (``verdict``) are both stored;
+* tests (``test_outcome``): a claim refuted by a solver is an expected failure only while that
+  solver's *own* verdict is FAIL — if it becomes INCONCLUSIVE (or PASS) the test fails, "refutation no
+  longer demonstrated"; any other claim passes only on a PASS ``verdict``, is an expected failure when
+  INCONCLUSIVE, and skipped when SKIPPED.
 """
 
 from __future__ import annotations
@@ -28,7 +33,7 @@ import math
 from dataclasses import dataclass
 
 __all__ = ["PASS", "FAIL", "INCONCLUSIVE", "SKIPPED", "RULES", "Decision", "decide", "agree",
-           "combine"]
+           "combine", "test_outcome"]
 
 PASS, FAIL, INCONCLUSIVE, SKIPPED = "pass", "fail", "inconclusive", "skipped"
 COVERAGE = 2.0  # half-width of the uncertainty interval, in standard uncertainties
@@ -80,3 +85,21 @@ def agree(v1: float, u1: float, v2: float, u2: float) -> bool:
     # agree to 1e-9 are not "disagreeing".
     floor = AGREEMENT_FLOOR * max(abs(v1), abs(v2))
     return abs(v1 - v2) <= COVERAGE * combine(u1, u2) + floor
+
+
+def test_outcome(refuted: bool, verdict: str, solver_verdict: str, reason: str) -> tuple[str, str]:
+    """What a claim's test does with a result: ("pass" | "fail" | "xfail" | "skip", message)."""
+    if verdict == SKIPPED:
+        return "skip", reason
+    if refuted:
+        if solver_verdict == FAIL:
+            return "xfail", "refuted (this solver's own verdict is FAIL)"
+        return "fail", f"refutation no longer demonstrated: this solver's own verdict is {solver_verdict} ({reason})"
+    if verdict == PASS:
+        return "pass", reason
+    if verdict == INCONCLUSIVE:
+        return "xfail", f"INCONCLUSIVE: {reason}"
+    return "fail", f"{verdict}: {reason}"
+
+
+test_outcome.__test__ = False  # not a pytest test

@@ -1,8 +1,9 @@
 """One generic test per claim × solver: ``pytest -k <claim_id>`` runs that claim.
 
 It calls the same function as ``python -m repro run`` (``repro.run.evaluate_claim``), on the ``ci`` tier, so the test and the report cannot disagree.  A claim our
-numerics refute is a strict xfail whose reason is the finding (``Claim.refuted``); an inconclusive
-verdict is an xfail with its cause (never a pass); a state a solver lacks is a skip.
+numerics refute is an xfail whose reason is the finding (``Claim.refuted``) only while that solver's own
+verdict is FAIL (``repro.verdict.test_outcome``: an INCONCLUSIVE refutation turns the test red); an
+inconclusive verdict is an xfail with its cause (never a pass); a state a solver lacks is a skip.
 """
 
 from __future__ import annotations
@@ -20,9 +21,7 @@ TIER = "ci"
 def _params():
     for c in CLAIMS:
         for s in SOLVER_NAMES:
-            refuted = s in c.refuted_by
-            marks = [pytest.mark.xfail(strict=True, reason=f"refuted: {c.refuted}")] if refuted else []
-            yield pytest.param(c, s, id=f"{s}-{c.id}", marks=marks)
+            yield pytest.param(c, s, id=f"{s}-{c.id}")
 
 
 _cache: dict[tuple[str, str], R.ClaimResult] = {}
@@ -39,10 +38,12 @@ def _outcome(claim, solver, store) -> R.ClaimResult:
 @pytest.mark.parametrize("claim,solver", list(_params()))
 def test_claim(claim, solver, claims_store):
     r = _outcome(claim, solver, claims_store)
-    print(f"{claim.id} [{solver}]: {r.verdict} — value {r.value:.6g} ± {r.uncertainty:.2g} "
-          f"(paper {claim.paper_value:g}, tol {claim.tolerance:g}); {r.reason}; {r.evidence}; {r.agreement}")
-    if r.verdict == V.SKIPPED:
-        pytest.skip(r.reason)
-    if r.verdict == V.INCONCLUSIVE and solver not in claim.refuted_by:
-        pytest.xfail(f"INCONCLUSIVE: {r.reason}")
-    assert r.verdict == V.PASS, f"{r.verdict}: {r.reason} (value {r.value:.6g} ± {r.uncertainty:.2g})"
+    print(f"{claim.id} [{solver}]: {r.verdict} (own {r.solver_verdict}) — value {r.value:.6g} ± {r.uncertainty:.2g} "
+          f"(paper {claim.paper_value:g}, tol {claim.tolerance:g}); {r.reason}; {r.evidence}; {r.agreement_text}")
+    refuted = solver in claim.refuted_by
+    kind, message = V.test_outcome(refuted, r.verdict, r.solver_verdict, r.reason)
+    if kind == "skip":
+        pytest.skip(message)
+    if kind == "xfail":
+        pytest.xfail(f"refuted: {claim.refuted}" if refuted else message)
+    assert kind == "pass", f"{message} (value {r.value:.6g} ± {r.uncertainty:.2g})"

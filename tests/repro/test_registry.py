@@ -44,7 +44,10 @@ base = CLAIMS[0]
     (dict(fit="power_law"), "≥ 3 sweep points"),
     (dict(tolerance_why=""), "justification"),
     (dict(needs=("tension_field",)), "needs"),
-    (dict(reference="plane"), "combine"),
+    (dict(reference="planar"), "combine"),
+    (dict(reference="plane", combine="ratio"), "reference must be a state"),
+    (dict(combine="difference", reference="tension_field"), "among its needs"),
+    (dict(point="middle"), "point must be"),
 ])
 def test_validation_rejects(change, match):
     bad = dataclasses.replace(base, **{"id": "new_claim", **change})
@@ -55,3 +58,5 @@ def test_validation_rejects(change, match):
 def test_scene_sets_expand_to_valid_scenes():
     for s in SCENE_SETS.values():
         assert len(s.scenes()) == (len(s.values) or 1)
+        for tier in ("ci", "standard", "paper"):
+            assert len(s.scenes(tier)) == (len(s.values_for(tier)) or 1)

@@ -55,9 +55,13 @@ def test_atomic_write_keeps_old_file_on_failure(tmp_path, monkeypatch):
 
 
 def _use_fake(monkeypatch, fake):
-    monkeypatch.setattr(R, "get_solver", lambda name: fake)
+    from repro import evaluate, execute, plan
+
+    for mod in (R, plan, execute, evaluate):
+        monkeypatch.setattr(mod, "get_solver", lambda name: fake)
     # the version hashes the solver sources; pin it so that edits elsewhere cannot change it mid-test
-    monkeypatch.setattr(R, "code_version", lambda solver=None: "pinned")
+    for mod in (execute, evaluate):
+        monkeypatch.setattr(mod, "code_version", lambda solver=None: "pinned")
 
 
 def test_failure_in_one_scene_is_isolated(tmp_path, monkeypatch):
@@ -114,8 +118,11 @@ def test_kill_and_resume(tmp_path):
         from repro.results import Store
         from tests.repro.fakes import FakeSolver
         fake = FakeSolver(delay=0.3, marker_dir={str(markers)!r})
-        R.get_solver = lambda name: fake
-        R.code_version = lambda solver=None: "pinned"
+        from repro import evaluate, execute, plan
+        for mod in (R, plan, execute, evaluate):
+            mod.get_solver = lambda name: fake
+        for mod in (execute, evaluate):
+            mod.code_version = lambda solver=None: "pinned"
         R.run_jobs(Store({str(tmp_path / 'res' / 'ci')!r}), R.jobs_for([by_id("plane_linear_in_load")], ["fem"], "ci"), quiet=True)
     """))
     proc = subprocess.Popen([sys.executable, str(script)], cwd=ROOT)
@@ -129,13 +136,22 @@ def test_kill_and_resume(tmp_path):
     from repro import run as R2
 
     fake = FakeSolver()
-    orig = R2.get_solver, R2.code_version
-    R2.get_solver, R2.code_version = (lambda name: fake), (lambda solver=None: "pinned")
+    from repro import evaluate, execute, plan
+
+    mods = (R2, plan, execute, evaluate)
+    orig = [(m, m.__dict__.get("get_solver"), m.__dict__.get("code_version")) for m in mods]
+    for m in mods:
+        m.get_solver = lambda name: fake
+        if hasattr(m, "code_version"):
+            m.code_version = lambda solver=None: "pinned"
     try:
         store = Store(tmp_path / "res" / "ci")
         R2.run_jobs(store, R2.jobs_for([by_id("plane_linear_in_load")], ["fem"], "ci"), quiet=True)
     finally:
-        R2.get_solver, R2.code_version = orig
+        for m, gs, cv in orig:
+            m.get_solver = gs
+            if cv is not None:
+                m.code_version = cv
     assert fake.calls == 9 - finished_before
     assert len(store.observations()) == 9
 

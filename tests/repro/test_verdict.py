@@ -44,3 +44,22 @@ def test_agree():
 
 def test_rules_text_is_the_docstring():
     assert "PASS if" in V.RULES and "SKIPPED" in V.RULES and "disagree" in V.RULES
+
+
+# -- what a claim's test does with a result (repro.verdict.test_outcome) -----------------------------------
+@pytest.mark.parametrize("refuted,verdict,own,kind", [
+    (True, V.FAIL, V.FAIL, "xfail"),
+    (True, V.INCONCLUSIVE, V.FAIL, "xfail"),        # the solvers disagree, but the refuting solver says FAIL
+    (True, V.INCONCLUSIVE, V.INCONCLUSIVE, "fail"),  # refutation no longer demonstrated: red
+    (True, V.PASS, V.PASS, "fail"),
+    (False, V.PASS, V.PASS, "pass"),
+    (False, V.INCONCLUSIVE, V.PASS, "xfail"),
+    (False, V.FAIL, V.FAIL, "fail"),
+    (False, V.SKIPPED, V.SKIPPED, "skip"),
+    (True, V.SKIPPED, V.SKIPPED, "skip"),
+])
+def test_outcome_of_a_claim_test(refuted, verdict, own, kind):
+    got, message = V.test_outcome(refuted, verdict, own, "why")
+    assert got == kind, message
+    if refuted and kind == "fail":
+        assert "refutation no longer demonstrated" in message

@@ -1,0 +1,232 @@
+"""Evaluation: stored observations → one claim's number on each ladder level → its verdict.
+
+The claim's number on a level is its ``fit`` (``repro.fit.FITS``) of the observable over the sweep,
+after the ``combine`` with the reference state where the claim has one (``COMBINES``; a
+``profile_deviation`` compares stored profiles over s).  The finest level's discretization error is the
+grid-convergence estimate over the ladder (``repro.fit.richardson``).  ``ClaimResult`` is structured:
+numbers stay numbers, and the report formats them when it renders.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from repro import verdict as V
+from repro.claims import Claim
+from repro.execute import UNDER_RESOLVED
+from repro.fit import FitRefused, claim_number, richardson
+from repro.plan import LADDER, Job, claim_scenes, ladder_text, reference_scenes, resolution_for
+from repro.results import Store, code_version
+from repro.scenes import SCENE_SETS
+from solvers import get_solver
+
+__all__ = ["ClaimResult", "COMBINES", "evaluate", "MissingObservation"]
+
+
+def _profile_deviation(a: np.ndarray, b: np.ndarray) -> float:
+    """max over s of |a(s) − b(s)|: two profiles on the same s grid (same L̃)."""
+    return float(np.max(np.abs(np.asarray(a, float) - np.asarray(b, float))))
+
+
+#: How the observable on the claim's scenes (a) relates to the reference state's (b).
+COMBINES: dict[str, Callable[[float, float], float]] = {
+    "ratio": lambda a, b: a / b,
+    "gain_fraction": lambda a, b: (b - a) / abs(b),
+    "difference": lambda a, b: a - b,
+    "abs_difference": lambda a, b: abs(a - b),
+}
+
+
+@dataclass
+class ClaimResult:
+    """The verdict of one claim for one solver, with its evidence.
+
+    ``solver_verdict`` is this solver's own verdict against the paper; ``verdict`` is the same after
+    the cross-solver check (a PASS/FAIL becomes INCONCLUSIVE when the solvers disagree).  A refuted
+    claim's test reads ``solver_verdict``, every other claim's test reads ``verdict``
+    (``repro.verdict.RULES``).
+    """
+
+    claim: str
+    solver: str
+    verdict: str
+    reason: str
+    tier: str = ""
+    code_version: str = ""
+    solver_verdict: str = ""
+    value: float = math.nan
+    u_fit: float = math.nan
+    u_disc: float = math.nan
+    uncertainty: float = math.nan
+    observed_order: float = math.nan
+    order_measured: bool = False
+    paper_value: float = math.nan
+    tolerance: float = math.nan
+    wall_time: float = 0.0
+    converged: bool = False
+    levels: list[int] = field(default_factory=list)
+    level_values: list[float] = field(default_factory=list)
+    evidence: str = ""
+    agreement: str = ""
+    agreement_text: str = ""
+
+    def record(self) -> dict:
+        """One row of claims.csv: lists as JSON (numbers at full precision), the rest as they are."""
+        from dataclasses import asdict
+
+        row = asdict(self)
+        row["levels"] = json.dumps(self.levels)
+        row["level_values"] = json.dumps([float(v) for v in self.level_values])
+        return row
+
+
+class MissingObservation(Exception):
+    """A stored observation the claim needs is not there (not solved yet)."""
+
+
+def _obs(r: dict, name: str) -> float:
+    v = r.get(name, math.nan)
+    return float(v) if v is not None else math.nan
+
+
+def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None = None,
+             scale_T: float = 1.0) -> ClaimResult:
+    """Verdict of claim ``c`` for ``solver`` from the stored observations of ``tier``
+    (``scale_T`` ≠ 1: of its small-strain twin, every T̃ multiplied by ``scale_T``)."""
+    version = version or code_version(solver)
+    res = ClaimResult(c.id, solver, V.SKIPPED, "", tier=tier, code_version=version, paper_value=c.paper_value,
+                      tolerance=c.tolerance)
+    if solver not in c.solvers:
+        res.reason = "claim not defined for this solver"
+        return _done(res)
+    missing = [s for s in c.needs if s not in get_solver(solver).states]
+    if missing:
+        res.reason = f"not runnable yet: needs {', '.join(missing)}"
+        return _done(res)
+    res.levels = [resolution_for(solver, c, tier, lv).level for lv in LADDER]
+    used: dict[str, dict] = {}
+    main_scenes = claim_scenes(c, tier, scale_T)
+    ref_scenes = reference_scenes(c, tier, scale_T)
+
+    def rows(scenes: tuple, level: int) -> list[dict]:
+        out = []
+        for sc in scenes:
+            job = Job(solver, sc, resolution_for(solver, c, tier, level))
+            r = store.get(job.key(version))
+            if r is None:
+                raise MissingObservation(f"no stored observation for {sc.state} L={sc.L:g} T={sc.T:g} "
+                                         f"eps={sc.eps:.3g} at level {job.resolution.level:+d}")
+            out.append(r)
+            used[r["key"]] = r
+        return out
+
+    try:
+        for level in LADDER:
+            rows(main_scenes, level)
+            rows(ref_scenes, level)
+    except MissingObservation as exc:
+        res.verdict, res.reason = V.INCONCLUSIVE, str(exc)
+        return _done(res)
+    res.wall_time = float(sum(float(r.get("wall_time", 0.0)) for r in used.values()))
+    problem = _status_problem(list(used.values()))
+    res.converged = problem is None
+    if problem:
+        res.verdict, res.reason = V.INCONCLUSIVE, problem
+        return _done(res)
+
+    kind = {"greater": "greater", "less": "less"}.get(c.fit, "target")
+    if c.fit == "mesh_variation":
+        return _done(_mesh_variation(c, solver, tier, res, kind, lambda lv: rows(main_scenes, lv)[0]))
+
+    def at_level(observable: str, level: int) -> tuple[float, float]:
+        main = rows(main_scenes, level)
+        ys = np.array([_obs(r, observable) for r in main])
+        u = np.array([_obs(r, observable + "_stderr") for r in main])
+        if c.combine == "profile_deviation":
+            ref = rows(ref_scenes, level)
+            ys = np.array([_profile_deviation(store.profiles(a["key"])[observable],
+                                              store.profiles(b["key"])[observable]) for a, b in _pairs(main, ref)])
+        elif c.combine:
+            ref = rows(ref_scenes, level)
+            ref_name = c.reference_observable or observable
+            ys = np.array([COMBINES[c.combine](_obs(a, observable), _obs(b, ref_name)) for a, b in _pairs(main, ref)])
+        xs = np.array([_obs(r, c.x or SCENE_SETS[c.scenes].parameter) for r in main]) if c.fit == "power_law" else ys
+        return claim_number(c.fit, xs, ys, u)
+
+    def number(observable: str) -> tuple[float, float, float, float, list[float]]:
+        vals, ufit = [], 0.0
+        for lv in LADDER:
+            v, ufit = at_level(observable, lv)
+            vals.append(v)
+        udisc, order, _ = richardson(vals)
+        return vals[-1], ufit, udisc, order, vals
+
+    try:
+        value, ufit, udisc, order, vals = number(c.observable)
+    except (FitRefused, KeyError) as exc:
+        res.verdict, res.reason = V.INCONCLUSIVE, f"fit refused: {exc}"
+        return _done(res)
+    res.value, res.u_fit, res.u_disc, res.observed_order = value, ufit, udisc, order
+    res.order_measured = math.isfinite(order)
+    res.uncertainty = V.combine(ufit, udisc)
+    res.level_values = vals
+    d = V.decide(kind, value, res.uncertainty, c.paper_value, c.tolerance)
+    res.verdict, res.reason = d.verdict, d.reason
+    shown = ", ".join(f"{v:.6g}" for v in vals)
+    order_text = f"observed order {order:.2f}" if res.order_measured else "observed order not measurable (GCI without an order)"
+    ev = [f"ladder (levels {ladder_text(solver, c, tier)}): {shown}; {order_text}"]
+    for comp in c.companions:
+        try:
+            v, uf, ud, _, _ = number(comp)
+            dc = V.decide(kind, v, V.combine(uf, ud), c.paper_value, c.tolerance)
+            ev.append(f"{comp} = {v:.6g} ± {V.combine(uf, ud):.2g} ({dc.verdict} against the same rule)")
+        except (FitRefused, KeyError, ValueError) as exc:
+            ev.append(f"{comp}: not available ({exc})")
+    res.evidence = "; ".join(ev)
+    return _done(res)
+
+
+def _pairs(main: list[dict], ref: list[dict]) -> list[tuple[dict, dict]]:
+    """Each main row with its reference row (one reference broadcast to every main scene)."""
+    return list(zip(main, ref)) if len(ref) == len(main) else [(a, ref[0]) for a in main]
+
+
+def _status_problem(used: list[dict]) -> str | None:
+    """Why stored rows cannot support a verdict (failed, under-resolved, not converged), or None."""
+    for r in used:
+        if r.get("status") == "error":
+            return f"solve failed ({r['state']} L={r['L']:g} level {r['level']}): {r['message']}"
+    for r in used:
+        if r.get("status") == UNDER_RESOLVED:
+            return f"{r['state']} eps={float(r['eps']):.3g} level {int(r['level']):+d}: {r['message']}"
+    for r in used:
+        if r.get("status") == "ok" and not bool(r.get("converged")):
+            return (f"not converged ({r['state']} L={r['L']:g} level {r['level']}, {r['iterations']} iterations, "
+                    f"residual {r['residual']:.2g}): {r['message']}")
+    return None
+
+
+def _mesh_variation(c: Claim, solver: str, tier: str, res: ClaimResult, kind: str,
+                    row_at: Callable[[int], dict]) -> ClaimResult:
+    """The largest relative change of ``c.observables`` between the ladder's meshes (App. A)."""
+    worst, parts = 0.0, []
+    for name in c.observables:
+        vals = [float(row_at(lv).get(name, math.nan)) for lv in LADDER]
+        rel = max(abs(v - vals[-1]) / abs(vals[-1]) for v in vals[:-1])
+        parts.append(f"{name}: " + ", ".join(f"{v:.6g}" for v in vals) + f" (max rel. change {rel:.2g})")
+        worst = max(worst, rel) if math.isfinite(rel) else math.inf
+    res.value, res.u_fit, res.u_disc, res.uncertainty = worst, 0.0, 0.0, 0.0
+    d = V.decide(kind, worst, 0.0, c.paper_value, c.tolerance)
+    res.verdict, res.reason = d.verdict, d.reason
+    res.evidence = f"levels {ladder_text(solver, c, tier)}: " + "; ".join(parts)
+    return res
+
+
+def _done(res: ClaimResult) -> ClaimResult:
+    res.solver_verdict = res.verdict
+    return res

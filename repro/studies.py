@@ -1,0 +1,189 @@
+"""Studies of the stored observations that the report shows: the resolution study, the geometric
+nonlinearity of the Green–Lagrange solver, the two routes' tension-field and wrinkled cross-checks, and
+the branch study of the wrinkled state.  Analysis lives here; ``repro.report`` only renders.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from repro import verdict as V
+from repro.execute import SCENE_COLUMNS
+from repro.fit import richardson
+from solvers.api import Scene
+
+__all__ = ["DEFAULT_SCENE", "select_scene", "resolution_study", "gl_departure", "tft_cross_check",
+           "wrinkled_cross_check", "branch_table", "CONVERGED_REL"]
+
+#: The catalogue's default scene (L̃ = 8, ν = 0.4, T̃ = 0.01, clamped, load control); a study picks its
+#: state by ``replace``.
+DEFAULT_SCENE = Scene()
+
+
+def select_scene(obs: pd.DataFrame, scene: Scene) -> pd.DataFrame:
+    """The rows of one scene (every scene column that the table has, except n_modes and seed)."""
+    mask = np.ones(len(obs), dtype=bool)
+    for k in SCENE_COLUMNS:
+        if k in ("n_modes", "seed") or k not in obs:
+            continue
+        v = getattr(scene, k)
+        col = obs[k]
+        mask &= (col == v).to_numpy() if isinstance(v, str) else np.isclose(col.astype(float), v, rtol=1e-12, atol=0)
+    return obs[mask]
+
+
+def resolution_study(obs: pd.DataFrame, state: str = "planar",
+                     names: tuple[str, ...] = ("x_star_mid", "x_max_mid", "peak_compression_mid"),
+                     scene: Scene | None = None) -> pd.DataFrame:
+    """Per solver and observable of one scene (default: the state's default scene): values on the
+    ladder, observed order, error."""
+    if obs.empty:
+        return pd.DataFrame()
+    sel = select_scene(obs, scene or DEFAULT_SCENE.replace(state=state))
+    sel = sel[sel.status == "ok"]
+    rows = []
+    for solver, g in sel.groupby("solver"):
+        g = g.sort_values("level")
+        for name in names:
+            if name not in g or len(g) < 2:
+                continue
+            vals = [float(v) for v in g[name]]
+            err, order, extrap = richardson(vals)
+            rows.append({"solver": solver, "observable": name,
+                         "triangles": " → ".join(str(int(n)) for n in g.n_triangles),
+                         "values": " → ".join(f"{v:.6g}" for v in vals),
+                         "observed order": f"{order:.2f}" if math.isfinite(order) else "not monotone",
+                         "est. error of finest": f"{err:.2g}", "extrapolated": f"{extrap:.6g}",
+                         "wall time [s]": " / ".join(f"{t:.2f}" for t in g.wall_time)})
+    return pd.DataFrame(rows)
+
+
+def gl_departure(obs: pd.DataFrame, names: tuple[str, ...] = ("peak_compression_mid", "x_star_mid",
+                 "delta_center_over_nuT", "U_over_T2")) -> pd.DataFrame:
+    """Planar observables against T̃ per solver on the finest stored level, and their relative departure
+    from the smallest T̃: zero for the linear fem, O(T̃) for the Green–Lagrange dmesh (measured, not
+    absorbed into any tolerance)."""
+    if obs.empty:
+        return pd.DataFrame()
+    sel = obs[(obs.state == "planar") & (obs.L == DEFAULT_SCENE.L) & (obs.nu == DEFAULT_SCENE.nu)
+              & (obs.status == "ok")]
+    rows = []
+    for solver, g in sel.groupby("solver"):
+        g = g[g.level == g.level.max()].sort_values("T")
+        if g["T"].nunique() < 2:
+            continue
+        base = g.iloc[0]
+        for _, r in g.iterrows():
+            row = {"solver": solver, "T̃": f"{r['T']:g}", "level": int(r.level)}
+            for n in names:
+                rel = (r[n] - base[n]) / abs(base[n]) if base[n] else math.nan
+                row[n] = f"{r[n]:.6g} ({rel:+.2e})"
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+#: Relative discretization error below which an observable counts as mesh-converged (App. A's criterion).
+CONVERGED_REL = 1e-3
+TFT_CROSS = (("x*_TFT (x_star_mid)", "x_star_mid"),
+             ("(U_plane − U_TFT)/|U_plane|", "energy_gain_fraction"),
+             ("U_TFT / T̃²", "U_over_T2"),
+             ("Δ̃_TFT(0)", "delta_center"))
+
+
+def tft_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
+    """x*_TFT, U_TFT and Δ̃_TFT(0) of the default scene from both routes, with error bars and agreement.
+
+    Per solver: the value on its finest converged ladder level ± the grid-convergence-index error of the
+    three finest (``fit.richardson``); "converged" iff that error is ≤ ``CONVERGED_REL`` of the value.
+    Agreement: ``verdict.agree`` (|v₁ − v₂| ≤ 2·√(u₁² + u₂²) + floor).  NOTE: U_TFT/T̃² is compared raw, so
+    dmesh's Green–Lagrange O(T̃) departure enters it (see the geometric-nonlinearity table); the energy
+    gain fraction is a ratio on the same mesh and largely cancels it.
+    """
+    if obs.empty or "energy_gain_fraction" not in obs:
+        return pd.DataFrame()
+    sel = select_scene(obs, DEFAULT_SCENE.replace(state="tension_field"))
+    sel = sel[(sel.status == "ok") & (sel.converged.astype(bool))].copy()
+    if sel.empty:
+        return pd.DataFrame()
+    est: dict[tuple[str, str], tuple[float, float, str]] = {}
+    for solver, g in sel.groupby("solver"):
+        g = g.sort_values("level").tail(3)
+        for _, name in TFT_CROSS:
+            vals = [float(v) for v in g[name]]
+            err, order, _ = richardson(vals)
+            v = vals[-1]
+            rel = err / abs(v) if v else math.inf
+            conv = "converged" if rel <= CONVERGED_REL else f"not converged (rel. err {rel:.1e})"
+            levels = "/".join(str(int(lv)) for lv in g.level)
+            p_txt = f"{order:.2f}" if math.isfinite(order) else "n/a"
+            est[(solver, name)] = (v, err, f"{v:.6g} ± {err:.2g} ({conv}; levels {levels}, order {p_txt})")
+    solvers = sorted(sel.solver.unique())
+    rows = []
+    for label, name in TFT_CROSS:
+        row = {"observable": label}
+        for s_ in solvers:
+            row[s_] = est[(s_, name)][2] if (s_, name) in est else "—"
+        if len(solvers) == 2 and all((s_, name) in est for s_ in solvers):
+            (v1, u1, _), (v2, u2, _) = est[(solvers[0], name)], est[(solvers[1], name)]
+            ok = V.agree(v1, u1, v2, u2)
+            row["agreement"] = (f"{'agree' if ok else 'DISAGREE'}: |Δ| = {abs(v1 - v2):.2g} "
+                                f"{'≤' if ok else '>'} 2·√(u₁²+u₂²) = {2 * V.combine(u1, u2):.2g}")
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+WRINKLED_CROSS = (("λ (wrinkle_wavelength)", "wrinkle_wavelength"), ("A (wrinkle_amplitude)", "wrinkle_amplitude"),
+                  ("U − U_plane (−energy_gain)", "energy_gain"),
+                  ("peak compression (peak_compression_mid)", "peak_compression_mid"))
+
+
+def wrinkled_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
+    """λ, A, the energy gain and the peak compression of every wrinkled scene both solvers solved on
+    the default start: per solver the finest level ± its GCI error (``fit.richardson`` over the stored
+    levels), and ``verdict.agree``.  (U − U_TFT is a claim of its own, ``wrinkle_subdominant_energy``.)"""
+    if obs.empty or "state" not in obs:
+        return pd.DataFrame()
+    sel = obs[(obs.state == "wrinkled") & (obs.status == "ok")]
+    if "start" in sel:
+        sel = sel[sel.start == "default"]
+    if sel.empty or sel.solver.nunique() < 2:
+        return pd.DataFrame()
+    rows = []
+    for (L, T, eps), g in sel.groupby(["L", "T", "eps"]):
+        if g.solver.nunique() < 2:
+            continue
+        for label, name in WRINKLED_CROSS:
+            if name not in g:
+                continue
+            row = {"scene": f"L̃={L:g} T̃={T:g} ε/ε_c={eps / 1e-6:.3g}", "observable": label}
+            est = {}
+            for solver, h in g.groupby("solver"):
+                h = h.sort_values("level").tail(3)
+                vals = [float(v) for v in h[name]]
+                err, _, _ = richardson(vals) if len(vals) > 1 else (math.inf, math.nan, math.nan)
+                est[solver] = (vals[-1], err)
+                row[solver] = f"{vals[-1]:.5g} ± {err:.2g} (levels {'/'.join(str(int(v)) for v in h.level)})"
+            (s1, (v1, u1)), (s2, (v2, u2)) = list(est.items())[:2]
+            ok = V.agree(v1, u1, v2, u2)
+            row["agreement"] = f"{'agree' if ok else 'DISAGREE'}: |Δ| = {abs(v1 - v2):.2g}"
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def branch_table(obs: pd.DataFrame) -> pd.DataFrame:
+    """Every wrinkled minimum stored: per solver, scene, level and start, its energy, λ, wrinkle count and
+    certificate, sorted by energy within a scene (the lowest first)."""
+    if obs.empty or "state" not in obs:
+        return pd.DataFrame()
+    sel = obs[(obs.state == "wrinkled") & obs.status.isin(["ok", "under-resolved"])]
+    if sel.empty:
+        return pd.DataFrame()
+    cols = {"U": "U", "wrinkle_wavelength": "λ", "wrinkle_count": "zero crossings",
+            "cert_certified": "certified", "cert_n_negative": "negative eigenvalues", "rows_per_wavelength": "λ/h"}
+    keep = ["solver", "L", "T", "eps", "level", "start", "status", *[c for c in cols if c in sel]]
+    t = sel[[c for c in keep if c in sel]].rename(columns=cols).copy()
+    t["eps"] = t["eps"].map(lambda e: f"{e / 1e-6:.3g} ε_c")
+    return t.sort_values(["solver", "L", "T", "eps", "level", "U"]).reset_index(drop=True)
