@@ -11,16 +11,18 @@ from __future__ import annotations
 
 import math
 import multiprocessing as mp
+import os
+import signal
 import sys
 import time
 import traceback
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any, Iterable
 
 from repro.observables import observe
 from repro.plan import Job, planar_twin
-from repro.results import Store, code_version
+from repro.results import ResultsCorrupt, Store, code_version
 from solvers import SOLVER_NAMES, get_solver
 
 __all__ = ["SCENE_COLUMNS", "UNDER_RESOLVED", "results_dir", "versions", "solve_and_observe", "run_jobs"]
@@ -105,8 +107,14 @@ def run_jobs(store: Store, jobs: list[Job], n_workers: int = 1, quiet: bool = Fa
     def planar_profile(job: Job) -> dict | None:
         if job.scene.state != "buckling":
             return None
-        twin = Job(job.solver, planar_twin(job.scene), job.resolution)
-        return store.profiles(twin.key(version[job.solver])) or None
+        key = Job(job.solver, planar_twin(job.scene), job.resolution).key(version[job.solver])
+        try:
+            return store.profiles(key) or None
+        except ResultsCorrupt:  # a damaged archive: forget the twin and solve it again
+            store.discard(key)
+            twin = Job(job.solver, planar_twin(job.scene), job.resolution)
+            finish(twin, *solve_and_observe(twin))
+            return store.profiles(key) or None
 
     def finish(job: Job, row: dict, prof: dict) -> None:
         row["key"], row["code_version"] = job.key(version[job.solver]), version[job.solver]
@@ -119,12 +127,21 @@ def run_jobs(store: Store, jobs: list[Job], n_workers: int = 1, quiet: bool = Fa
     for batch in (first, second):
         if n_workers > 1 and len(batch) > 1:
             # spawn, not fork: a worker forked after a threaded solve in this process can deadlock
-            # (GNU OpenMP is not fork-safe; see repro.extremes.run_extreme)
-            with ProcessPoolExecutor(max_workers=n_workers, mp_context=mp.get_context("spawn")) as pool:
-                args = [(j, planar_profile(j)) for j in batch]
-                for job, (row, prof) in zip(batch, pool.map(_worker, args)):
-                    finish(job, row, prof)
+            # (GNU OpenMP is not fork-safe; see repro.extremes.run_extreme).  Workers ignore Ctrl-C (the
+            # parent reports it) and exit when the parent dies; rows are stored as each job finishes.
+            with ProcessPoolExecutor(max_workers=n_workers, mp_context=mp.get_context("spawn"),
+                                     initializer=_worker_init, initargs=(os.getpid(),)) as pool:
+                futures = {pool.submit(_worker, (j, planar_profile(j))): j for j in batch}
+                for fut in as_completed(futures):
+                    finish(futures[fut], *fut.result())
         else:
             for job in batch:
                 row, prof = solve_and_observe(job, planar_profile(job))
                 finish(job, row, prof)
+
+
+def _worker_init(parent: int) -> None:
+    from repro.extremes import exit_with_parent
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    exit_with_parent(parent)

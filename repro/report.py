@@ -81,6 +81,18 @@ def _claims_table(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _provenance_warnings(store: Store) -> str:
+    """Rows whose tier or code version differs from what is rendered, listed visibly (issue: a verdict
+    of old code must never read as current)."""
+    from repro.execute import versions
+
+    warnings = store.check_provenance(versions())
+    if not warnings:
+        return "Every stored row is of this tier and of the current code version.\n"
+    return "**Provenance warnings** (these rows are shown, but were not computed by the current code):\n\n" + \
+        "\n".join(f"- {w}" for w in warnings) + "\n"
+
+
 def _default_wrinkled(tier: str):
     from repro.scenes import SCENE_SETS
 
@@ -128,7 +140,7 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
           "Xin & Davidovitch, *Stretching Hookean ribbons, Part II* — its claims, Part I's baselines and the "
           "Cerda–Mahadevan model, each checked against two independent solvers (`fem`: scikit-fem; `dmesh`: "
           "discrete triangulated-mesh energy minimizer).\n",
-          "## Provenance\n", _md_table(pd.DataFrame([prov])),
+          "## Provenance\n", _md_table(pd.DataFrame([prov])), _provenance_warnings(store),
           f"Resolution ladder: levels {LADDER} of tier `{tier}` (each level ×4 triangles); "
           "uncertainty u = √(u_fit² + u_disc²).\n",
           "## Verdicts\n", " · ".join(f"{_MARK.get(k, k)}: {v}" for k, v in sorted(counts.items())) + "\n",

@@ -39,24 +39,37 @@ def needs_twin(c: Claim, solver: str) -> bool:
 def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = SOLVER_NAMES,
                    n_workers: int = 1, quiet: bool = False, version: dict[str, str] | None = None
                    ) -> list[ClaimResult]:
-    """Solve what claim ``c`` needs for every solver (and the small-strain twins), then judge it.
+    """Solve what claim ``c`` needs for the ``solvers`` asked for (and their small-strain twins), then
+    judge it, with the cross-solver check against every other solver whose rows are already stored.
 
-    All solvers capable of the claim are solved, whatever ``solvers`` says, because agreement needs
-    them all; the results are returned for ``solvers`` only.
+    Only the solvers asked for are solved.  Where a capable solver was not asked for and has no stored
+    rows, the agreement is not checked, and the result says so.
     """
     ver = version or versions()
-    results, twins = [], {}
+    wanted = [s for s in SOLVER_NAMES if s in set(solvers)]
+    results, twins, absent = [], {}, []
     for s in SOLVER_NAMES:
         capable = s in c.solvers and set(c.needs) <= set(get_solver(s).states)
-        if capable:
+        if capable and s in wanted:
             run_jobs(store, jobs_for([c], [s], tier), n_workers, quiet, ver)
-        results.append(evaluate(c, s, store, tier, ver[s]))
+        r = evaluate(c, s, store, tier, ver[s])
+        if s not in wanted and isinstance(r.reason, str) and r.reason.startswith("no stored observation"):
+            absent.append(s)
+            continue
+        results.append(r)
         if capable and needs_twin(c, s):
-            run_jobs(store, jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR), n_workers, quiet, ver)
-            twins[s] = small_strain_limit(results[-1], evaluate(c, s, store, tier, ver[s], SMALL_STRAIN_FACTOR))
+            if s in wanted:
+                run_jobs(store, jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR), n_workers, quiet, ver)
+            twin = evaluate(c, s, store, tier, ver[s], SMALL_STRAIN_FACTOR)
+            if not (isinstance(twin.reason, str) and twin.reason.startswith("no stored observation")):
+                twins[s] = small_strain_limit(r, twin)
     apply_agreement(results, twins, per_solver_fit=c.fit == "mesh_variation")
-    wanted = set(solvers)
-    return [r for r in results if r.solver in wanted]
+    if absent:
+        for r in results:
+            if r.agreement == "n/a":
+                r.agreement_text = (f"agreement not checked: {', '.join(absent)} not selected and not stored "
+                                    f"(run without --solver / a solver -k to check it)")
+    return [r for r in results if r.solver in set(wanted)]
 
 
 def select(expr: str | None, claims: Iterable[Claim] = CLAIMS, solvers: Iterable[str] = SOLVER_NAMES
