@@ -316,8 +316,10 @@ class Solution:
       * ``certificate`` — the full-space minimum certificate (tension field, wrinkled);
       * ``branches`` — every distinct minimum the solve found from its starts (wrinkled);
       * ``h_across`` — the mesh spacing across the width at x = 0 (units of W), and
-        ``rows_needed`` — the rows per wavelength λ/h this discretization needs for 1 % on λ, A and U
-        (measured by the solver's own convergence test): below it a wrinkled solve is *under-resolved*.
+        ``rows_needed`` — the rows per wavelength this discretization needs for 1 % on λ, A and U
+        (measured by the solver's own convergence test), counted per *full period* of ζ(0, y), i.e.
+        2|y⁺ − y⁻|/h (the paper's λ = |y⁺ − y⁻| is half a period): below it a wrinkled solve is
+        *under-resolved*.
     ``diagnostics`` holds free solver-specific numbers; the harness stores them as ``solver_<name>``
     columns, so they can never replace a harness observable.
     """

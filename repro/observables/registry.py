@@ -81,7 +81,7 @@ OBSERVABLES: tuple[Observable, ...] = (
     _o("wrinkle_length_fraction", (_W,), "1", "§I; Fig. 9", "wrinkled fraction of the length between the taut zones"),
     _o("residual_stress_center_over_T", (_W,), "1", "Eq. 15", "⟨σ_yy⟩_y(0)/T"),
     _o("residual_stress_times_lambda2_over_B", (_W,), "1", "Eq. 15", "−σ_res λ²/B"),
-    _o("rows_per_wavelength", (_W,), "1", "App. A", "λ/h at the centre"),
+    _o("rows_per_wavelength", (_W,), "1", "App. A", "mesh rows per full period 2λ at the centre, 2λ/h"),
 )
 
 OBSERVABLE_NAMES: frozenset[str] = frozenset(o.name for o in OBSERVABLES)

@@ -12,7 +12,7 @@ Measured from ``Solution``'s sampling functions, the same way for every solver:
   * Φ²(0) = (1/2W) ∫ (∂_y ζ)² dy at x = 0 (Eq. 9), measured from ζ;
   * σ_res — the residual transverse stress at the centre, ⟨σ_yy⟩_y(0), against B/λ² (Eq. 15);
   * U_plane − U, the energy gained over the planar state on the same mesh (Fig. 5A);
-  * resolution: λ/h (rows per wavelength at the centre) against the solver's ``rows_needed``.
+  * resolution: 2λ/h (rows per full period at the centre) against the solver's ``rows_needed``.
 The in-plane observables (σ_yy profiles, x*, x_max, d, Δ̃, U) are those of ``inplane``.
 """
 
@@ -123,7 +123,8 @@ def wrinkled_observables(sol: Solution) -> tuple[dict[str, float], dict[str, np.
         out["energy_gain"] = float(sol.reference_planar_energy) - out["U"]
     # resolution honesty: rows per wavelength at the centre against what the solver needs
     h, need = sol.h_across, sol.rows_needed
-    out["rows_per_wavelength"] = lam / h if (h and math.isfinite(lam)) else math.nan
+    # NOTE: per full period 2|y⁺ − y⁻| (the paper's λ is the half period), as ``Solution.rows_needed``
+    out["rows_per_wavelength"] = 2.0 * lam / h if (h and math.isfinite(lam)) else math.nan
     out["rows_needed"] = float(need) if need is not None else math.nan
     out["under_resolved"] = float(not (out["rows_per_wavelength"] >= out["rows_needed"]))
     cert = sol.certificate

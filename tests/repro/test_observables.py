@@ -125,7 +125,7 @@ def test_wrinkle_wavelength_amplitude_and_confinement(n):
     # np.gradient on the 4001 samples of ζ(0, y): O((2π h/λ)²) ≈ 1e-4 at n = 12
     assert out["phi2_center"] == pytest.approx(A**2 * np.pi**2 / lam**2, rel=5e-4)
     assert out["wrinkle_count"] == 2 * n
-    assert out["rows_per_wavelength"] == pytest.approx(10.0, rel=1e-3)
+    assert out["rows_per_wavelength"] == pytest.approx(20.0, rel=1e-3)  # per full period λ_period/h
     assert out["under_resolved"] == 0.0 and out["cert_certified"] == 1.0
     # the whole width is wrinkled; and the whole length between the (absent) taut zones but the clamp ramp
     assert out["wrinkle_half_width_fraction"] == pytest.approx(1.0, abs=0.02)
@@ -144,7 +144,7 @@ def test_under_resolved_and_no_pattern():
     lam = 0.1
     sol = _solution("wrinkled", zeta=_wrinkles(1e-3, lam), eps=1e-8, h_across=lam / 4, rows_needed=6.0)
     out, _ = wrinkled_observables(sol)
-    assert out["rows_per_wavelength"] == pytest.approx(2.0, rel=1e-3) and out["under_resolved"] == 1.0
+    assert out["rows_per_wavelength"] == pytest.approx(4.0, rel=1e-3) and out["under_resolved"] == 1.0
     flat, _ = wrinkled_observables(_solution("wrinkled", eps=1e-3))
     assert math.isnan(flat["wrinkle_wavelength"]) and math.isnan(flat["amplitude_ratio"])
 
