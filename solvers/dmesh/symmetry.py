@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["expand_quarter", "expansion_matrix", "sector_bases"]
+__all__ = ["expand_quarter", "expansion_matrix", "sector_bases", "x_mirror_basis"]
 
 
 def expand_quarter(u_quarter: np.ndarray, source: np.ndarray, flip_x: np.ndarray, flip_y: np.ndarray,
@@ -103,3 +103,47 @@ def sector_bases(problem: Any, source: np.ndarray, flip_x: np.ndarray, flip_y: n
             R = sp.csr_matrix((vals, (rows, cols)), shape=(nq_full, used.size))
             out[("+" if cx > 0 else "-") + ("+" if cy > 0 else "-")] = R
     return out
+
+
+def x_mirror_basis(problem: Any, source: np.ndarray, flip_x: np.ndarray, flip_y: np.ndarray,
+                   sector: int = 1) -> sp.csr_matrix:
+    """Orthonormal basis H (n_q, n_h) of the x-mirror sector ``sector`` of the full unknown space.
+
+    ``sector = +1``: fields mapped to themselves by x → −x (u_x odd, u_y and ζ even in x: the threshold
+    mode's class), with no condition in y — the half sheet x ≥ 0; ``sector = −1``: the complement (u_x even,
+    u_y and ζ odd).  Columns: one per dof of a vertex with x ≥ 0 that the constraints leave free (u_x on
+    x = 0 excluded in sector +1, u_y and ζ there in sector −1), weight ±1/√2 on the vertex and its mirror
+    image (1 on x = 0); for load control the grip is the last column of sector +1.  Each full unknown
+    lies in one column, so H composed with a constraint prolongation keeps one nonzero per full dof.
+    """
+    n_full = problem.ref.n_vertices
+    nq_full = problem.n_unknowns
+    red = np.full(3 * n_full, -1, dtype=np.int64)
+    red[problem.free] = np.arange(problem.free.size)
+    # the x ≥ 0 representative of each full vertex: same source and y-flip, no x-flip
+    key = 2 * source + flip_y.astype(np.int64)
+    rep_of_key = np.full(2 * (int(source.max()) + 1), -1, dtype=np.int64)
+    own = ~flip_x
+    rep_of_key[key[own]] = np.flatnonzero(own)
+    rep = rep_of_key[key]
+    on_axis = np.bincount(key, weights=flip_x.astype(float), minlength=rep_of_key.size)[key] == 0
+    sig = np.array([-1.0, 1.0, 1.0]) * sector  # x-parity of (u_x, u_y, ζ) in this sector
+    rows, cols, vals = [], [], []
+    for c in range(3):
+        r = red[3 * np.arange(n_full) + c]
+        keep = r >= 0
+        if sig[c] < 0:
+            keep &= ~on_axis  # odd on x = 0: zero there
+        w = np.where(flip_x, sig[c], 1.0) / np.sqrt(np.where(on_axis, 1.0, 2.0))
+        rows.append(r[keep])
+        cols.append(3 * rep[keep] + c)
+        vals.append(w[keep])
+    rows, cols, vals = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
+    used, cols = np.unique(cols, return_inverse=True)
+    n_h = used.size
+    if problem.loading == "load" and sector > 0:
+        rows = np.append(rows, nq_full - 1)
+        cols = np.append(cols, n_h)
+        vals = np.append(vals, 1.0)
+        n_h += 1
+    return sp.csr_matrix((vals, (rows, cols)), shape=(nq_full, n_h))

@@ -68,7 +68,7 @@ from solvers.dmesh.mesh import TriangleLocator, mirror_quarter, mirror_quarter_s
 from solvers.dmesh.planar import planar_mesh, solve_planar
 from solvers.dmesh.sheet_energy import SheetEnergy, sheet_energy
 from solvers.dmesh.stretching import reference_triangles, second_piola_kirchhoff
-from solvers.dmesh.symmetry import expansion_matrix, sector_bases
+from solvers.dmesh.symmetry import expansion_matrix, sector_bases, x_mirror_basis
 from solvers.dmesh.tension_field import TensionFieldProblem, build_quarter_problem, build_tension_field_problem
 from solvers.dmesh.tft_minimize import SPDFactor, nc_newton_minimize, second_order_check
 
@@ -175,6 +175,93 @@ def certify(prob: WrinkledProblem, q: np.ndarray, rtol: float, stencil: Any) -> 
     n_neg = int(sum(per.values()))
     return {"gradient_norm": gnorm, "n_negative": n_neg, "per_sector": per, "inertia_reliable": reliable,
             "certified": bool(gnorm <= rtol and n_neg == 0 and reliable), "wall": time.perf_counter() - t0}
+
+
+@dataclass
+class HalfProblem:
+    """The x-mirror-symmetric subspace (u_x odd, u_y even, ζ even in x; no symmetry in y) of the full sheet:
+    the sectors "++" ⊕ "+-" of :func:`solvers.dmesh.symmetry.sector_bases`, energy on the x ≥ 0 triangles
+    × 2.  Used where a quarter minimum is a saddle only to y-asymmetric perturbations (the wrinkle pattern's
+    phase across the width is nearly free, so the y-even and y-odd minima can both be saddles of it)."""
+
+    scene: Scene
+    parity: tuple[int, int]
+    energy: SheetEnergy
+    mass: np.ndarray
+    R: sp.csr_matrix
+    R_odd: sp.csr_matrix
+    full: TensionFieldProblem
+    faces: np.ndarray
+    points: np.ndarray
+    triangles: np.ndarray
+
+    def hessians(self, q: np.ndarray, mode: str = "exact") -> tuple[sp.csr_matrix, sp.csr_matrix]:
+        Ks, Ksp, Kb = self.energy.hessians(q)
+        K = (Ks + Kb).tocsr()
+        return K, (K if mode == "exact" else (Ksp + Kb).tocsr())
+
+
+def build_half_problem(prob: WrinkledProblem, stencil: Any) -> HalfProblem:
+    """:class:`HalfProblem` on the mesh of ``prob``."""
+    scene = prob.scene
+    full = build_tension_field_problem(prob.points, prob.triangles, scene)
+    R = x_mirror_basis(full, prob.source, prob.flip_x, prob.flip_y, +1)  # the grip is its last column
+    R_odd = x_mirror_basis(full, prob.source, prob.flip_x, prob.flip_y, -1)
+    cen = prob.points[prob.triangles, 0].mean(axis=1)
+    faces = np.flatnonzero(cen > 0.0)
+    en = sheet_energy(prob.points, prob.triangles, faces, stencil, (full.P @ R).tocsr(), full.u_bc, scene.nu,
+                      scene.bending_modulus, 2.0, full.work_rate)
+    mass = np.asarray(R.multiply(R).T @ full.mass).ravel()
+    return HalfProblem(scene, (1, 0), en, mass, R, R_odd, full, faces, prob.points, prob.triangles)
+
+
+def certify_half(half: HalfProblem, q: np.ndarray, rtol: float, stencil: Any) -> dict[str, Any]:
+    """Full-space certificate of an x-symmetric state: gradient over all unknowns, inertia of the x-even
+    block (the solve's own space) and of the x-odd block (exact block diagonalization by the x mirror)."""
+    t0 = time.perf_counter()
+    scene = half.scene
+    u = half.energy.displacement(q)
+    full = half.full
+    g = full.gradient(full.unknowns(u)) + full.PT @ bending_gradient(stencil, u, scene.bending_modulus,
+                                                                       scene.nu).ravel()
+    gnorm = float(np.linalg.norm(g)) / (2.0 * scene.T)
+    per: dict[str, int] = {}
+    K, _ = half.hessians(q)
+    per["x-even"], ok1 = count_negative(K.tocsc())
+    en = sheet_energy(half.points, half.triangles, half.faces, stencil, (full.P @ half.R_odd).tocsr(), u.ravel(),
+                      scene.nu, scene.bending_modulus, 2.0, 0.0)
+    Ks, _, Kb = en.hessians(np.zeros(half.R_odd.shape[1]))
+    per["x-odd"], ok2 = count_negative((Ks + Kb).tocsc())
+    n_neg = int(sum(per.values()))
+    reliable = bool(ok1 and ok2)
+    return {"gradient_norm": gnorm, "n_negative": n_neg, "per_sector": per, "inertia_reliable": reliable,
+            "certified": bool(gnorm <= rtol and n_neg == 0 and reliable), "wall": time.perf_counter() - t0}
+
+
+def _solve_half(prob: WrinkledProblem, r: "ParityResult", scene: Scene, resolution: Resolution, stencil: Any, *,
+                rtol: float, nc_rtol: float, max_iter: int, time_limit: float, hessian: str
+                ) -> tuple[HalfProblem, "ParityResult"]:
+    """Continue a quarter saddle (negative only in the y-asymmetric sector) on the half sheet."""
+    t0 = time.perf_counter()
+    half = build_half_problem(prob, stencil)
+    u = prob.energy.displacement(r.q)
+    q0 = half.R.T @ half.full.unknowns(u)
+    h = resolution.h(scene.L)
+    en = half.energy
+    # NOTE: the quarter state is a saddle by an exact inertia count, but its negative curvature can be far
+    # below the minimizer's κ (the pattern's phase across the width is almost free): follow any negative
+    # curvature here (κ 10⁶ × smaller), the certificate decides.
+    res = nc_newton_minimize(en.energy, en.gradient, lambda q: half.hessians(q, hessian), q0, half.mass,
+                             force_scale=2.0 * scene.T, nc_tol=1e-6 * nc_rtol * scene.T / h**2,
+                             nc_length=0.05 * h * np.sqrt(scene.T), rtol=rtol, max_iter=max_iter,
+                             time_limit=time_limit, seed=scene.seed, strict_spd=True)
+    cert = certify_half(half, res.q, rtol, stencil) if res.converged else {
+        "gradient_norm": float(res.residual), "n_negative": -1, "per_sector": {}, "inertia_reliable": False,
+        "certified": False, "wall": 0.0}
+    label = f"{r.label}; parity {r.parity} saddle continued on the half sheet (no y-symmetry)"
+    return half, ParityResult((1, 0), res.q, float(res.energy), bool(res.converged), int(res.iterations),
+                              res.message, label, cert, list(res.history), dict(res.timings),
+                              time.perf_counter() - t0)
 
 
 def _ray_minimum(energy, q: np.ndarray, d: np.ndarray, a0: float) -> float:
@@ -325,6 +412,7 @@ def solve_wrinkled(
     hessian: str = "exact",
     mesh: tuple[np.ndarray, np.ndarray] | None = None,
     continuation: bool = True,
+    coarse_resolution: Resolution | None = None,
 ) -> Solution:
     """Wrinkled state; options beyond :func:`solve` for tests and benchmarks.
 
@@ -346,9 +434,17 @@ def solve_wrinkled(
         Mesh continuation: solve the next coarser level of the tier first (recursively, down to the
         coarsest level with h ≤ :data:`CONTINUATION_H`) and start each parity from its coarse minimum,
         interpolated, plus the seeded noise; the coarsest level starts from ``scene.start``.
+    coarse_resolution : Resolution, optional
+        Start from the (continued) solve at this resolution instead of the next coarser level (e.g. for a
+        ``mesh`` off the tier grid).
     """
     return _solve_wrinkled(scene, resolution, parities=parities, rtol=rtol, nc_rtol=nc_rtol, max_iter=max_iter,
-                           time_limit=time_limit, hessian=hessian, mesh=mesh, continuation=continuation)[0]
+                           time_limit=time_limit, hessian=hessian, mesh=mesh, continuation=continuation,
+                           coarse_resolution=coarse_resolution)[0]
+
+
+def _coarse_solve(*args, **kwargs):  # a continuation's coarse solves (a benchmark may wrap it to record them)
+    return _solve_wrinkled(*args, **kwargs)
 
 
 def coarser_level(resolution: Resolution, L: float) -> Resolution | None:
@@ -371,15 +467,17 @@ def _prolong(prob: WrinkledProblem, coarse: tuple[np.ndarray, np.ndarray, np.nda
 
 
 def _solve_wrinkled(scene: Scene, resolution: Resolution, *, parities, rtol, nc_rtol, max_iter, time_limit,
-                    hessian, mesh, continuation):
+                    hessian, mesh, continuation, coarse_resolution=None):
     t_start = time.perf_counter()
     if scene.state != "wrinkled":
         raise ValueError(f"solvers.dmesh.wrinkled solves state 'wrinkled', got {scene.state!r}")
     coarse_states: dict = {}
     coarse_key = None
     coarse_res = coarser_level(resolution, scene.L) if (continuation and mesh is None) else None
+    if coarse_resolution is not None:
+        coarse_res = coarse_resolution
     if coarse_res is not None:
-        csol, cstates = _solve_wrinkled(scene, coarse_res, parities=parities, rtol=rtol, nc_rtol=nc_rtol,
+        csol, cstates = _coarse_solve(scene, coarse_res, parities=parities, rtol=rtol, nc_rtol=nc_rtol,
                                         max_iter=max_iter, time_limit=time_limit, hessian=hessian, mesh=None,
                                         continuation=True)
         coarse_states = {k: v for k, v in cstates.items() if v[3]}  # converged coarse minima only
@@ -407,6 +505,18 @@ def _solve_wrinkled(scene: Scene, resolution: Resolution, *, parities, rtol, nc_
                                      max_iter=max_iter, time_limit=max(left, 1.0), hessian=hessian,
                                      q_start=q_start, start_label=label))
     U_plane = problems[parities[0]].energy.energy(problems[parities[0]].quarter.unknowns(u_plane_q))
+    # a quarter minimum that is a saddle only to y-asymmetric perturbations (sector "+-") is continued on
+    # the half sheet, where the y-symmetry is not imposed
+    saddles = [r for r in results if r.converged and not r.certificate["certified"]
+               and r.certificate["inertia_reliable"] and r.certificate["n_negative"] > 0
+               and set(k for k, v in r.certificate["per_sector"].items() if v) <= {"+-"}]
+    if saddles and not any(r.certificate["certified"] for r in results):
+        r0 = min(saddles, key=lambda r: r.energy)
+        left = time_limit - (time.perf_counter() - t_start)
+        half, rh = _solve_half(problems[r0.parity], r0, scene, resolution, stencil, rtol=rtol, nc_rtol=nc_rtol,
+                               max_iter=max_iter, time_limit=max(left, 1.0), hessian=hessian)
+        problems[(1, 0)] = half  # type: ignore[assignment]
+        results.append(rh)
     certified = [r for r in results if r.certificate["certified"]]
     best = min(certified or results, key=lambda r: r.energy)
     prob = problems[best.parity]
@@ -435,7 +545,8 @@ def _solve_wrinkled(scene: Scene, resolution: Resolution, *, parities, rtol, nc_
     c = best.certificate
     cert = MinimumCertificate(
         gradient_norm=float(c["gradient_norm"]), n_negative=int(c["n_negative"]),
-        symmetry=f"quarter, zeta parity {best.parity}; inertia over the 4 mirror sectors of the full sheet",
+        symmetry=(f"quarter, zeta parity {best.parity}; inertia over the 4 mirror sectors of the full sheet"
+                  if best.parity[1] else "half (x-mirror only); inertia over the x-even and x-odd blocks"),
         certified=bool(c["certified"]),
         note=f"per sector negative counts {c['per_sector']}; gradient ||grad U||_2/(2T) over all full-sheet unknowns",
     )
@@ -463,13 +574,13 @@ def _solve_wrinkled(scene: Scene, resolution: Resolution, *, parities, rtol, nc_
         },
     )
     states = {r.parity: (pts, tri, problems[r.parity].energy.displacement(r.q), r.converged, r.label)
-              for r in results}
+              for r in results if r.parity in parities}
     return Solution(
         scene=scene, resolution=resolution, meta=meta, points=pts.copy(), triangles=tri.copy(),
         sample_stress=sample_stress, sample_displacement=sample_displacement, energy=float(best.energy),
         realized_tension=float(realized), reference_planar_energy=float(U_plane), certificate=cert,
         branches=tuple(branches), h_across=h_across, rows_needed=ROWS_NEEDED,
-        diagnostics={"grip_displacement": float(prob.quarter.grip(best.q)),
+        diagnostics={"grip_displacement": float(best.q[-1]) if scene.loading == "load" else 0.5 * scene.T * scene.L,
                      "zeta_parity_y": float(best.parity[1]),
                      "newton_steps": float(sum(r.iterations for r in results)),
                      "certificate_wall": float(sum(r.certificate["wall"] for r in results))},

@@ -184,3 +184,33 @@ def test_wrinkled_solution_contract_and_resolution_facts():
     st = s.sample_stress(np.array([0.0, 1.0]), np.array([0.0, 0.2]))
     assert st.shape == (3, 2) and np.all(np.isfinite(st))
     assert all(isinstance(v, float) for v in s.diagnostics.values())
+
+
+def test_half_sheet_problem_is_exact_and_orthonormal():
+    """The x-mirror half space (no y-symmetry): orthonormal basis, U from the x ≥ 0 triangles × 2 equals
+    the full-sheet U, and a quarter state is represented exactly."""
+    from solvers.dmesh.wrinkled import build_half_problem
+
+    scene, p = _problem((1, 1), eps=1e-3)
+    st = bending_stencil(p.points, p.triangles, (-0.5 * scene.L, 0.5 * scene.L))
+    hp = build_half_problem(p, st)
+    assert abs(hp.R.T @ hp.R - sp.eye(hp.R.shape[1])).max() < 1e-14
+    assert abs(hp.R.T @ hp.R_odd).max() == 0.0
+    assert hp.R.shape[1] + hp.R_odd.shape[1] == hp.full.n_unknowns
+    q = 1e-2 * np.random.default_rng(4).standard_normal(hp.energy.n_unknowns)
+    u = hp.energy.displacement(q)
+    full = stretching_energy(reference_triangles(p.points, p.triangles), u, 1.0, scene.nu) \
+        + bending_energy(st, u, scene.bending_modulus, scene.nu) - 2.0 * scene.T * q[-1]
+    assert hp.energy.energy(q) == pytest.approx(full, rel=1e-12)
+    q4 = 1e-2 * np.random.default_rng(5).standard_normal(p.energy.n_unknowns)
+    qh = hp.R.T @ hp.full.unknowns(p.energy.displacement(q4))
+    assert hp.energy.energy(qh) == pytest.approx(p.energy.energy(q4), rel=1e-12)
+
+
+@pytest.mark.parametrize("start", ["sine3", "threshold", "random"])
+def test_every_start_is_honoured(start):
+    s = solve_wrinkled(Scene(state="wrinkled", eps=2e-7, start=start), Resolution("ci", -1), parities=((1, 1),))
+    assert s.meta.extra["start"] == start
+    label = s.branches[0].label
+    assert {"sine3": "sine k=3", "threshold": "threshold", "random": "random seed 0"}[start] in label
+    assert s.energy <= s.reference_planar_energy

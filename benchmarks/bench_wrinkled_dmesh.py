@@ -1,0 +1,167 @@
+"""Wrinkled state (0 < ε ≪ ε_c) on the dmesh: cost of a certified solve and the rows-per-wavelength study.
+
+Run (heavy: share the machine, one at a time):
+    python benchmarks/bench_wrinkled_dmesh.py speed            # t/W = 4e-5, T̃ = 0.01, 128k-triangle sheet
+    python benchmarks/bench_wrinkled_dmesh.py rows --eps-ratio 0.2 --levels 0 1 2   # convergence study
+    python benchmarks/bench_wrinkled_dmesh.py level --eps-ratio 0.06 --level 1      # one ci solve
+
+Scene: L̃ = 8, ν = 0.4, T̃ = 0.01, load control, clamped (Part II, Secs. III, V).  ε_c = 9.90e-7 is the
+dmesh buckling threshold of this scene at ci +1 (solvers/dmesh/buckling.py).
+
+``speed``: the full-sheet budget 128 000 triangles (quarter mesh 32 000), continued from the ci +1 solve
+(43.6k-triangle sheet), certified in the full space (4 mirror sectors, or the half sheet's two x-blocks).
+It prints the Newton steps, the time per step, and the time of one sparse factorization of the Newton
+matrix at the final state (CHOLMOD supernodal LLᵀ if installed), so that time/step ÷ factorization says
+what a step costs beyond the factorization.
+
+``rows``: one scene on the ladder levels given (each continued from the coarser one), and for each level
+λ (period of ζ(0, y) from zero crossings in |y| ≤ ¼, the Branch's ``wavelength``), A = max_y |ζ(0, y)|,
+U, rows per wavelength λ/h_across; the relative change against the finest level.  rows_needed
+(solvers/dmesh/wrinkled.py: ROWS_NEEDED) is read from that table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from solvers.api import Resolution, Scene
+from solvers.dmesh import wrinkled as W
+from solvers.dmesh.planar import planar_mesh
+
+EPS_C = 9.90e-7
+BASE = Scene(state="wrinkled", L=8.0, nu=0.4, T=0.01, loading="load")
+
+
+def _summary(sol) -> dict:
+    ys = np.linspace(-0.5, 0.5, 4001)
+    z = sol.sample_displacement(np.zeros_like(ys), ys)[2]
+    best = min(sol.branches, key=lambda b: b.energy)
+    extra = sol.meta.extra
+    steps = sum(p["iterations"] for p in extra["per_parity"])
+    return {
+        "level": sol.resolution.key(), "n_tri": extra["n_triangles_mesh"], "eps": sol.scene.eps,
+        "converged": sol.meta.converged, "certified": bool(sol.certificate and sol.certificate.certified),
+        "symmetry": sol.certificate.symmetry if sol.certificate else "", "U": sol.energy,
+        "gain": sol.reference_planar_energy - sol.energy, "lambda": best.wavelength,
+        "A": float(np.max(np.abs(z))), "h_across": sol.h_across, "rows": best.wavelength / sol.h_across,
+        "steps": steps, "wall": sol.meta.wall_time, "coarse_wall": extra.get("coarse_wall", 0.0),
+        "branches": [(b.label, b.energy, b.wavelength, b.n_wrinkles, b.certified, b.n_negative)
+                     for b in sol.branches],
+        "per_parity": [{k: p[k] for k in ("parity", "iterations", "wall", "message")} | {
+            "cert": p["certificate"]["per_sector"], "timings": p["timings"]} for p in extra["per_parity"]],
+        "message": sol.meta.message[:300],
+    }
+
+
+def _recording():
+    """Wrap the continuation's coarse solves so that every level's Solution is kept."""
+    seen = []
+    orig = W._coarse_solve
+
+    def rec(*a, **k):
+        out = orig(*a, **k)
+        seen.append(out[0])
+        return out
+
+    W._coarse_solve = rec
+    return seen
+
+
+def cmd_speed(args: argparse.Namespace) -> None:
+    from solvers.dmesh.tft_minimize import SPDFactor
+
+    sc = Scene.from_thickness(4e-5, state="wrinkled", T=0.01)
+    n = 128_000
+    mesh = planar_mesh(sc.L, n, symmetric=True)
+    seen = _recording()
+    t0 = time.perf_counter()
+    sol = W.solve_wrinkled(sc, Resolution("ci", 2), mesh=mesh, coarse_resolution=Resolution("ci", 1),
+                           time_limit=args.time_limit)
+    wall = time.perf_counter() - t0
+    for c in seen:
+        print("coarse", json.dumps(_summary(c), default=str))
+    s = _summary(sol)
+    print("final", json.dumps(s, default=str))
+    # one sparse factorization of the Newton matrix of the returned state's own problem
+    best = min(sol.meta.extra["per_parity"], key=lambda p: p["energy"])
+    par = tuple(best["parity"])
+    pq, tq = mesh
+    prob = W.build_wrinkled_problem(pq, tq, sc, (1, 1) if par[1] == 0 else par)
+    if par[1] == 0:
+        from solvers.dmesh.bending import bending_stencil
+
+        prob = W.build_half_problem(prob, bending_stencil(prob.points, prob.triangles, (-0.5 * sc.L, 0.5 * sc.L)))
+    u = sol.sample_displacement(prob.points[:, 0], prob.points[:, 1]).T
+    full = W.build_tension_field_problem(prob.points, prob.triangles, sc)
+    q = (prob.R.T @ full.unknowns(u)) if par[1] == 0 else prob.quarter.unknowns(u[: prob.n_quarter_vertices])
+    t = time.perf_counter()
+    K, _ = prob.hessians(q)
+    t_h = time.perf_counter() - t
+    f = SPDFactor(strict=True)
+    t = time.perf_counter()
+    try:
+        f.factor(K)
+        ok = True
+    except np.linalg.LinAlgError:
+        ok = False
+    t_f = time.perf_counter() - t
+    own = [p for p in sol.meta.extra["per_parity"]]
+    steps = sum(p["iterations"] for p in own)
+    fine_wall = sum(p["wall"] for p in own)
+    print(json.dumps({"scene_eps": sc.eps, "eps_over_eps_c": sc.eps / EPS_C, "n_tri_full": 4 * tq.shape[0],
+                      "wall_total": wall, "wall_fine_level": fine_wall, "newton_steps_fine": steps,
+                      "time_per_step": fine_wall / max(steps, 1), "hessian_assembly": t_h,
+                      "one_factorization": t_f, "factor_spd": ok, "dofs": K.shape[0],
+                      "certified": s["certified"], "rows": s["rows"]}))
+
+
+def cmd_rows(args: argparse.Namespace) -> None:
+    sc = BASE.replace(eps=args.eps_ratio * EPS_C)
+    seen = _recording()
+    top = max(args.levels)
+    sol = W.solve_wrinkled(sc, Resolution("ci", top), time_limit=args.time_limit)
+    sols = {s.resolution.level: s for s in seen + [sol]}
+    rows = [_summary(sols[lv]) for lv in sorted(args.levels) if lv in sols]
+    for r in rows:
+        print(json.dumps(r, default=str))
+    fin = rows[-1]
+    print("| level | triangles | certified | λ | A | U − U_plane | rows λ/h | rel. Δλ | rel. ΔA | rel. Δ(U_plane − U) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['level']} | {r['n_tri']} | {r['certified']} | {r['lambda']:.5f} | {r['A']:.4e} | "
+              f"{-r['gain']:.4e} | {r['rows']:.1f} | {abs(r['lambda'] / fin['lambda'] - 1):.2e} | "
+              f"{abs(r['A'] / fin['A'] - 1):.2e} | {abs(r['gain'] / fin['gain'] - 1):.2e} |")
+
+
+def cmd_level(args: argparse.Namespace) -> None:
+    sc = BASE.replace(eps=args.eps_ratio * EPS_C, L=args.L, T=args.T)
+    sol = W.solve_wrinkled(sc, Resolution(args.tier, args.level), time_limit=args.time_limit)
+    print(json.dumps(_summary(sol), default=str))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    p = sub.add_parser("speed")
+    p.add_argument("--time-limit", type=float, default=1800.0)
+    p = sub.add_parser("rows")
+    p.add_argument("--eps-ratio", type=float, default=0.2)
+    p.add_argument("--levels", type=int, nargs="+", default=[0, 1, 2])
+    p.add_argument("--time-limit", type=float, default=3000.0)
+    p = sub.add_parser("level")
+    p.add_argument("--eps-ratio", type=float, default=0.06)
+    p.add_argument("--level", type=int, default=0)
+    p.add_argument("--tier", default="ci")
+    p.add_argument("--L", type=float, default=8.0)
+    p.add_argument("--T", type=float, default=0.01)
+    p.add_argument("--time-limit", type=float, default=1800.0)
+    args = ap.parse_args()
+    {"speed": cmd_speed, "rows": cmd_rows, "level": cmd_level}[args.cmd](args)
+
+
+if __name__ == "__main__":
+    main()
