@@ -33,7 +33,7 @@ from solvers.dmesh import wrinkled as W
 from solvers.dmesh.planar import planar_mesh
 
 EPS_C = 9.90e-7
-BASE = Scene(state="wrinkled", L=8.0, nu=0.4, T=0.01, loading="load")
+BASE = Scene(state="wrinkled", L=8.0, nu=0.4, T=0.01, eps=0.06 * EPS_C, loading="load")
 
 
 def _summary(sol) -> dict:

@@ -13,8 +13,10 @@ SMALL_STRAIN = False
 #: sheet cannot fold at all on ci −2 (h ≈ 0.17: the planar state is a stable discrete minimum there) and
 #: folds only partly on ci −1 (energy gain 7× smaller than on ci 0, Φ²(0) 4× smaller), so its ladder is
 #: ci 0, +1, +2 (benchmarks/RESULTS_tension_field_dmesh.md §1, §4: ≈ 2, 15, 100 s per solve).
-#: Wrinkled: λ must be resolved by ROWS_NEEDED rows (solvers/dmesh/wrinkled.py); at ε/ε_c = 0.06 (λ ≈ 0.13 W
-#: measured on ci 0, T̃ = 0.01, L̃ = 8) the row spacing 0.5/ny is 0.036 W on ci 0 (3.6 rows per λ), 0.018 on
-#: ci +1 and 0.009 on ci +2 (14 rows): the ladder ci 0, +1, +2 puts its finest level above ROWS_NEEDED for
-#: the ci scenes with ε/ε_c ≥ 0.06 (benchmarks/RESULTS_wrinkled_dmesh.md).
+#: Wrinkled: λ must be resolved by ROWS_NEEDED ≈ 12 rows (solvers/dmesh/wrinkled.py).  Measured at
+#: ε/ε_c = 0.06 (T̃ = 0.01, L̃ = 8): λ = 0.129 W on ci 0 (h_across = 0.0357: 3.6 rows) and 0.138 W on ci +1
+#: (0.0179: 7.7 rows), so only ci +2 (0.0089: ≈ 15 rows) is resolved: the ladder is ci 0, +1, +2.
+#: NOTE: at ci +1 a solve (both parities, continued from ci 0) took ≈ 380 s here, ci +2 is estimated at
+#: ≈ 30 min (benchmarks/RESULTS_wrinkled_dmesh.md): this shift is what the resolution needs, not what the
+#: ci budget affords.
 LADDER_SHIFT = {"buckling": 1, "tension_field": 2, "wrinkled": 2}

@@ -255,13 +255,74 @@ def _solve_half(prob: WrinkledProblem, r: "ParityResult", scene: Scene, resoluti
                              force_scale=2.0 * scene.T, nc_tol=1e-6 * nc_rtol * scene.T / h**2,
                              nc_length=0.05 * h * np.sqrt(scene.T), rtol=rtol, max_iter=max_iter,
                              time_limit=time_limit, seed=scene.seed, strict_spd=True)
-    cert = certify_half(half, res.q, rtol, stencil) if res.converged else {
-        "gradient_norm": float(res.residual), "n_negative": -1, "per_sector": {}, "inertia_reliable": False,
-        "certified": False, "wall": 0.0}
+    iters, history, timings = res.iterations, list(res.history), dict(res.timings)
+    cert = certify_half(half, res.q, rtol, stencil) if res.converged else None
+    for _ in range(3):
+        # the minimizer's LOBPCG can miss a negative curvature that the inertia count sees: find that
+        # eigenvector by shift-invert inside an inertia bracket, step along it, and minimize again
+        if cert is None or cert["certified"] or cert["per_sector"].get("x-even", 0) == 0:
+            break
+        left = time_limit - (time.perf_counter() - t0)
+        d = _negative_direction(half.hessians(res.q)[0], half.mass)
+        if d is None or left <= 1.0:
+            break
+        g = en.gradient(res.q)
+        d = -d if float(g @ d) > 0 else d
+        alpha = _ray_minimum(en.energy, res.q, d / float(np.max(np.abs(d))), 1e-3 * h)
+        if alpha == 0.0:
+            break
+        res = nc_newton_minimize(en.energy, en.gradient, lambda q: half.hessians(q, hessian),
+                                 res.q + alpha * d / float(np.max(np.abs(d))), half.mass, force_scale=2.0 * scene.T,
+                                 nc_tol=1e-6 * nc_rtol * scene.T / h**2, nc_length=0.05 * h * np.sqrt(scene.T),
+                                 rtol=rtol, max_iter=max_iter, time_limit=left, seed=scene.seed, strict_spd=True)
+        iters += res.iterations
+        history += list(res.history)
+        cert = certify_half(half, res.q, rtol, stencil) if res.converged else None
+    if cert is None:
+        cert = {"gradient_norm": float(res.residual), "n_negative": -1, "per_sector": {}, "inertia_reliable": False,
+                "certified": False, "wall": 0.0}
     label = f"{r.label}; parity {r.parity} saddle continued on the half sheet (no y-symmetry)"
-    return half, ParityResult((1, 0), res.q, float(res.energy), bool(res.converged), int(res.iterations),
-                              res.message, label, cert, list(res.history), dict(res.timings),
-                              time.perf_counter() - t0)
+    return half, ParityResult((1, 0), res.q, float(res.energy), bool(res.converged), int(iters),
+                              res.message, label, cert, history, timings, time.perf_counter() - t0)
+
+
+def _negative_direction(K: sp.spmatrix, mass: np.ndarray) -> np.ndarray | None:
+    """Eigenvector of the most negative eigenvalue of K d = λ M d, M = diag(mass), when K has one or
+    more negative eigenvalues: s doubles until K + sM is positive definite (Cholesky), a bisection to a
+    factor 1.5 leaves λ_min ∈ (−s_hi, −s_lo], and shift-invert Lanczos at σ = −(s_lo + s_hi)/2 returns
+    it (it is the eigenvalue nearest σ).  None if no bracket is found."""
+    import scipy.sparse.linalg as spla
+
+    Kc = sp.csc_matrix(K)
+    M = sp.diags(mass).tocsc()
+    scale = float(np.max(np.abs(Kc.diagonal()) / mass))
+    s_lo, s_hi = 0.0, 1e-16 * scale
+    while not _is_spd(Kc + s_hi * M):
+        s_lo, s_hi = s_hi, 2.0 * s_hi
+        if s_hi > scale:
+            return None
+    while s_lo == 0.0 or s_hi / s_lo > 1.5:
+        mid = 0.5 * (s_lo + s_hi) if s_lo > 0 else 0.5 * s_hi
+        if mid <= 1e-18 * scale:
+            break
+        if _is_spd(Kc + mid * M):
+            s_hi = mid
+        else:
+            s_lo = mid
+    sigma = -0.5 * (s_lo + s_hi)
+    try:
+        _, V = spla.eigsh(Kc, k=1, M=M, sigma=sigma, which="LM", tol=1e-10)
+    except Exception:  # ARPACK failure: no direction (the certificate stays failed)
+        return None
+    return V[:, 0]
+
+
+def _is_spd(A: sp.spmatrix) -> bool:
+    try:
+        SPDFactor(strict=True).factor(A)
+        return True
+    except np.linalg.LinAlgError:
+        return False
 
 
 def _ray_minimum(energy, q: np.ndarray, d: np.ndarray, a0: float) -> float:

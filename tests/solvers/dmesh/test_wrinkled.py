@@ -214,3 +214,17 @@ def test_every_start_is_honoured(start):
     label = s.branches[0].label
     assert {"sine3": "sine k=3", "threshold": "threshold", "random": "random seed 0"}[start] in label
     assert s.energy <= s.reference_planar_energy
+
+
+def test_negative_direction_by_inertia_bracket():
+    """The shift-invert search returns a direction of negative curvature of an indefinite K."""
+    from solvers.dmesh.wrinkled import _negative_direction
+
+    rng = np.random.default_rng(6)
+    n = 150
+    Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    lam = np.concatenate([[-3e-9], rng.uniform(1e-6, 1.0, n - 1)])
+    K = sp.csr_matrix((Q * lam) @ Q.T)
+    d = _negative_direction(K, np.ones(n))
+    assert d is not None
+    assert d @ (K @ d) / (d @ d) == pytest.approx(-3e-9, rel=1e-3)
