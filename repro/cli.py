@@ -1,14 +1,23 @@
-"""Command line: ``python -m repro list | run | report | extremes | bench | all``.
+"""Command line: ``python -m repro list | run | report | extremes | bench | all | export``.
 
     python -m repro list [-k EXPR] [--solver S]              the claims (and which solvers can run them)
     python -m repro run [--tier ci] [-k EXPR] [--solver S] [--jobs 2] [--report]
+                        [--executor local|dask] [--scheduler ADDRESS]
     python -m repro report [--tier ci]                       Markdown + HTML from the stored results
     python -m repro extremes [--tier ci] [-k EXPR] [--solver S] [--timeout 60|none]
     python -m repro bench [--tier ci] [-k EXPR] [--solver S]  error against run time (work–precision)
     python -m repro all [--tier ci] [--solver S]             run + bench + extremes + report (the main job)
+    python -m repro export [--tier ci] [-k EXPR] [--solver S] [--level N] [--format vtu] [--out DIR]
+                                                             stored fields as .vtu files, for ParaView
+
+``--executor dask`` runs the solves of ``run``/``all`` on Dask (extra ``distributed``): a LocalCluster of
+``--jobs`` workers, or the cluster whose scheduler is at ``--scheduler`` (``tcp://host:8786`` or a
+scheduler file ``*.json``, e.g. from dask-jobqueue's SLURMCluster).  Rows are stored by this process as
+each solve finishes, as with the local executor; the workers must run the same checkout.
 
 ``-k`` selects the way ``pytest -k`` does, on names ``<solver>-<claim id>`` (list, run),
-``<solver>-<extreme id>`` (extremes) or ``<solver>-<state>`` (bench).  A repeated ``-k`` is combined:
+``<solver>-<extreme id>`` (extremes) or ``<solver>-<state>`` (bench, export: ``fem-planar``,
+``dmesh-tension_field``).  A repeated ``-k`` is combined:
 ``-k a -k b`` means ``(a) and (b)``.  ``report`` renders every stored result and ``all`` runs every
 part, so they take no ``-k`` (``all`` honours ``--solver``).  ``bench`` and ``extremes`` merge their rows
 into their tables: rows of other solvers and scenes are kept.
@@ -17,10 +26,12 @@ Exit codes:
     0    done
     1    an internal error (a traceback: please report it)
     2    usage error: an option out of its range, a malformed or empty -k selection, an option the
-         command does not take
+         command does not take, an optional extra the command needs is not installed
     3    results folder problem: missing (report), a file, not writable, a table that fails its checksum
          or holds rows of another tier
     4    disk full while writing (finished rows are kept: free space and rerun)
+    5    executor problem: the Dask scheduler unreachable or lost, workers on other code (finished rows
+         are kept: rerun to resume)
     130  interrupted (Ctrl-C): finished rows are kept, rerun to resume
     143  terminated (SIGTERM): the same
 """
@@ -39,9 +50,11 @@ from typing import Any, NoReturn, Sequence
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import TIERS
 
-__all__ = ["main", "EXIT_USAGE", "EXIT_RESULTS", "EXIT_DISK_FULL", "EXIT_INTERRUPTED", "EXIT_TERMINATED"]
+__all__ = ["main", "EXIT_USAGE", "EXIT_RESULTS", "EXIT_DISK_FULL", "EXIT_INTERRUPTED", "EXIT_TERMINATED",
+           "EXIT_EXECUTOR"]
 
 EXIT_USAGE, EXIT_RESULTS, EXIT_DISK_FULL, EXIT_INTERRUPTED, EXIT_TERMINATED = 2, 3, 4, 130, 143
+EXIT_EXECUTOR = 5
 #: Refuse to start a command that writes when its file system has less free space than this.
 MIN_FREE_BYTES = 1 << 20
 
@@ -83,18 +96,34 @@ def _jobs(text: str) -> int:
 
 
 _K_HELP = {"list": "<solver>-<claim id>", "run": "<solver>-<claim id>", "extremes": "<solver>-<extreme id>",
-           "bench": "<solver>-<state>"}
+           "bench": "<solver>-<state>", "export": "<solver>-<state> (e.g. fem-planar, dmesh-tension_field)"}
+
+
+_K_EXAMPLE = {"export": "tension_field and not dmesh"}
+_EXPORT_HELP = """Write every selected stored solution's fields as one <row key>.vtu per row (extra 'export':
+meshio), and index.csv naming each file's solver, state, scene and level; open them in ParaView.
+Point data u_x, u_y, zeta, displacement (for Warp By Vector), mode_<k> (buckling); cell data
+sigma_xx, sigma_yy, sigma_xy, zone (tension field: 0 slack, 1 wrinkled, 2 taut).  Rows are named
+<solver>-<state> for -k; the latest row per scene and resolution is exported.
+
+examples:
+  python -m repro export                                  every stored row of the ci tier
+  python -m repro export -k fem-tension_field --level 0   fem's tension-field solves on ci level 0
+  python -m repro export -k "planar and not dmesh" --out /tmp/planar
+"""
 
 
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="python -m repro", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
-    for name in ("list", "run", "report", "extremes", "bench", "all"):
-        q = sub.add_parser(name)
+    for name in ("list", "run", "report", "extremes", "bench", "all", "export"):
+        q = (sub.add_parser(name, description=_EXPORT_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+             if name == "export" else sub.add_parser(name))
         # report and all take -k/--solver only to refuse them with a message (see _check_selection)
         q.add_argument("-k", dest="exprs", action="append", default=None, metavar="EXPR",
-                       help=(f"pytest-style selection on {_K_HELP[name]}, e.g. 'threshold and fem'; repeated: "
-                             "combined with 'and'") if name in _K_HELP else argparse.SUPPRESS)
+                       help=(f"pytest-style selection on {_K_HELP[name]}, e.g. "
+                             f"{_K_EXAMPLE.get(name, 'threshold and fem')!r}; repeated: combined with 'and'")
+                       if name in _K_HELP else argparse.SUPPRESS)
         q.add_argument("--solver", action="append", choices=SOLVER_NAMES,
                        help="restrict to a solver (repeatable)" if name != "report" else argparse.SUPPRESS)
         if name != "list":
@@ -102,7 +131,22 @@ def _parser() -> argparse.ArgumentParser:
             q.add_argument("--results", default="results",
                            help="results folder; the tier's tables are in <results>/<tier>/ (default: ./results)")
         if name in ("run", "all"):
-            q.add_argument("--jobs", type=_jobs, default=1, help="worker processes, ≥ 1 (default 1)")
+            q.add_argument("--jobs", type=_jobs, default=1,
+                           help="worker processes, ≥ 1 (default 1); with --executor dask: LocalCluster workers")
+            q.add_argument("--executor", default="local", choices=("local", "dask"),
+                           help="where the solves run: local (this machine, --jobs processes; default) or dask "
+                                "(extra 'distributed'; a LocalCluster of --jobs workers, or --scheduler), e.g. "
+                                "--executor dask --jobs 4")
+            q.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                           help="with --executor dask: a running scheduler (tcp://host:8786, or a scheduler "
+                                "file *.json, e.g. from dask-jobqueue on SLURM) instead of a LocalCluster")
+        if name == "export":
+            q.add_argument("--level", type=int, action="append", default=None,
+                           help="only rows of this refinement level (repeatable; default: all levels)")
+            q.add_argument("--format", default="vtu", choices=("vtu",), help="file format (default: vtu)")
+            q.add_argument("--out", default=None,
+                           help="folder of the files, one <row key>.vtu per row, and index.csv "
+                                "(default: ./fields/<tier>)")
         if name == "run":
             q.add_argument("--report", action="store_true", help="write the report afterwards")
         if name in ("run", "bench", "extremes", "all"):
@@ -181,8 +225,16 @@ def _run_claims(args: argparse.Namespace, expr: str | None, solvers: tuple[str, 
 
     if not select(expr, solvers=solvers):
         raise UsageError(f"-k {expr!r} selected no claim (see `python -m repro list`)")
+    from repro.executors import make_executor
+
+    executor = make_executor(args.executor, args.jobs, args.scheduler)  # refused before the first solve
     _open_store(args, write=True)
-    df = run(expr, args.tier, solvers, args.results, args.jobs, args.quiet)
+    try:
+        # the default executor is not passed: run() makes it, as it always has
+        kw = {"executor": executor} if args.executor != "local" else {}
+        df = run(expr, args.tier, solvers, args.results, args.jobs, args.quiet, **kw)
+    finally:
+        executor.close()
     print(df[["claim", "solver", "verdict", "value", "uncertainty", "wall_time"]].to_string(index=False))
 
 
@@ -224,12 +276,38 @@ def _report(args: argparse.Namespace) -> None:
     print(f"report written: {md} and {html_path}")
 
 
+def _export(args: argparse.Namespace, expr: str | None, solvers: tuple[str, ...]) -> int:
+    from repro.export import _meshio, export_fields, row_name, select_rows
+    from repro.results import ResultsFolderError
+
+    _meshio()  # the missing extra is refused before anything is read
+    store = _open_store(args, write=False)
+    if select_rows(store, expr, solvers, args.level).empty:
+        stored = select_rows(store)
+        names = ", ".join(f"{n} ({c})" for n, c in (stored.apply(row_name, axis=1).value_counts().items()
+                                                    if not stored.empty else []))
+        raise UsageError(f"-k {expr!r}{' --level ' + str(args.level) if args.level else ''} selected no stored "
+                         f"row (names: <solver>-<state>; stored: {names or 'none'})")
+    out = Path(args.out or Path("fields") / args.tier)
+    rep = export_fields(store, out, expr, solvers, args.level, args.format)
+    for key, why in rep.missing:
+        print(f"missing field: {key}: {why}", file=sys.stderr)
+    if not rep.written:
+        raise ResultsFolderError(f"none of the {len(rep.missing)} selected rows has a stored field (see above); "
+                                 f"fields are kept by solves of this version on: rerun them")
+    print(f"{len(rep.written)} files written to {out} (index: {rep.index})"
+          + (f"; {len(rep.missing)} rows without a field (listed above)" if rep.missing else ""))
+    return 0
+
+
 def _dispatch(args: argparse.Namespace) -> int:
     _check_selection(args)
     expr = _expr(args)
     solvers = tuple(dict.fromkeys(args.solver or SOLVER_NAMES))
     if args.cmd == "list":
         return _list(expr, solvers)
+    if args.cmd == "export":
+        return _export(args, expr, solvers)
     if args.cmd in ("run", "all"):
         _run_claims(args, expr, solvers)
     if args.cmd in ("bench", "all"):
@@ -255,6 +333,8 @@ def _oserror(exc: OSError) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command; return its exit code (see the module docstring)."""
+    from repro.executors import ExecutorError, MissingExtra
+    from repro.export import ExportError
     from repro.results import ResultsError
 
     try:
@@ -273,6 +353,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except UsageError as exc:
         print(f"python -m repro {args.cmd}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except (MissingExtra, ExportError) as exc:
+        print(f"python -m repro {args.cmd}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except ExecutorError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_EXECUTOR
     except ResultsError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_RESULTS

@@ -1,31 +1,40 @@
-"""Execution: solve the planned jobs (in worker processes if asked), observe, store each as it finishes.
+"""Execution: solve the planned jobs (here, in worker processes or on Dask: ``repro.executors``),
+observe, store each as it finishes.
 
 Each scene is solved once per solver and resolution, whatever number of claims use it; finished
 observations are stored as they complete, so an interrupted run resumes without losing them.  A solve
 that raises, does not converge, or is under-resolved (a wrinkled solve whose λ/h is below the rows its
 solver needs) becomes an observation with that status; every claim that needs it is INCONCLUSIVE with
 the cause, and the rest of the sweep goes on.
+
+Besides its observables and profiles, each solve keeps its fields on its own mesh
+(``solution_fields``: nodal u_x, u_y, ζ, per-triangle σ_xx, σ_yy, σ_xy, the tension-field zones, the
+buckling modes), stored in ``<tier>/fields/<row key>.npz`` by the submitting process and written out
+for ParaView by ``python -m repro export`` (``repro.export``).
 """
 
 from __future__ import annotations
 
 import math
-import multiprocessing as mp
-import os
-import signal
 import sys
 import time
 import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
-from typing import Any, Iterable
+from typing import TYPE_CHECKING, Any, Iterable
 
-from repro.observables import observe
+import numpy as np
+
+from repro.observables import TAUT_THRESHOLD, observe
 from repro.plan import Job, planar_twin
 from repro.results import ResultsCorrupt, Store, code_version
 from solvers import SOLVER_NAMES, get_solver
+from solvers.api import Solution
 
-__all__ = ["SCENE_COLUMNS", "UNDER_RESOLVED", "results_dir", "versions", "solve_and_observe", "run_jobs"]
+if TYPE_CHECKING:
+    from repro.executors import Executor
+
+__all__ = ["SCENE_COLUMNS", "UNDER_RESOLVED", "ZONE_SLACK", "ZONE_WRINKLED", "ZONE_TAUT", "results_dir",
+           "versions", "solve_and_observe", "solution_fields", "job_error_row", "run_jobs"]
 
 SCENE_COLUMNS = ("state", "L", "nu", "T", "eps", "loading", "clamp", "n_modes", "seed", "start")
 
@@ -42,11 +51,75 @@ def versions(solvers: Iterable[str] = SOLVER_NAMES) -> dict[str, str]:
     return {s: code_version(s) for s in solvers}
 
 
-def solve_and_observe(job: Job, planar_profile: dict | None = None) -> tuple[dict[str, Any], dict]:
-    """Solve one job and compute its observables; failures become a row with status 'error'."""
+#: Tension-field zone codes of the stored fields (as the ``zone_grid`` profile): slack, wrinkled, taut.
+ZONE_SLACK, ZONE_WRINKLED, ZONE_TAUT = 0, 1, 2
+
+
+def _job_columns(job: Job) -> dict[str, Any]:
+    """The columns every row of ``job`` starts with: solver, tier, level, triangle budget, the scene."""
     row: dict[str, Any] = {"solver": job.solver, "tier": job.resolution.tier, "level": job.resolution.level,
                            "n_triangles": job.resolution.n_triangles(job.scene.L)}
     row.update({k: getattr(job.scene, k) for k in SCENE_COLUMNS})
+    return row
+
+
+def job_error_row(job: Job, message: str, wall_time: float = math.nan) -> dict[str, Any]:
+    """The row of a job whose solve failed outside the solver (e.g. its Dask worker died)."""
+    row = _job_columns(job)
+    row.update(status="error", converged=False, iterations=0, residual=math.nan, n_dofs=0,
+               wall_time=wall_time, message=message[:500])
+    return row
+
+
+def solution_fields(sol: Solution) -> dict[str, np.ndarray]:
+    """The solution's fields on its own mesh, for ``Store.put_field`` ({} when it has no mesh, or no
+    field to sample on it).
+
+    Returns
+    -------
+    points (n, 2) and triangles (m, 3) of ``sol`` (its own mesh: a quarter sheet for the solvers that
+    solve one), nodal ``u_x``, ``u_y``, ``zeta`` (n,) from ``sample_displacement`` at the points,
+    per-triangle ``sigma_xx``, ``sigma_yy``, ``sigma_xy`` (m,) from ``sample_stress`` at the centroids;
+    for the tension field ``zone`` (m,) int8: 0 slack, 1 wrinkled, 2 taut (the smaller / larger
+    principal stress above ``TAUT_THRESHOLD``·T̃, as the observables' ``zone_grid``); for buckling the
+    nodal modes ``mode_<k>`` (max |ζ_k| = 1) and ``eps_eigenvalues``.  An array the solution cannot
+    sample is left out (dmesh buckling has modes, not the planar prestress field).
+    """
+    if sol.points is None or sol.triangles is None:
+        return {}
+    pts = np.ascontiguousarray(np.asarray(sol.points, dtype=float)[:, :2])
+    tri = np.ascontiguousarray(np.asarray(sol.triangles, dtype=np.int64))
+    out: dict[str, np.ndarray] = {"points": pts, "triangles": tri}
+    if sol.sample_displacement is not None:
+        u = np.asarray(sol.sample_displacement(pts[:, 0], pts[:, 1]), dtype=float)
+        out.update(u_x=u[0], u_y=u[1], zeta=u[2])
+    if sol.sample_stress is not None:
+        cen = pts[tri].mean(axis=1)
+        sig = np.asarray(sol.sample_stress(cen[:, 0], cen[:, 1]), dtype=float)
+        out.update(sigma_xx=sig[0], sigma_yy=sig[1], sigma_xy=sig[2])
+        if sol.scene.state == "tension_field":
+            rad = np.sqrt(0.25 * (sig[0] - sig[1]) ** 2 + sig[2] ** 2)
+            s1, s2 = 0.5 * (sig[0] + sig[1]) + rad, 0.5 * (sig[0] + sig[1]) - rad
+            tol = TAUT_THRESHOLD * sol.scene.T
+            zone = np.where(s2 > tol, ZONE_TAUT, np.where(s1 > tol, ZONE_WRINKLED, ZONE_SLACK))
+            out["zone"] = zone.astype(np.int8)
+    if sol.spectrum is not None and len(sol.spectrum.values):
+        values = np.asarray(sol.spectrum.values, dtype=float)
+        out["eps_eigenvalues"] = values
+        for k in range(len(values)):
+            out[f"mode_{k}"] = np.asarray(sol.spectrum.sample_mode(k, pts[:, 0], pts[:, 1]), dtype=float)
+    return out if len(out) > 2 else {}
+
+
+def solve_and_observe(job: Job, planar_profile: dict | None = None, fields: dict | None = None
+                      ) -> tuple[dict[str, Any], dict]:
+    """Solve one job and compute its observables; failures become a row with status 'error'.
+
+    ``fields``: a dict to fill with ``solution_fields`` of the solution (left empty for a failed solve,
+    a solution without a mesh, or one whose fields cannot be sampled); the row and profiles do not
+    depend on it.
+    """
+    row = _job_columns(job)
     t0 = time.perf_counter()
     try:
         sol = get_solver(job.solver).solve(job.scene, job.resolution)
@@ -62,6 +135,8 @@ def solve_and_observe(job: Job, planar_profile: dict | None = None) -> tuple[dic
             row["message"] = (f"under-resolved: λ/h = {obs['rows_per_wavelength']:.3g} rows per wavelength at "
                               f"the centre < {obs['rows_needed']:.3g} needed for 1 % (solver's convergence test)")
         row["nan_observables"] = " ".join(bad)
+        if fields is not None:
+            _capture_fields(sol, fields)
         return row, prof
     except Exception as exc:  # noqa: BLE001 — any failure of one scene must not stop the sweep
         tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
@@ -70,8 +145,13 @@ def solve_and_observe(job: Job, planar_profile: dict | None = None) -> tuple[dic
         return row, {}
 
 
-def _worker(args: tuple[Job, dict | None]) -> tuple[dict, dict]:
-    return solve_and_observe(*args)
+def _capture_fields(sol: Solution, fields: dict) -> None:
+    """Fill ``fields`` with the solution's fields; a field that cannot be sampled is left out (export
+    reports it as missing), never an error of the solve."""
+    try:
+        fields.update(solution_fields(sol))
+    except Exception:  # noqa: BLE001 — the observation is complete without its field
+        fields.clear()
 
 
 class _Progress:
@@ -92,9 +172,16 @@ class _Progress:
 
 
 def run_jobs(store: Store, jobs: list[Job], n_workers: int = 1, quiet: bool = False,
-             version: dict[str, str] | None = None) -> None:
-    """Solve every job not already in ``store``; store each as soon as it finishes."""
+             version: dict[str, str] | None = None, executor: Executor | None = None) -> None:
+    """Solve every job not already in ``store``; store each as soon as it finishes.
+
+    ``executor`` runs the solves (``repro.executors``: ``LocalExecutor(n_workers)`` by default, or a
+    ``DaskExecutor``); whichever it is, rows, profiles and fields are stored here, by this process.
+    """
+    from repro.executors import LocalExecutor
+
     version = version or versions({j.solver for j in jobs})
+    executor = executor if executor is not None else LocalExecutor(n_workers)
     progress = _Progress(len(jobs), quiet)
     todo = []
     for job in jobs:
@@ -113,11 +200,14 @@ def run_jobs(store: Store, jobs: list[Job], n_workers: int = 1, quiet: bool = Fa
         except ResultsCorrupt:  # a damaged archive: forget the twin and solve it again
             store.discard(key)
             twin = Job(job.solver, planar_twin(job.scene), job.resolution)
-            finish(twin, *solve_and_observe(twin))
+            twin_fields: dict = {}
+            finish(twin, *solve_and_observe(twin, None, twin_fields), twin_fields)
             return store.profiles(key) or None
 
-    def finish(job: Job, row: dict, prof: dict) -> None:
+    def finish(job: Job, row: dict, prof: dict, fields: dict | None = None) -> None:
         row["key"], row["code_version"] = job.key(version[job.solver]), version[job.solver]
+        if fields:  # before the row, as the profiles: a stored row has its field (if its solution had one)
+            store.put_field(row["key"], fields)
         store.put(row, prof)
         progress(job, row)
 
@@ -125,23 +215,4 @@ def run_jobs(store: Store, jobs: list[Job], n_workers: int = 1, quiet: bool = Fa
     first = [j for j in todo if j.scene.state != "buckling"]
     second = [j for j in todo if j.scene.state == "buckling"]
     for batch in (first, second):
-        if n_workers > 1 and len(batch) > 1:
-            # spawn, not fork: a worker forked after a threaded solve in this process can deadlock
-            # (GNU OpenMP is not fork-safe; see repro.extremes.run_extreme).  Workers ignore Ctrl-C (the
-            # parent reports it) and exit when the parent dies; rows are stored as each job finishes.
-            with ProcessPoolExecutor(max_workers=n_workers, mp_context=mp.get_context("spawn"),
-                                     initializer=_worker_init, initargs=(os.getpid(),)) as pool:
-                futures = {pool.submit(_worker, (j, planar_profile(j))): j for j in batch}
-                for fut in as_completed(futures):
-                    finish(futures[fut], *fut.result())
-        else:
-            for job in batch:
-                row, prof = solve_and_observe(job, planar_profile(job))
-                finish(job, row, prof)
-
-
-def _worker_init(parent: int) -> None:
-    from repro.extremes import exit_with_parent
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    exit_with_parent(parent)
+        executor.run_batch(batch, planar_profile, finish)

@@ -1,7 +1,8 @@
 """Results on disk: one observation row per scene × solver × resolution, one claim row per claim × solver.
 
 Layout of a results folder (one per tier, ``results/<tier>``): ``observations.csv``, ``claims.csv``,
-``work_precision.csv``, ``extremes.csv``, ``profiles/<row key>.npz`` and ``.lock``.
+``work_precision.csv``, ``extremes.csv``, ``profiles/<row key>.npz``, ``fields/<row key>.npz`` (each
+solution's fields on its own mesh, ``put_field``) and ``.lock``.
 
 Guarantees (what each one rests on):
 
@@ -372,6 +373,26 @@ class Store:
         except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
             raise ResultsCorrupt(f"{path} is damaged ({type(exc).__name__}: {exc}); run "
                                  f"Store.discard({key!r}) or delete the file and its row to recompute") from exc
+
+    def put_field(self, key: str, arrays: Mapping[str, np.ndarray]) -> None:
+        """Store the field of observation ``key`` (``fields/<key>.npz``: its mesh and nodal / per-triangle
+        arrays, see ``repro.execute.solution_fields``), written atomically; call it before ``put``."""
+        buf = io.BytesIO()
+        np.savez_compressed(buf, **{k: np.asarray(v) for k, v in arrays.items()})
+        atomic_write_bytes(self.root / "fields" / f"{key}.npz", buf.getvalue())
+
+    def field(self, key: str) -> dict[str, np.ndarray]:
+        """The field stored with row ``key`` ({} if none: a row stored before fields were kept, a failed
+        solve, a solution without a mesh); ``ResultsCorrupt`` if the archive is damaged."""
+        path = self.root / "fields" / f"{key}.npz"
+        if not path.exists():
+            return {}
+        try:
+            with np.load(path) as z:
+                return {k: z[k] for k in z.files}
+        except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
+            raise ResultsCorrupt(f"{path} is damaged ({type(exc).__name__}: {exc}); delete it and its row "
+                                 f"(Store.discard({key!r})) to recompute") from exc
 
     def discard(self, key: str) -> None:
         """Forget observation ``key`` (its row and its profiles), e.g. after a damaged profile: the next

@@ -7,7 +7,7 @@ verdicts (``evaluate``) → the cross-solver check (``agreement``).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Iterable
+from typing import TYPE_CHECKING, Iterable
 
 import pandas as pd
 
@@ -18,6 +18,9 @@ from repro.execute import results_dir, run_jobs, solve_and_observe, versions
 from repro.plan import LADDER, SMALL_STRAIN_FACTOR, Job, claim_scenes, jobs_for, resolution_for
 from repro.results import Store
 from solvers import SOLVER_NAMES, get_solver
+
+if TYPE_CHECKING:
+    from repro.executors import Executor
 
 __all__ = ["LADDER", "Job", "ClaimResult", "jobs_for", "solve_and_observe", "run_jobs", "evaluate",
            "apply_agreement", "evaluate_claim", "run", "select", "results_dir", "versions", "claim_scenes",
@@ -37,13 +40,14 @@ def needs_twin(c: Claim, solver: str) -> bool:
 
 
 def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = SOLVER_NAMES,
-                   n_workers: int = 1, quiet: bool = False, version: dict[str, str] | None = None
-                   ) -> list[ClaimResult]:
+                   n_workers: int = 1, quiet: bool = False, version: dict[str, str] | None = None,
+                   executor: Executor | None = None) -> list[ClaimResult]:
     """Solve what claim ``c`` needs for the ``solvers`` asked for (and their small-strain twins), then
     judge it, with the cross-solver check against every other solver whose rows are already stored.
 
     Only the solvers asked for are solved.  Where a capable solver was not asked for and has no stored
-    rows, the agreement is not checked, and the result says so.
+    rows, the agreement is not checked, and the result says so.  ``executor`` runs the solves
+    (``repro.executors``; default: local, ``n_workers`` processes).
     """
     ver = version or versions()
     wanted = [s for s in SOLVER_NAMES if s in set(solvers)]
@@ -51,7 +55,7 @@ def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = S
     for s in SOLVER_NAMES:
         capable = s in c.solvers and set(c.needs) <= set(get_solver(s).states)
         if capable and s in wanted:
-            run_jobs(store, jobs_for([c], [s], tier), n_workers, quiet, ver)
+            run_jobs(store, jobs_for([c], [s], tier), n_workers, quiet, ver, executor)
         r = evaluate(c, s, store, tier, ver[s])
         if s not in wanted and isinstance(r.reason, str) and r.reason.startswith("no stored observation"):
             absent.append(s)
@@ -59,7 +63,8 @@ def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = S
         results.append(r)
         if capable and needs_twin(c, s):
             if s in wanted:
-                run_jobs(store, jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR), n_workers, quiet, ver)
+                run_jobs(store, jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR), n_workers, quiet, ver,
+                         executor)
             twin = evaluate(c, s, store, tier, ver[s], SMALL_STRAIN_FACTOR)
             if not (isinstance(twin.reason, str) and twin.reason.startswith("no stored observation")):
                 twins[s] = small_strain_limit(r, twin)
@@ -81,14 +86,20 @@ def select(expr: str | None, claims: Iterable[Claim] = CLAIMS, solvers: Iterable
 
 
 def run(expr: str | None = None, tier: str = "ci", solvers: Iterable[str] = SOLVER_NAMES,
-        base: Path | str = "results", n_workers: int = 1, quiet: bool = False) -> pd.DataFrame:
-    """Run the selected claims on ``tier``: solve what is missing, evaluate, store and return the table."""
+        base: Path | str = "results", n_workers: int = 1, quiet: bool = False, executor: Executor | None = None
+        ) -> pd.DataFrame:
+    """Run the selected claims on ``tier``: solve what is missing, evaluate, store and return the table.
+
+    ``executor`` runs the solves (``repro.executors``: default local with ``n_workers`` processes; a
+    ``DaskExecutor`` for a cluster); the caller closes it.
+    """
     pairs = select(expr, CLAIMS, tuple(solvers))
     store = Store(results_dir(tier, base))
     ver = versions()
     results: list[ClaimResult] = []
     for c in dict.fromkeys(c for c, _ in pairs):
-        results += evaluate_claim(c, store, tier, [s for c2, s in pairs if c2 is c], n_workers, quiet, ver)
+        results += evaluate_claim(c, store, tier, [s for c2, s in pairs if c2 is c], n_workers, quiet, ver,
+                                  executor)
     df = pd.DataFrame([r.record() for r in results])
     store.write_claims(df)
     return df

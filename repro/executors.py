@@ -1,0 +1,257 @@
+"""Executors: where the solves of a batch of jobs run — here (serially or in a process pool) or on Dask.
+
+``repro.execute.run_jobs`` plans the batches (planar twins before their buckling jobs), skips the rows
+already stored and stores each finished row; an executor only solves.  Its one method,
+``run_batch(batch, planar_profile, finish)``, solves every job of ``batch`` and calls
+``finish(job, row, profiles, fields)`` in the submitting process as each one completes, so a row is in
+the store as soon as its solve has finished, whatever becomes of the others.  Workers return
+``(row, profiles, fields)`` and never write the store: the store's lock and atomic merge stay in one
+process per sweep, and a worker on another machine needs no access to the results folder.
+
+- ``LocalExecutor(n_workers)``: serial for one worker, else a ``ProcessPoolExecutor`` of spawned
+  processes that ignore Ctrl-C and exit with their parent (no extra install).
+- ``DaskExecutor(scheduler=None, n_workers=2)``: a ``distributed`` client, on a ``LocalCluster`` by
+  default or on the scheduler at ``scheduler`` (e.g. one started by dask-jobqueue on SLURM).  Needs the
+  optional extra ``distributed`` (``pip install -e ".[distributed]"``).  A worker that dies mid-scene
+  loses nothing already finished: Dask resubmits its job to another worker; a job that has killed
+  ``distributed.scheduler.allowed-failures`` + 1 workers (default 4) is recorded as an error row
+  naming the cause, and the sweep goes on.  A worker that runs other code than the submitting process
+  (another checkout: ``code_version`` differs) is refused with ``ExecutorError``, before its row could
+  be stored under the submitter's version.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing as mp
+import os
+import signal
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import TYPE_CHECKING, Any, Callable, Protocol
+
+if TYPE_CHECKING:
+    from repro.plan import Job
+
+__all__ = ["EXECUTORS", "ExecutorError", "MissingExtra", "Executor", "LocalExecutor", "DaskExecutor", "make_executor"]
+
+#: Names accepted by ``--executor``.
+EXECUTORS = ("local", "dask")
+
+#: ``finish(job, row, profiles, fields)``: store one finished job (called in the submitting process).
+Finish = Callable[["Job", dict, dict, dict], None]
+#: ``planar_profile(job)``: the stored profiles of a buckling job's planar twin (None for other states).
+PlanarProfile = Callable[["Job"], "dict | None"]
+
+
+class ExecutorError(RuntimeError):
+    """An executor that cannot run (extra not installed, scheduler unreachable, workers on other code)."""
+
+
+class MissingExtra(ExecutorError):
+    """The optional extra an executor needs is not installed (the message names it)."""
+
+
+class Executor(Protocol):
+    """Solves batches of jobs; ``finish`` is called in the submitting process as each one completes."""
+
+    def run_batch(self, batch: list[Job], planar_profile: PlanarProfile, finish: Finish) -> None: ...
+
+    def close(self) -> None: ...
+
+
+def solve_job(job: Job, planar_profile: dict | None) -> tuple[dict, dict, dict]:
+    """Solve one job where it runs (a worker): ``(row, profiles, fields)``, as ``solve_and_observe``."""
+    from repro import execute  # through the module, so that a test's monkeypatch of it is seen
+
+    fields: dict = {}
+    row, prof = execute.solve_and_observe(job, planar_profile, fields)
+    return row, prof, fields
+
+
+def _solve_job_versioned(job: Job, planar_profile: dict | None) -> tuple[dict, dict, dict, str]:
+    """``solve_job`` plus the code version of the job's solver on this worker (checked by the submitter)."""
+    from repro import execute
+
+    return (*solve_job(job, planar_profile), execute.code_version(job.solver))
+
+
+def _worker_init(parent: int) -> None:
+    from repro.extremes import exit_with_parent
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    exit_with_parent(parent)
+
+
+class LocalExecutor:
+    """Solves here: serially for ``n_workers == 1`` (or a batch of one), else in a process pool.
+
+    NOTE: spawn, not fork: a worker forked after a threaded solve in this process can deadlock (GNU
+    OpenMP is not fork-safe; see ``repro.extremes.run_extreme``).  Workers ignore Ctrl-C (the parent
+    reports it) and exit when the parent dies.  A pool is started per batch, as ``run_jobs`` did.
+    """
+
+    def __init__(self, n_workers: int = 1) -> None:
+        self.n_workers = int(n_workers)
+
+    def run_batch(self, batch: list[Job], planar_profile: PlanarProfile, finish: Finish) -> None:
+        if self.n_workers > 1 and len(batch) > 1:
+            with ProcessPoolExecutor(max_workers=self.n_workers, mp_context=mp.get_context("spawn"),
+                                     initializer=_worker_init, initargs=(os.getpid(),)) as pool:
+                futures = {pool.submit(solve_job, j, planar_profile(j)): j for j in batch}
+                for fut in as_completed(futures):
+                    finish(futures[fut], *fut.result())
+        else:
+            for job in batch:
+                finish(job, *solve_job(job, planar_profile(job)))
+
+    def close(self) -> None:
+        """Nothing to release (a pool lives for one batch)."""
+
+    def __repr__(self) -> str:
+        return f"LocalExecutor(n_workers={self.n_workers})"
+
+
+def _distributed() -> Any:
+    """The ``distributed`` module, or ``ExecutorError`` naming the extra that installs it."""
+    try:
+        import distributed
+    except ImportError:
+        raise MissingExtra('--executor dask needs the optional extra "distributed": '
+                            'pip install -e ".[distributed]"') from None
+    return distributed
+
+
+class DaskExecutor:
+    """Solves on Dask: a ``LocalCluster`` of ``n_workers`` single-threaded worker processes, or the
+    cluster whose scheduler is at ``scheduler`` (``tcp://host:8786``, a scheduler file path ending in
+    ``.json``).
+
+    The client is started on the first batch and kept for every later batch of the sweep; ``close()``
+    (or leaving a ``with`` block) shuts down a cluster this executor started, never a remote one.
+
+    Parameters
+    ----------
+    scheduler : address of a running scheduler; None: start a LocalCluster.
+    n_workers : workers of the LocalCluster (ignored with ``scheduler``).
+    processes : LocalCluster workers as processes (True) or threads of this process (False: for tests
+        whose monkeypatched solver must be seen by the workers).
+    client : an existing ``distributed.Client`` to use (not closed by ``close``).
+    """
+
+    def __init__(self, scheduler: str | None = None, n_workers: int = 2, processes: bool = True,
+                 client: Any = None) -> None:
+        self.scheduler, self.n_workers, self.processes = scheduler, int(n_workers), processes
+        self._client, self._owned_client, self._cluster = client, False, None
+
+    @property
+    def client(self) -> Any:
+        """The ``distributed.Client``, started on first use."""
+        if self._client is None:
+            distributed = _distributed()
+            try:
+                if self.scheduler:
+                    kw = ({"scheduler_file": self.scheduler} if self.scheduler.endswith(".json")
+                          else {"address": self.scheduler})
+                    self._client = distributed.Client(timeout="30s", **kw)
+                else:
+                    # NOTE: no dashboard (a fixed port collides with other users' clusters on one machine);
+                    # one thread per worker: the solves use their own BLAS/OpenMP threads.
+                    self._cluster = distributed.LocalCluster(n_workers=self.n_workers, threads_per_worker=1,
+                                                             processes=self.processes, dashboard_address=None,
+                                                             silence_logs=40)
+                    self._client = distributed.Client(self._cluster)
+            except (OSError, TimeoutError) as exc:
+                self.close()
+                where = f"the Dask scheduler at {self.scheduler}" if self.scheduler else "a Dask LocalCluster"
+                raise ExecutorError(f"cannot connect to {where}: {exc}") from None
+            self._owned_client = True
+        return self._client
+
+    def run_batch(self, batch: list[Job], planar_profile: PlanarProfile, finish: Finish) -> None:
+        if not batch:
+            return
+        distributed = _distributed()
+        from repro.execute import code_version, job_error_row
+
+        client = self.client
+        self._versions: dict[str, str] = {}  # this process's code version per solver, hashed once a batch
+        # pure=False and a unique key: a resubmitted job is solved again, never taken from a cache
+        futures = {client.submit(_solve_job_versioned, j, planar_profile(j), pure=False,
+                                 key=f"solve-{j.solver}-{j.scene.key()}-{j.resolution.key()}-"
+                                     f"{os.urandom(4).hex()}"): j
+                   for j in batch}
+        try:
+            for fut in distributed.as_completed(list(futures)):
+                job = futures[fut]
+                # NOTE: only the future's outcome is interpreted here; an error of ``finish`` (a full
+                # disk) propagates as it is, as with the local executor
+                finish(job, *self._outcome(job, fut, distributed, code_version, job_error_row))
+        finally:
+            try:
+                client.cancel([f for f in futures if not f.done()])
+            except Exception:  # noqa: BLE001 — the cluster may be gone already; nothing left to cancel
+                pass
+
+    def _outcome(self, job: Job, fut: Any, distributed: Any, code_version: Callable[[str], str],
+                 job_error_row: Callable[[Job, str], dict]) -> tuple[dict, dict, dict]:
+        """``(row, profiles, fields)`` of a finished future; a job that killed its workers becomes an
+        error row; a lost cluster or a worker that cannot run our code raises ``ExecutorError``."""
+        try:
+            row, prof, fields, worker_version = fut.result()
+        except distributed.KilledWorker as exc:
+            # the job killed every worker it was given: a crash of the solve itself (memory, a segfault
+            # in native code), recorded like any other failed solve so that the sweep goes on
+            n = 1 + int(_config("distributed.scheduler.allowed-failures", 3))
+            return job_error_row(job, f"KilledWorker: {n} Dask workers died running this scene (out of "
+                                      f"memory? a crash in native code?): {exc}"), {}, {}
+        except (distributed.client.FuturesCancelledError, OSError) as exc:
+            raise ExecutorError(f"lost the Dask cluster ({type(exc).__name__}: {exc}); finished rows are "
+                                f"kept, rerun to resume") from None
+        except Exception as exc:  # noqa: BLE001 — solve_and_observe catches solver errors: this is the worker
+            raise ExecutorError(f"a Dask worker failed outside the solve of {job.label().strip()} "
+                                f"({type(exc).__name__}: {exc}): are the workers running this checkout "
+                                f"(pip install -e . on them)? Finished rows are kept") from None
+        expected = self._versions.get(job.solver) or self._versions.setdefault(job.solver, code_version(job.solver))
+        if worker_version != expected:
+            raise ExecutorError(f"a Dask worker runs {job.solver} code version {worker_version}, this process "
+                                f"{expected}: install the same checkout on the workers (finished rows are kept)")
+        return row, prof, fields
+
+    def close(self) -> None:
+        """Close the client (and shut down the LocalCluster) this executor started."""
+        if self._owned_client and self._client is not None:
+            self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+        self._client, self._cluster, self._owned_client = None, None, False
+
+    def __enter__(self) -> DaskExecutor:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        where = self.scheduler or f"LocalCluster(n_workers={self.n_workers}, processes={self.processes})"
+        return f"DaskExecutor({where})"
+
+
+def _config(key: str, default: Any) -> Any:
+    import dask
+
+    value = dask.config.get(key, default)
+    return default if value is None or (isinstance(value, float) and math.isnan(value)) else value
+
+
+def make_executor(name: str = "local", n_workers: int = 1, scheduler: str | None = None) -> Executor:
+    """The executor ``--executor name`` means: ``local`` (``n_workers`` processes) or ``dask`` (a
+    LocalCluster of ``n_workers`` workers, or the cluster at ``scheduler``).  ``ExecutorError`` when
+    ``distributed`` is not installed (checked here, before the first solve)."""
+    if name == "local":
+        if scheduler:
+            raise ExecutorError("--scheduler needs --executor dask")
+        return LocalExecutor(n_workers)
+    if name == "dask":
+        _distributed()
+        return DaskExecutor(scheduler, n_workers)
+    raise ExecutorError(f"executor must be one of {EXECUTORS}, got {name!r}")
