@@ -1,0 +1,173 @@
+r"""The scene as a Surface Evolver datafile (``.fe``).
+
+What the file declares (Xin & Davidovitch, Part II, Sec. II, Eqs. 1–3; W = 1, Y = 1):
+
+* vertices at their start positions 𝐱 = 𝐗 + 𝐮₀, with the reference coordinates in the extra attributes
+  ``xref``, ``yref``; edges; facets as oriented edge loops (so facet vertex k is the tail of its k-th edge,
+  the reference triangle's k-th vertex), each with ``tension 0`` (NOTE: SE gives every facet a surface
+  tension 1, i.e. an area energy, unless told otherwise — checked in tests/solvers/se), the extra attribute
+  ``poisson_ratio`` ν and ``form_factors`` {s11, s12, s22} = the dot products of the *reference* edges
+  X₁−X₀, X₂−X₀ (so a perturbed start is not mistaken for the unstrained shape);
+* the energy ``quantity stretch energy method linear_elastic global`` (Green–Lagrange / Saint-Venant–
+  Kirchhoff, Eq. S1 of :mod:`solvers.se.kinematics`; its modulus is Y = 1);
+* the clamps x = ±L̃/2: level-set constraint 1, x = xref + gsgn·grip, one shared grip displacement for all
+  vertices of a clamp (gsgn = +1 right, −1 left), so each clamp moves as a rigid grip along x;
+  constraint 2, y = yref (u_y = 0, ``clamp="clamped"``); constraint 3, z = 0 (ζ = 0 on the clamps, and on
+  every vertex for the planar state).  NOTE: ∂ₓζ = 0 at the clamps is a bending-energy condition; with no
+  bending energy (planar, tension field) it constrains nothing, and the discrete sheet has no slope dof.
+* ``loading="displacement"``: ``grip`` is a fixed parameter, T̃L̃/2.  ``loading="load"``: ``grip`` is an
+  ``optimizing_parameter`` (SE differentiates the energy with respect to it by central differences,
+  step ``pdelta``) and the dead load enters as the energy
+      quantity work: Σ_clamp vertices −T̃ w_v gsgn (x − xref) = −T̃ · (clamp width) · grip per clamp, (D1)
+  w_v the vertex's share of the clamp width; the minimized energy is the enthalpy U = E − 2TW·grip.
+* the mirror lines of a quarter sheet: constraint 4, x = 0 (u_x odd in x); constraint 5, y = 0 (u_y odd
+  in y).  ``clamp="sliding"`` on the full sheet: constraint 5 (y = 0) on the clamp vertices at y = 0,
+  which removes the rigid translation in y.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from solvers.se.mesh import TOL
+
+__all__ = ["SheetModel", "write_datafile", "edge_table"]
+
+C_GRIP, C_CLAMPY, C_ZERO, C_MIRX, C_MIRY = 1, 2, 3, 4, 5
+
+
+@dataclass(frozen=True)
+class SheetModel:
+    """One sheet to write: reference mesh, start displacement, material, boundary conditions.
+
+    Attributes
+    ----------
+    X : (n, 2) reference positions; triangles : (m, 3) counter-clockwise; u0 : (n, 3) start displacement.
+    L, nu, T : aspect ratio, Poisson ratio, load T̃.
+    loading : "load" | "displacement";  clamp : "clamped" | "sliding".
+    quarter : the mesh covers [0, L̃/2] × [0, ½] with mirror constraints (else the full sheet).
+    planar : ζ ≡ 0 on every vertex (the in-plane problem).
+    pdelta : finite-difference step of the grip parameter (load control).
+    """
+
+    X: np.ndarray
+    triangles: np.ndarray
+    u0: np.ndarray
+    L: float
+    nu: float
+    T: float
+    loading: str
+    clamp: str
+    quarter: bool
+    planar: bool
+    pdelta: float = 3e-8
+
+    @property
+    def right(self) -> np.ndarray:
+        return np.flatnonzero(np.abs(self.X[:, 0] - 0.5 * self.L) < TOL)
+
+    @property
+    def left(self) -> np.ndarray:
+        return np.zeros(0, np.int64) if self.quarter else np.flatnonzero(np.abs(self.X[:, 0] + 0.5 * self.L) < TOL)
+
+    @property
+    def clamp_width(self) -> float:
+        """Width of one clamp in the mesh (½ on the quarter)."""
+        return 0.5 if self.quarter else 1.0
+
+
+def edge_table(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unique edges (k, 2) and, per triangle, its three signed 1-based edge ids (a→b, b→c, c→a)."""
+    tri = np.asarray(triangles, np.int64)
+    he = np.stack([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]], axis=1).reshape(-1, 2)
+    key = np.sort(he, axis=1)
+    uniq, inv = np.unique(key, axis=0, return_inverse=True)
+    inv = inv.ravel()
+    sign = np.where(he[:, 0] == uniq[inv, 0], 1, -1)
+    return uniq, (sign * (inv + 1)).reshape(-1, 3)
+
+
+def _clamp_weights(X: np.ndarray, verts: np.ndarray) -> np.ndarray:
+    """Each clamp vertex's share of the clamp width: half the distance to its neighbours along y."""
+    order = np.argsort(X[verts, 1])
+    y = X[verts[order], 1]
+    w = np.zeros(y.size)
+    d = np.diff(y)
+    w[:-1] += 0.5 * d
+    w[1:] += 0.5 * d
+    out = np.empty_like(w)
+    out[order] = w
+    return out
+
+
+def write_datafile(m: SheetModel) -> str:
+    """The datafile text (see the module docstring)."""
+    X, tri = np.asarray(m.X, float), np.asarray(m.triangles, np.int64)
+    n = X.shape[0]
+    x = np.column_stack([X, np.zeros(n)]) + np.asarray(m.u0, float)
+    load = m.loading == "load"
+    grip0 = 0.5 * m.T * m.L if not load else float(np.mean(m.u0[m.right, 0])) if m.right.size else 0.0
+    cons: list[list[int]] = [[] for _ in range(n)]
+    gs = np.zeros(n)
+    wl = np.zeros(n)
+    for verts, sign in ((m.right, 1.0), (m.left, -1.0)):
+        gs[verts] = sign
+        wl[verts] = _clamp_weights(X, verts)
+        for v in verts:
+            cons[v] += [C_GRIP, C_ZERO]
+            if m.clamp == "clamped":
+                cons[v].append(C_CLAMPY)
+            elif not m.quarter and abs(X[v, 1]) < TOL:
+                cons[v].append(C_MIRY)
+    if m.planar:
+        for v in range(n):
+            if C_ZERO not in cons[v]:
+                cons[v].append(C_ZERO)
+    if m.quarter:
+        for v in np.flatnonzero(np.abs(X[:, 0]) < TOL):
+            cons[v].append(C_MIRX)
+        for v in np.flatnonzero(np.abs(X[:, 1]) < TOL):
+            if C_MIRY not in cons[v] and C_CLAMPY not in cons[v]:
+                cons[v].append(C_MIRY)
+    out = [
+        "// ribbon-repro: stretched Hookean ribbon (Xin & Davidovitch, Part II), W = 1, Y = 1",
+        f"parameter Tload = {float(m.T):.17g}",
+        (f"optimizing_parameter grip = {grip0:.17g} pdelta = {m.pdelta:.17g}" if load else f"parameter grip = {grip0:.17g}"),
+        "define vertex attribute xref real",
+        "define vertex attribute yref real",
+        "define vertex attribute gsgn real",
+        "define vertex attribute wload real",
+        "define facet attribute poisson_ratio real",
+        "define facet attribute form_factors real[3]",
+        "quantity stretch energy method linear_elastic global",
+    ]
+    if load:
+        out += ["quantity work energy method vertex_scalar_integral",
+                "scalar_integrand: -Tload*wload*gsgn*(x - xref)"]
+    out += [f"constraint {C_GRIP}", "formula: x = xref + gsgn*grip",
+            f"constraint {C_CLAMPY}", "formula: y = yref",
+            f"constraint {C_ZERO}", "formula: z = 0",
+            f"constraint {C_MIRX}", "formula: x = 0",
+            f"constraint {C_MIRY}", "formula: y = 0",
+            "", "vertices"]
+    for v in range(n):
+        line = f"{v + 1} {x[v, 0]:.17g} {x[v, 1]:.17g} {x[v, 2]:.17g} xref {X[v, 0]:.17g} yref {X[v, 1]:.17g}"
+        if gs[v]:
+            line += f" gsgn {gs[v]:g} wload {wl[v]:.17g}"
+        if cons[v]:
+            line += " constraint " + ",".join(str(c) for c in sorted(set(cons[v])))
+        if load and gs[v]:
+            line += " quantity work"
+        out.append(line)
+    edges, fe = edge_table(tri)
+    out += ["", "edges"]
+    out += [f"{k + 1} {a + 1} {b + 1}" for k, (a, b) in enumerate(edges)]
+    P = X[tri]
+    d1, d2 = P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]
+    s11, s12, s22 = (d1 * d1).sum(1), (d1 * d2).sum(1), (d2 * d2).sum(1)
+    out += ["", "faces"]
+    out += [f"{f + 1} {e[0]} {e[1]} {e[2]} tension 0 poisson_ratio {float(m.nu):.17g} "
+            f"form_factors {{{s11[f]:.17g},{s12[f]:.17g},{s22[f]:.17g}}}" for f, e in enumerate(fe)]
+    return "\n".join(out) + "\n"

@@ -1,0 +1,112 @@
+"""Drive the ``evolver`` binary: datafile + command script in a scratch folder, subprocess with a timeout.
+
+The command script runs non-interactively (``evolver -x -f script datafile``: ``-x`` exits on the first
+error; the script ends with ``quit``), prints tagged lines (``ITER``, ``RESULT``, ``EIG``) and writes the
+vertex coordinates to a file, which :func:`run_evolver` parses.  Nothing is kept between runs.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from solvers.api import NotSupported
+
+__all__ = ["EVOLVER", "EVOLVER_LD", "evolver_path", "require_evolver", "grip_pdelta", "EvolverRun", "run_evolver"]
+
+#: Name of the Surface Evolver binary looked up on PATH (Debian package ``evolver-nox``).
+EVOLVER = "evolver"
+#: The long-double build of the same package, used when present.  NOTE: SE differentiates the energy with
+#: respect to an ``optimizing_parameter`` (the load-control grip) by central differences of the total
+#: energy; in double precision that derivative has a floor of ≈ 1e-9 of the clamp force at ci 0 and
+#: ≈ 1.6e-9 at ci +2 (truncation ∝ pdelta²/h², round-off ∝ n_facets/pdelta; measured in
+#: benchmarks/RESULTS_se.md), above the 1e-9 gradient tolerance; the long-double build reaches 3e-12 –
+#: 1e-11 with pdelta = 1e-9 at ≈ 1.3× the run time.
+EVOLVER_LD = "evolver-nox-ld"
+
+
+def evolver_path() -> str | None:
+    """Absolute path of the binary to run: ``evolver-nox-ld`` if on PATH (with ``evolver``), else ``evolver``,
+    else None."""
+    if shutil.which(EVOLVER) is None:
+        return None
+    return shutil.which(EVOLVER_LD) or shutil.which(EVOLVER)
+
+
+def grip_pdelta() -> float:
+    """Finite-difference step of the grip parameter for the binary in use (best measured, see EVOLVER_LD)."""
+    path = evolver_path() or ""
+    return 1e-9 if os.path.basename(path) == EVOLVER_LD else 3e-8
+
+
+def require_evolver() -> str:
+    """The binary's path; raises ``api.NotSupported("evolver not on PATH")`` without it."""
+    path = evolver_path()
+    if path is None:
+        raise NotSupported("evolver not on PATH")
+    return path
+
+
+@dataclass
+class EvolverRun:
+    """What one run produced: tagged output lines, vertex displacements (n, 3) (the ``{VERTS}`` file),
+    wall time, stdout tail."""
+
+    lines: dict[str, list[list[str]]]
+    displacements: np.ndarray | None
+    wall_time: float
+    returncode: int
+    timed_out: bool
+    stdout_tail: str = ""
+    extra: dict = field(default_factory=dict)
+
+    def last(self, tag: str) -> list[str] | None:
+        rows = self.lines.get(tag, [])
+        return rows[-1] if rows else None
+
+
+def run_evolver(datafile: str, script: str, n_vertices: int, timeout: float,
+                tags: tuple[str, ...] = ("ITER", "RESULT", "EIG", "PHASE")) -> EvolverRun:
+    """Run SE on ``datafile`` with the command ``script``; the script must write the vertices
+    (``id u_x u_y ζ`` per line) to the file named by the placeholder ``{VERTS}``.
+
+    Returns an :class:`EvolverRun`; a timeout or a non-zero exit is reported there, never raised.
+    """
+    exe = require_evolver()
+    with tempfile.TemporaryDirectory(prefix="se_") as tmp:
+        fe, cmd, verts = (os.path.join(tmp, f) for f in ("sheet.fe", "run.cmd", "verts.txt"))
+        with open(fe, "w") as f:
+            f.write(datafile)
+        with open(cmd, "w") as f:
+            f.write(script.replace("{VERTS}", verts))
+        env = dict(os.environ, EVOLVERPATH=tmp + ":::")  # no search of the doc/example folders
+        t0 = time.perf_counter()
+        timed_out = False
+        try:
+            proc = subprocess.run([exe, "-x", "-i", "-f", cmd, fe], capture_output=True, text=True,
+                                  timeout=timeout, cwd=tmp, env=env, stdin=subprocess.DEVNULL)
+            out, rc = proc.stdout + proc.stderr, proc.returncode
+        except subprocess.TimeoutExpired as e:
+            timed_out = True
+            out = (e.stdout.decode() if isinstance(e.stdout, bytes) else (e.stdout or "")) + \
+                  (e.stderr.decode() if isinstance(e.stderr, bytes) else (e.stderr or ""))
+            rc = -9
+        wall = time.perf_counter() - t0
+        lines: dict[str, list[list[str]]] = {t: [] for t in tags}
+        for ln in out.splitlines():
+            parts = ln.split()
+            if parts and parts[0] in lines:
+                lines[parts[0]].append(parts[1:])
+        disp = None
+        if os.path.exists(verts) and n_vertices > 0:
+            raw = np.loadtxt(verts, ndmin=2)
+            if raw.shape[0] == n_vertices:
+                disp = np.empty((n_vertices, 3))
+                disp[raw[:, 0].astype(np.int64) - 1] = raw[:, 1:4]
+    return EvolverRun(lines, disp, wall, rc, timed_out, out[-4000:])
