@@ -178,6 +178,8 @@ def _check_selection(args: argparse.Namespace) -> None:
     if args.cmd == "report" and (args.exprs or args.solver):
         raise UsageError("report renders every stored result and takes no -k/--solver; select what to "
                          "(re)compute with `run -k ...`, then run `report`")
+    if getattr(args, "scheduler", None) and args.executor != "dask":
+        raise UsageError("--scheduler ADDRESS needs --executor dask")
     if args.cmd == "all" and args.exprs:
         raise UsageError("all runs every part (claims, bench, extremes) and takes no -k; use -k with "
                          "`run`, `bench` or `extremes`, then `report`")

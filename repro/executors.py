@@ -249,9 +249,9 @@ def make_executor(name: str = "local", n_workers: int = 1, scheduler: str | None
     ``distributed`` is not installed (checked here, before the first solve)."""
     if name == "local":
         if scheduler:
-            raise ExecutorError("--scheduler needs --executor dask")
+            raise ValueError("--scheduler needs --executor dask")
         return LocalExecutor(n_workers)
     if name == "dask":
         _distributed()
         return DaskExecutor(scheduler, n_workers)
-    raise ExecutorError(f"executor must be one of {EXECUTORS}, got {name!r}")
+    raise ValueError(f"executor must be one of {EXECUTORS}, got {name!r}")
