@@ -152,7 +152,7 @@ class DaskExecutor:
                 if self.scheduler:
                     kw = ({"scheduler_file": self.scheduler} if self.scheduler.endswith(".json")
                           else {"address": self.scheduler})
-                    self._client = distributed.Client(timeout="30s", **kw)
+                    self._client = distributed.Client(**kw)  # waits distributed.comm.timeouts.connect (30 s)
                 else:
                     # NOTE: no dashboard (a fixed port collides with other users' clusters on one machine);
                     # one thread per worker: the solves use their own BLAS/OpenMP threads.
