@@ -18,6 +18,11 @@ process per sweep, and a worker on another machine needs no access to the result
   naming the cause, and the sweep goes on.  A worker that runs other code than the submitting process
   (another checkout: ``code_version`` differs) is refused with ``ExecutorError``, before its row could
   be stored under the submitter's version.
+
+NOTE: Dask's nanny starts its workers with ``OMP_NUM_THREADS=MKL_NUM_THREADS=OPENBLAS_NUM_THREADS=1``
+(``distributed.nanny.pre-spawn-environ``), as a sweep of many solves wants.  A row is then identical,
+bit for bit, to the local run's under the same setting; against a local run with multithreaded BLAS an
+energy may differ in its last bit (summation order), which no verdict can see.
 """
 
 from __future__ import annotations
