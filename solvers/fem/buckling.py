@@ -33,7 +33,6 @@ modes reaching a free edge (tests), so the full form is the default.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -43,7 +42,8 @@ import scipy.sparse as sp
 
 from solvers.api import Resolution, Scene, Solution, SolveMeta, Spectrum
 from solvers.fem.eigen import EigenResult, smallest_positive_reciprocal
-from solvers.fem.plate import FORMS, PrestressField, TensorPlate, graded_nodes
+from solvers.fem.mesh import BAND_SHARE, CLAMP_BAND, GRADING_X, GRADING_Y, Y_SHARE, plate_nodes
+from solvers.fem.plate import FORMS, PrestressField, TensorPlate
 
 __all__ = [
     "PARITY_CLASSES",
@@ -63,49 +63,6 @@ PARITY_CLASSES: tuple[tuple[int, int], ...] = ((1, 1), (-1, 1), (1, -1), (-1, -1
 CORNER_RADIUS = 0.1
 #: A mode is "corner" when more than this share of ∫ζ² lies within CORNER_RADIUS of the corners.
 CORNER_SHARE = 0.5
-#: Width (units of W) of the refined band at each clamp (the transversely compressed zone, Part I).
-CLAMP_BAND = 1.5
-#: Share of the x-intervals placed in the clamp bands; power grading exponents towards the edges.
-BAND_SHARE = 0.75
-GRADING_X = 1.5
-#: NOTE: uniform across the width.  The threshold mode is a bulk mode with ~12 nodal lines across the
-#: width (corner share ≈ 0); grading towards the free edges starved the mid-width of cells and cost
-#: 0.5 % in ε_c at equal budget (benchmarks/RESULTS_buckling_fem.md).
-GRADING_Y = 1.0
-#: ny² ≈ Y_SHARE · N_rect: the mode varies faster across the width (λ ≈ 0.17 W) than along x.
-Y_SHARE = 0.8
-
-
-def plate_nodes(L: float, resolution: Resolution, mesh: str = "graded") -> tuple[np.ndarray, np.ndarray]:
-    """Tensor-mesh lines for the plate: the triangle budget ``resolution.n_triangles(L)`` / 2 rectangles.
-
-    ``mesh="uniform"``: square cells of side h = sqrt(L̃/N_rect).  ``mesh="graded"``: ny ≈ sqrt(Y_SHARE·N)
-    intervals across the width (power-graded with ``GRADING_Y`` towards the free edges); in x, a share
-    ``BAND_SHARE`` of the intervals fills the bands of width ``CLAMP_BAND`` at the clamps, graded
-    (``GRADING_X``) towards the clamp, the rest is uniform in the middle.  Both are mirror-symmetric.
-    """
-    n_rect = max(8, resolution.n_triangles(L) // 2)
-    if mesh == "uniform":
-        h = math.sqrt(L / n_rect)
-        nx = max(4, 2 * round(L / h / 2))
-        ny = max(2, 2 * round(1.0 / h / 2))
-        return np.linspace(-L / 2, L / 2, nx + 1), np.linspace(-0.5, 0.5, ny + 1)
-    if mesh != "graded":
-        raise ValueError(f"mesh must be 'graded' or 'uniform', got {mesh!r}")
-    ny = max(2, 2 * round(math.sqrt(Y_SHARE * n_rect) / 2))
-    nx_half = max(2, round(n_rect / ny / 2))
-    y = graded_nodes(-0.5, 0.5, ny, grading=GRADING_Y)
-    band = min(CLAMP_BAND, L / 2)
-    n_band = max(1, round(BAND_SHARE * nx_half)) if band < L / 2 else nx_half
-    d_band = band * np.linspace(0.0, 1.0, n_band + 1) ** GRADING_X  # distance from the clamp
-    d_mid = np.linspace(band, L / 2, nx_half - n_band + 1)[1:] if nx_half > n_band else np.empty(0)
-    d = np.concatenate([d_band, d_mid])
-    left = -L / 2 + d
-    x = np.concatenate([left, -left[-2::-1]])
-    x[len(d) - 1] = 0.0
-    return x, y
-
-
 def planar_prestress(scene: Scene, resolution: Resolution) -> tuple[PrestressField, Solution]:
     """s_ij = σ_ij / T̃ from the ``fem`` planar state (through the public interface only)."""
     from solvers import get_solver

@@ -30,6 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 from skfem import MeshTri
 
+from solvers.api import Resolution
+from solvers.fem.plate import graded_nodes as power_graded_nodes
+
 __all__ = [
     "Grading",
     "DEFAULT_GRADING",
@@ -39,6 +42,7 @@ __all__ = [
     "ribbon_mesh",
     "tensor_triangles",
     "full_sheet_arrays",
+    "plate_nodes",
 ]
 
 
@@ -291,3 +295,53 @@ def ribbon_mesh(
     # NOTE: MeshTri sorts the vertex indices inside each column (sort_t) but keeps the column order,
     # which is all ``locate`` relies on.
     return GradedRectangle(L=float(L), quarter=quarter, xs=xs, ys=ys, diag_up=diag_up, mesh=MeshTri(p, t))
+
+
+# ------------------------------------------------------------------------------------------------
+# Tensor-product plate meshes (BFS): node lines only (buckling and wrinkled states)
+# ------------------------------------------------------------------------------------------------
+
+#: Width (units of W) of the refined band at each clamp (the transversely compressed zone, Part I).
+CLAMP_BAND = 1.5
+#: Share of the x-intervals placed in the clamp bands; power grading exponents towards the edges.
+BAND_SHARE = 0.75
+GRADING_X = 1.5
+#: NOTE: uniform across the width.  The threshold mode is a bulk mode with ~12 nodal lines across the
+#: width (corner share ≈ 0); grading towards the free edges starved the mid-width of cells and cost
+#: 0.5 % in ε_c at equal budget (benchmarks/RESULTS_buckling_fem.md).
+GRADING_Y = 1.0
+#: ny² ≈ Y_SHARE · N_rect: the mode varies faster across the width (λ ≈ 0.17 W) than along x.
+Y_SHARE = 0.8
+
+
+def plate_nodes(
+    L: float, resolution: Resolution, mesh: str = "graded", *, y_share: float = Y_SHARE
+) -> tuple[np.ndarray, np.ndarray]:
+    """Tensor-mesh lines for the plate: the triangle budget ``resolution.n_triangles(L)`` / 2 rectangles.
+
+    ``mesh="uniform"``: square cells of side h = sqrt(L̃/N_rect).  ``mesh="graded"``: ny ≈ sqrt(y_share·N)
+    intervals across the width (power-graded with ``GRADING_Y`` towards the free edges; ``y_share``
+    defaults to the buckling state's ``Y_SHARE``); in x, a share
+    ``BAND_SHARE`` of the intervals fills the bands of width ``CLAMP_BAND`` at the clamps, graded
+    (``GRADING_X``) towards the clamp, the rest is uniform in the middle.  Both are mirror-symmetric.
+    """
+    n_rect = max(8, resolution.n_triangles(L) // 2)
+    if mesh == "uniform":
+        h = math.sqrt(L / n_rect)
+        nx = max(4, 2 * round(L / h / 2))
+        ny = max(2, 2 * round(1.0 / h / 2))
+        return np.linspace(-L / 2, L / 2, nx + 1), np.linspace(-0.5, 0.5, ny + 1)
+    if mesh != "graded":
+        raise ValueError(f"mesh must be 'graded' or 'uniform', got {mesh!r}")
+    ny = max(2, 2 * round(math.sqrt(y_share * n_rect) / 2))
+    nx_half = max(2, round(n_rect / ny / 2))
+    y = power_graded_nodes(-0.5, 0.5, ny, grading=GRADING_Y)
+    band = min(CLAMP_BAND, L / 2)
+    n_band = max(1, round(BAND_SHARE * nx_half)) if band < L / 2 else nx_half
+    d_band = band * np.linspace(0.0, 1.0, n_band + 1) ** GRADING_X  # distance from the clamp
+    d_mid = np.linspace(band, L / 2, nx_half - n_band + 1)[1:] if nx_half > n_band else np.empty(0)
+    d = np.concatenate([d_band, d_mid])
+    left = -L / 2 + d
+    x = np.concatenate([left, -left[-2::-1]])
+    x[len(d) - 1] = 0.0
+    return x, y

@@ -1,0 +1,525 @@
+"""Wrinkled state (0 < ε < ε_c) of the ``fem`` solver: a certified local minimum of the FvK enthalpy.
+
+Model (Xin & Davidovitch, Part II, Sec. II, Eqs. 1–3; Secs. III and V): the Föppl–von Kármán plate of
+``solvers.fem.fvk`` — small-strain membrane ε_ij = ½(∂_i u_j + ∂_j u_i) + ½ ∂_iζ ∂_jζ with plane-stress
+Hooke's law, Kirchhoff bending with B = ε T̃ (units Y W²), rigid grips pulled by T (enthalpy
+U = E − 2 T a, load control) or u_x(±L̃/2) = ±T̃L̃/2 (displacement control); clamps u_y = ζ = ∂ₓζ = 0 at
+x = ±L̃/2, long edges free.  All of u_x, u_y, ζ are bicubic Bogner–Fox–Schmit fields on one tensor mesh,
+graded towards the clamps along x and uniform across the width (``WRINKLE_Y_SHARE``).
+
+Symmetry and branches.  The problem is invariant under x ↦ −x and y ↦ −y.  The solve is done on the
+quadrant in a symmetry class: ζ even in x (the wrinkles of Part II, Sec. V, run along the whole length
+without a nodal line at x = 0), and ζ even **or** odd in y (``Y_PARITIES``; which one the minimum has
+is not known in advance: the number of wrinkles across the width decides it).  Each class is solved,
+each gives a ``Branch``; the lower-energy one is returned.  Whatever class was solved, the returned
+state is certified in the **full space** (no symmetry): the full-sheet Hessian with the clamps imposed
+is factorized, and a Cholesky factor exists iff it has no negative (or zero) eigenvalue; otherwise the
+negative eigenvalues are counted by Sylvester inertia of a SuperLU LDLᵀ (``fem.eigen.inertia``).
+``meta.converged`` is True only when the reduced Newton converged and that certificate holds.
+
+Starts (``Scene.start``):
+  * ``"threshold"``: the threshold mode of the class (the largest ε-eigenvalue μ of −G v = μ A v about
+    the planar state on this mesh, ``fem.eigen``; ε_c = μ₁ is reported) plus seeded noise (10 %);
+  * ``"default"``: the threshold mode without noise (the documented path);
+  * ``"sine<k>"``: ζ₀ ∝ cos²(πx/L̃) cos(2πk y) in the y-even class, cos²(πx/L̃) sin(2πk y) in the
+    y-odd class (k full periods across the width in both);
+  * ``"random"``: seeded smooth noise cos²(πx/L̃) Σ_m r_m cos(2πm y + φ_m), m ≤ 20.
+  Every seed is scaled to max|ζ₀| = A₀ = λ₀ √(ν T̃)/(2π) (the amplitude–wavelength slaving scale of
+  Sec. II.B with Φ² ~ ν T̃, λ₀ = 1/k or 0.2 W); then the in-plane field is relaxed for it and its
+  amplitude optimized along the seed (``relaxed_start``: exact, U is a quadratic in c² there).
+
+Unknown scaling: the Newton systems are solved in p = q / s with s = 1/√diag(H_ref) (``SCALINGS``:
+"jacobi"), H_ref the linear in-plane stiffness plus, for ζ, B·A + T̃·(tension-scale geometric
+stiffness) (``FvKProblem.reference_diagonal``).  That keeps the scaled Hessian's diagonal O(1) for any
+ε (the bending part B·A_ii ~ ε T̃ h⁻⁴ shrinks with ε, the tension part does not).  The convergence test
+is the Newton decrement (scaling invariant), and the result does not depend on s (tested).  A 1-norm
+condition estimate of the scaled Hessian at the solution is reported (``diagnostics``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from solvers.api import Branch, MinimumCertificate, NotSupported, Resolution, Scene, Solution, SolveMeta
+from solvers.api import start_wavenumber
+from solvers.fem.eigen import inertia, smallest_positive_reciprocal
+from solvers.fem.fvk import FIELDS, FvKProblem, state_parities
+from solvers.fem.linalg import SPDSolver, condition_estimate
+from solvers.fem.mesh import plate_nodes, tensor_triangles
+from solvers.fem.newton import MinimizeResult, minimize
+from solvers.fem.plate import HermiteSpace1D
+
+__all__ = [
+    "Y_PARITIES",
+    "SCALINGS",
+    "WRINKLE_Y_SHARE",
+    "ROWS_NEEDED",
+    "wrinkle_nodes",
+    "WrinkledField",
+    "ClassSolve",
+    "solve_class",
+    "certify_full_space",
+    "solve_wrinkled",
+    "solve",
+]
+
+#: y-parities of ζ solved (ζ even in x throughout; see module docstring).
+Y_PARITIES = (1, -1)
+SCALINGS = ("jacobi", "none")
+#: ny² ≈ WRINKLE_Y_SHARE · N_rect: more rows across the width than the buckling mesh (0.8), because the
+#: wrinkles are finer than the threshold mode and vary slowly along x in the bulk.
+WRINKLE_Y_SHARE = 2.0
+#: Rows per wavelength λ/h this discretization needs for 1 % on λ, A and U (see the measurement in
+#: benchmarks/RESULTS_wrinkled_fem.md).
+ROWS_NEEDED = 6.0
+#: Relative Newton decrement at which the full-space certificate accepts the gradient as small.
+CERTIFICATE_RTOL = 1e-7
+#: Relative size of the seeded noise added to the threshold mode (start "threshold").
+THRESHOLD_NOISE = 0.1
+#: Mesh sequencing: each solve starts on this level of its tier (at most SEQUENCE_MAX_STEPS below the
+#: requested one) and refines level by level (``sequence_levels``).
+SEQUENCE_BASE_LEVEL = -2
+SEQUENCE_MAX_STEPS = 2
+#: Cost bound of one solve (s, all classes); a solve that runs out returns converged = False.
+TIME_BUDGET = 600.0
+
+
+def wrinkle_nodes(L: float, resolution: Resolution) -> tuple[np.ndarray, np.ndarray]:
+    """Mesh lines of the wrinkled state: the triangle budget / 2 rectangles (``mesh.plate_nodes``)."""
+    return plate_nodes(L, resolution, "graded", y_share=WRINKLE_Y_SHARE)
+
+
+def energy_scale(scene: Scene) -> float:
+    """T̃² L̃: the planar enthalpy's magnitude (−½ T̃² L̃ for a uniform strip), the unit of convergence."""
+    return scene.T**2 * scene.L
+
+
+# ------------------------------------------------------------------------------------------- fields
+@dataclass(frozen=True)
+class WrinkledField:
+    """u_x, u_y, ζ and the membrane stress N on the full sheet from full Hermite coefficients.
+
+    ``raw[f]`` has shape (2 (n_x + 1), 2 (n_y + 1)) (``FvKProblem.raw``).
+    """
+
+    x_nodes: np.ndarray
+    y_nodes: np.ndarray
+    raw: dict[str, np.ndarray]
+    nu: float
+
+    def _spaces(self) -> tuple[HermiteSpace1D, HermiteSpace1D]:
+        return HermiteSpace1D(self.x_nodes), HermiteSpace1D(self.y_nodes)
+
+    def derivative(self, f: str, x: np.ndarray, y: np.ndarray, dx: int = 0, dy: int = 0) -> np.ndarray:
+        """∂ₓ^dx ∂_y^dy of field f at scattered points, shape (n,)."""
+        sx, sy = self._spaces()
+        x = np.asarray(x, float).ravel()
+        y = np.asarray(y, float).ravel()
+        Bx = sx.evaluate(x, dx)
+        By = sy.evaluate(y, dy)
+        return np.asarray(By.multiply(Bx @ self.raw[f]).sum(axis=1)).ravel()
+
+    def displacement(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """(3, n): u_x, u_y, ζ (units of W)."""
+        return np.stack([self.derivative(f, x, y) for f in FIELDS])
+
+    def stress(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """(3, n): N_xx, N_yy, N_xy = C : ε with the FvK strain (units of Y)."""
+        d = {(f, a, b): self.derivative(f, x, y, a, b) for f in FIELDS for a, b in ((1, 0), (0, 1))}
+        zx, zy = d["zeta", 1, 0], d["zeta", 0, 1]
+        exx = d["ux", 1, 0] + 0.5 * zx**2
+        eyy = d["uy", 0, 1] + 0.5 * zy**2
+        gxy = d["ux", 0, 1] + d["uy", 1, 0] + zx * zy
+        k = 1.0 / (1.0 - self.nu**2)
+        return np.stack([k * (exx + self.nu * eyy), k * (eyy + self.nu * exx), 0.5 * k * (1 - self.nu) * gxy])
+
+    def center_profile(self, n: int = 4001) -> tuple[np.ndarray, np.ndarray]:
+        """ζ(0, y) on n points across the width."""
+        y = np.linspace(-0.5, 0.5, n)
+        return y, self.derivative("zeta", np.zeros_like(y), y)
+
+
+def wrinkle_count(y: np.ndarray, z: np.ndarray) -> tuple[float, int]:
+    """(λ, half-waves) of a profile ζ(0, y): λ = |y⁺ − y⁻| of the zero crossings nearest y = 0 on either
+    side of the central extremum (Part II, Sec. V; for a y-odd profile, whose centre is a zero, twice
+    the distance between the zero at 0 and the nearest other one), and the number of half-waves with
+    |ζ| above 1 % of its maximum.  NaN, 0 for a flat profile.
+    """
+    amp = float(np.abs(z).max()) if z.size else 0.0
+    if amp <= 1e-12:
+        return math.nan, 0
+    s = np.sign(z)
+    idx = np.nonzero(s[:-1] * s[1:] < 0)[0]
+    zc = y[idx] - z[idx] * (y[idx + 1] - y[idx]) / (z[idx + 1] - z[idx])
+    big = np.abs(z) > 0.01 * amp
+    lobes = int(np.count_nonzero(np.diff(np.concatenate([[0], big.astype(int)])) == 1))
+    if zc.size < 2:
+        return math.nan, max(lobes, 1)
+    if np.min(np.abs(zc)) < 1e-9 or abs(z[np.argmin(np.abs(y))]) < 1e-3 * amp:  # y-odd: zero at the centre
+        others = np.sort(np.abs(zc[np.abs(zc) > 1e-6]))
+        lam = 2.0 * float(others[0]) if others.size else math.nan
+    else:
+        plus, minus = zc[zc > 0], zc[zc < 0]
+        lam = float(plus.min() - minus.max()) if plus.size and minus.size else math.nan
+    # half-waves: sign changes between significant lobes + 1
+    sig = s[big]
+    n_half = int(np.count_nonzero(sig[1:] != sig[:-1]) + 1) if sig.size else 0
+    return lam, n_half
+
+
+# --------------------------------------------------------------------------------------- the solves
+@dataclass
+class ClassSolve:
+    """One symmetry class solved from one start: the Newton record and what it gives."""
+
+    parity_y: int
+    label: str
+    problem: FvKProblem
+    result: MinimizeResult
+    raw: dict[str, np.ndarray]
+    energy: float
+    planar_energy: float
+    eps_c: float = math.nan
+    condition: float = math.nan
+    wall_time: float = 0.0
+    info: dict[str, float] = field(default_factory=dict)
+
+
+def _scale(problem: FvKProblem, scaling: str, perturbation_seed: int | None) -> np.ndarray:
+    if scaling == "jacobi":
+        s = 1.0 / np.sqrt(problem.reference_diagonal())
+    elif scaling == "none":
+        s = np.ones(problem.n)
+    else:
+        raise ValueError(f"scaling must be one of {SCALINGS}, got {scaling!r}")
+    if perturbation_seed is not None:  # for the invariance test: random factors in [0.1, 10]
+        s = s * 10.0 ** np.random.default_rng(perturbation_seed).uniform(-1.0, 1.0, s.size)
+    return s
+
+
+def planar_state(problem: FvKProblem, solver: SPDSolver) -> np.ndarray:
+    """Minimizer with ζ = 0: the linear plane-stress problem on this mesh."""
+    q = np.zeros(problem.n)
+    su = slice(0, problem.slices["zeta"].start)
+    H = problem.hessian(q)[su, su]
+    g = problem.gradient(q)[su]
+    q[su] = -solver.solve(H, g)
+    return q
+
+
+def relaxed_start(problem: FvKProblem, q_plane: np.ndarray, cz: np.ndarray, solver: SPDSolver) -> np.ndarray:
+    """Start (u, c ζ₀): the in-plane field relaxed for the seed and the seed's amplitude optimized.
+
+    For fixed ζ the enthalpy is quadratic in u with the constant elastic stiffness K_uu, and the FvK
+    strain of c ζ₀ is c² times that of ζ₀, so the relaxed in-plane field is u(c) = u_plane + c² δu with
+    δu = −K_uu⁻¹ ∇_u U(u_plane, ζ₀), and U(c) = U₀ + a c² + b c⁴ exactly.  Two evaluations give a, b;
+    c² = −a/(2b) when the seed direction is unstable (a < 0), else the seed is kept as given (c = 1).
+    """
+    su = slice(0, problem.slices["zeta"].start)
+    sz = problem.slices["zeta"]
+    q1 = q_plane.copy()
+    q1[sz] = cz
+    du = -solver.solve(problem.hessian(q_plane)[su, su], problem.gradient(q1)[su])
+
+    def state(t: float) -> np.ndarray:
+        q = q_plane.copy()
+        q[su] += t * du
+        q[sz] = math.sqrt(t) * cz
+        return q
+
+    U0 = problem.enthalpy(q_plane)
+    U1, U2 = problem.enthalpy(state(1.0)) - U0, problem.enthalpy(state(2.0)) - U0
+    b = 0.5 * (U2 - 2.0 * U1)
+    a = U1 - b
+    t = -a / (2.0 * b) if (a < 0.0 and b > 0.0) else 1.0
+    return state(t)
+
+
+def threshold_mode(problem: FvKProblem, q_planar: np.ndarray) -> tuple[float, np.ndarray | None]:
+    """ε_c of the class (largest μ of −G v = μ A v, G = geometric stiffness per unit T) and its mode."""
+    sz = problem.slices["zeta"]
+    Hz = problem.hessian(q_planar)[sz, sz]
+    G = (Hz - problem.B * problem.A) / problem.T
+    res = smallest_positive_reciprocal(problem.A, sp.csr_matrix(G), 1)
+    if res.mu.size == 0:
+        return math.nan, None
+    return float(res.mu[0]), res.vectors[:, 0]
+
+
+def _bump_raw(nodes: np.ndarray, L: float) -> np.ndarray:
+    """Hermite coefficients (value, slope) of b(x) = cos²(πx/L̃): b = b′ = 0 at the clamps."""
+    c = np.zeros(2 * nodes.size)
+    c[0::2] = np.cos(np.pi * nodes / L) ** 2
+    c[1::2] = -(np.pi / L) * np.sin(2 * np.pi * nodes / L)
+    return c
+
+
+def _wave_raw(nodes: np.ndarray, k: float, phase: float) -> np.ndarray:
+    c = np.zeros(2 * nodes.size)
+    c[0::2] = np.cos(2 * np.pi * k * nodes + phase)
+    c[1::2] = -2 * np.pi * k * np.sin(2 * np.pi * k * nodes + phase)
+    return c
+
+
+def seed_zeta(problem: FvKProblem, start: str, parity_y: int, seed: int,
+              mode: np.ndarray | None) -> tuple[np.ndarray, str]:
+    """Coefficients of the start ζ₀ in the class of ``problem`` and the branch label."""
+    x, y = problem.x_nodes, problem.y_nodes
+    L = problem.L
+    rng = np.random.default_rng(seed)
+    bump = _bump_raw(x, L)
+    k = start_wavenumber(start)
+    lam0 = 0.2
+
+    def random_raw() -> np.ndarray:
+        C = np.zeros((2 * x.size, 2 * y.size))
+        for m in range(1, 21):
+            C += rng.standard_normal() / m * np.outer(bump, _wave_raw(y, m, rng.uniform(0, 2 * np.pi)))
+        return C
+
+    if k is not None:
+        lam0 = 1.0 / k
+        phase = 0.0 if parity_y == 1 else -np.pi / 2  # cos (y-even) or sin (y-odd)
+        C = np.outer(bump, _wave_raw(y, k, phase))
+        cz = _project_zeta(problem, C)
+        label = f"sine k={k}"
+    elif start == "random":
+        cz = _project_zeta(problem, random_raw())
+        label = f"random seed {seed}"
+    elif start in ("default", "threshold"):
+        if mode is None:  # no instability in this class: start from noise (it decays if stable)
+            cz = _project_zeta(problem, random_raw())
+        else:
+            cz = np.array(mode, float)
+            if start == "threshold":
+                noise = _project_zeta(problem, random_raw())
+                cz = cz / _max_abs(problem, cz) + THRESHOLD_NOISE * noise / _max_abs(problem, noise)
+        label = "threshold mode" if start == "default" else f"threshold mode + noise seed {seed}"
+    else:
+        raise ValueError(f"unknown start {start!r}")
+    amp = _max_abs(problem, cz)
+    A0 = lam0 * math.sqrt(problem.nu * problem.T) / (2 * np.pi)
+    return cz * (A0 / amp if amp > 0 else 0.0), label
+
+
+def _project_zeta(problem: FvKProblem, C: np.ndarray) -> np.ndarray:
+    zeros = np.zeros_like(C)
+    return problem.from_raw({"ux": zeros, "uy": zeros, "zeta": C})[problem.slices["zeta"]]
+
+
+def _max_abs(problem: FvKProblem, cz: np.ndarray) -> float:
+    q = np.zeros(problem.n)
+    q[problem.slices["zeta"]] = cz
+    Z = problem.raw(q)["zeta"]
+    return float(np.abs(Z[0::2, 0::2]).max())  # nodal values
+
+
+def prolong(raw: dict[str, np.ndarray], coarse: tuple[np.ndarray, np.ndarray],
+            fine: tuple[np.ndarray, np.ndarray]) -> dict[str, np.ndarray]:
+    """Hermite coefficients on the fine mesh lines of the coarse fields: their values, ∂ₓ, ∂_y and ∂ₓ∂_y
+    at the fine nodes (exact where the coarse field is cubic across a fine cell, interpolation else)."""
+    cx, cy = HermiteSpace1D(coarse[0]), HermiteSpace1D(coarse[1])
+    fx, fy = fine
+    Ex = [cx.evaluate(fx, d) for d in (0, 1)]
+    Ey = [cy.evaluate(fy, d) for d in (0, 1)]
+    out = {}
+    for f, C in raw.items():
+        F = np.zeros((2 * fx.size, 2 * fy.size))
+        for a in (0, 1):
+            for b in (0, 1):
+                F[a::2, b::2] = np.asarray(Ex[a] @ (Ey[b] @ C.T).T)
+        out[f] = F
+    return out
+
+
+def sequence_levels(resolution: Resolution) -> list[Resolution]:
+    """Mesh sequence of a solve: from ``SEQUENCE_BASE_LEVEL`` of the tier (or the requested level, if
+    coarser) up to the requested level, each level started from the solution of the previous one."""
+    base = min(resolution.level, max(SEQUENCE_BASE_LEVEL, resolution.level - SEQUENCE_MAX_STEPS))
+    return [Resolution(resolution.tier, lev) for lev in range(base, resolution.level + 1)]
+
+
+def solve_class(
+    scene: Scene,
+    meshes: list[tuple[np.ndarray, np.ndarray]],
+    parity_y: int,
+    *,
+    scaling: str = "jacobi",
+    scale_perturbation_seed: int | None = None,
+    deadline: float | None = None,
+    solver: SPDSolver | None = None,
+) -> ClassSolve:
+    """Minimize the FvK enthalpy in the class (ζ even in x, parity ``parity_y`` in y) from scene.start,
+    on the mesh sequence ``meshes`` (coarse to fine; the start is built on the first)."""
+    t0 = time.perf_counter()
+    solver = solver or SPDSolver()
+    parity = "even" if parity_y == 1 else "odd"
+    raw: dict[str, np.ndarray] | None = None
+    info: dict[str, float] = {}
+    for m, (x_nodes, y_nodes) in enumerate(meshes):
+        problem = FvKProblem(x_nodes, y_nodes, nu=scene.nu, T=scene.T, B=scene.bending_modulus,
+                             loading=scene.loading, parities=state_parities(1, parity_y))
+        level_solver = SPDSolver(solver.method)
+        q_plane = planar_state(problem, level_solver)
+        U_plane = problem.enthalpy(q_plane)
+        eps_c = math.nan
+        if raw is None:
+            mode = None
+            if scene.start in ("default", "threshold"):
+                eps_c, mode = threshold_mode(problem, q_plane)
+            cz, label = seed_zeta(problem, scene.start, parity_y, scene.seed, mode)
+            q0 = relaxed_start(problem, q_plane, cz, level_solver)
+        else:
+            q0 = problem.from_raw(prolong(raw, meshes[m - 1], (x_nodes, y_nodes)))
+        s = _scale(problem, scaling, scale_perturbation_seed)
+        res = minimize(problem, q0, s, energy_scale=energy_scale(scene), deadline=deadline, solver=level_solver)
+        info[f"iterations_mesh_{m}"] = float(res.iterations)
+        raw = problem.raw(res.q)
+        if m == 0:
+            eps_c0 = eps_c
+        if not res.converged and m < len(meshes) - 1 and "time budget" in res.message:
+            break
+    cond = math.nan
+    if res.factor is not None and res.scaled_hessian is not None:
+        cond = condition_estimate(res.scaled_hessian, res.factor)
+    return ClassSolve(parity_y=parity_y, label=f"{label}, ζ y-{parity}", problem=problem, result=res,
+                      raw=raw, energy=res.energy, planar_energy=U_plane, eps_c=eps_c0,
+                      condition=cond, wall_time=time.perf_counter() - t0, info=info)
+
+
+def certify_full_space(scene: Scene, x_nodes: np.ndarray, y_nodes: np.ndarray, raw: dict[str, np.ndarray],
+                       reduced: MinimizeResult, symmetry: str) -> tuple[MinimumCertificate, dict[str, float]]:
+    """Full-space (no symmetry) minimum certificate of the state ``raw`` (see module docstring)."""
+    full = FvKProblem(x_nodes, y_nodes, nu=scene.nu, T=scene.T, B=scene.bending_modulus,
+                      loading=scene.loading, parities=None)
+    q = full.from_raw(raw)
+    s = 1.0 / np.sqrt(full.reference_diagonal())
+    S = sp.diags(s)
+    Hs = sp.csr_matrix(S @ full.hessian(q) @ S)
+    gs = s * full.gradient(q)
+    factor = SPDSolver().factor(Hs)
+    info: dict[str, float] = {"full_space_dofs": float(full.n)}
+    note = ""
+    if factor is not None:
+        n_neg = 0
+        dec = math.sqrt(max(float(gs @ factor(gs)), 0.0) / energy_scale(scene))
+        grad = dec
+        note = "full-space Hessian positive definite (Cholesky); gradient_norm = relative Newton decrement"
+    else:
+        try:
+            n_neg, n_zero, _ = inertia(Hs)
+            n_neg += n_zero
+            note = "full-space Hessian indefinite (SuperLU LDLᵀ inertia)"
+        except RuntimeError as exc:
+            n_neg = 1
+            note = f"full-space Hessian not positive definite (Cholesky failed; inertia count failed: {exc})"
+        fs = np.linalg.norm(s * full.f) or 1.0
+        grad = float(np.linalg.norm(gs) / fs)
+    info["full_space_gradient"] = grad
+    certified = bool(reduced.converged and n_neg == 0 and grad <= CERTIFICATE_RTOL)
+    return MinimumCertificate(gradient_norm=grad, n_negative=int(n_neg), symmetry=symmetry,
+                              certified=certified, note=note), info
+
+
+def solve_wrinkled(
+    scene: Scene,
+    resolution: Resolution,
+    *,
+    scaling: str = "jacobi",
+    scale_perturbation_seed: int | None = None,
+    parities: tuple[int, ...] = Y_PARITIES,
+) -> Solution:
+    """The wrinkled state of ``scene`` (see module docstring); ``scaling`` and the perturbation seed
+    exist for the invariance test, ``parities`` to restrict the classes solved."""
+    if scene.clamp != "clamped":
+        raise NotSupported("fem wrinkled: only clamped short edges (u_y = 0) are implemented")
+    t0 = time.perf_counter()
+    deadline = t0 + TIME_BUDGET
+    meshes = [wrinkle_nodes(scene.L, r) for r in sequence_levels(resolution)]
+    x, y = meshes[-1]
+    solver = SPDSolver()
+    solves = [solve_class(scene, meshes, py, scaling=scaling, scale_perturbation_seed=scale_perturbation_seed,
+                          deadline=deadline, solver=solver) for py in parities]
+    branches: list[Branch] = []
+    certs: list[tuple[MinimumCertificate, dict[str, float]]] = []
+    for cs in solves:
+        sym = f"quadrant: ζ x-even, y-{'even' if cs.parity_y == 1 else 'odd'}"
+        cert, info = certify_full_space(scene, x, y, cs.raw, cs.result, sym)
+        certs.append((cert, info))
+        field_ = WrinkledField(x, y, cs.raw, scene.nu)
+        lam, n_half = wrinkle_count(*field_.center_profile())
+        branches.append(Branch(label=cs.label, energy=cs.energy, wavelength=lam, n_wrinkles=n_half,
+                               certified=cert.certified, n_negative=cert.n_negative))
+    # the lowest-energy certified branch, else the lowest-energy one
+    order = sorted(range(len(solves)), key=lambda i: (not certs[i][0].certified, solves[i].energy))
+    best = order[0]
+    cs, (cert, info) = solves[best], certs[best]
+    wfield = WrinkledField(x, y, cs.raw, scene.nu)
+    p, t = tensor_triangles(x, y, np.ones((x.size - 1, y.size - 1), dtype=bool))
+    res = cs.result
+    messages = [f"{b.label}: U = {b.energy:.12g}, {'certified' if c.certified else 'NOT certified'} "
+                f"(n_neg = {c.n_negative}, decrement {s.result.decrement:.1e}; {s.result.message})"
+                for b, (c, _), s in zip(branches, certs, solves)]
+    diagnostics: dict[str, float] = {
+        "eps_c_mesh": float(np.nanmax([s.eps_c for s in solves])) if any(np.isfinite(s.eps_c) for s in solves)
+        else math.nan,
+        "condition_scaled_hessian": cs.condition,
+        "newton_decrement": res.decrement,
+        "newton_iterations": float(res.iterations),
+        "parity_y": float(cs.parity_y),
+        "nx": float(x.size - 1),
+        "ny": float(y.size - 1),
+        **info,
+    }
+    for s_ in solves:
+        tag = "even" if s_.parity_y == 1 else "odd"
+        diagnostics.update({f"{k}_y_{tag}": v for k, v in s_.info.items()})
+        diagnostics[f"energy_y_{tag}"] = s_.energy
+        diagnostics[f"iterations_y_{tag}"] = float(s_.result.iterations)
+        diagnostics[f"wall_time_y_{tag}"] = s_.wall_time
+    rt = scene.T
+    if cs.problem.has_grip:
+        g = cs.problem.gradient(res.q)
+        rt = float(scene.T + 0.5 * g[cs.problem.grip_index])  # ∂E/∂a / (2W): the variational reaction
+    else:
+        yq, wq = HermiteSpace1D(y).quadrature()
+        rt = float(wq @ wfield.stress(np.full_like(yq, scene.L / 2), yq)[0])
+    meta = SolveMeta(
+        solver="fem",
+        converged=bool(cert.certified),
+        iterations=int(sum(s_.result.iterations for s_ in solves)),
+        residual=float(cert.gradient_norm),
+        n_dofs=int(sum(s_.problem.n for s_ in solves)),
+        wall_time=time.perf_counter() - t0,
+        message="; ".join(messages),
+        extra={"element": "BFS (bicubic Hermite) for u_x, u_y, ζ; tensor mesh", "nx": x.size - 1,
+               "ny": y.size - 1, "scaling": scaling},
+    )
+    return Solution(
+        scene=scene,
+        resolution=resolution,
+        meta=meta,
+        points=p.T.copy(),
+        triangles=t.T.copy(),
+        sample_stress=wfield.stress,
+        sample_displacement=wfield.displacement,
+        energy=float(cs.energy),
+        realized_tension=rt,
+        reference_planar_energy=float(cs.planar_energy),
+        certificate=cert,
+        branches=tuple(branches),
+        h_across=float(np.diff(y)[y.size // 2]),
+        rows_needed=ROWS_NEEDED,
+        diagnostics={k: float(v) for k, v in diagnostics.items()},
+    )
+
+
+def solve(scene: Scene, resolution: Resolution) -> Solution:
+    """The ``wrinkled`` state (``state="wrinkled"``, ε > 0)."""
+    return solve_wrinkled(scene, resolution)

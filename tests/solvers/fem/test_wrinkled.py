@@ -1,0 +1,149 @@
+"""The fem wrinkled state: FvK energy and derivatives, a known post-buckling answer, scaling invariance,
+the minimum certificate, determinism and the planar limit above threshold."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from solvers.api import Resolution, Scene
+from solvers.fem import wrinkled as wr
+from solvers.fem.fvk import FvKProblem, state_parities
+from solvers.fem.linalg import SPDSolver
+from solvers.fem.newton import minimize
+from solvers.fem.plate import graded_nodes
+
+SPACES = {"full": None, "y-even": state_parities(1, 1), "y-odd": state_parities(1, -1)}
+
+
+def small_problem(space: str, loading: str, B: float = 1e-5) -> FvKProblem:
+    x = graded_nodes(-2.0, 2.0, 8, grading=1.3)
+    y = graded_nodes(-0.5, 0.5, 6)
+    return FvKProblem(x, y, nu=0.4, T=0.01, B=B, loading=loading, parities=SPACES[space])
+
+
+@pytest.mark.parametrize("space", list(SPACES))
+@pytest.mark.parametrize("loading", ["load", "displacement"])
+def test_energy_gradient_hessian_against_finite_differences(space: str, loading: str) -> None:
+    p = small_problem(space, loading)
+    rng = np.random.default_rng(1)
+    q = 1e-2 * rng.standard_normal(p.n)
+    d = rng.standard_normal(p.n)
+    h = 1e-6
+    g, H = p.gradient(q), p.hessian(q)
+    fd_g = (p.enthalpy(q + h * d) - p.enthalpy(q - h * d)) / (2 * h)
+    fd_H = (p.gradient(q + h * d) - p.gradient(q - h * d)) / (2 * h)
+    assert abs(fd_g - g @ d) <= 1e-6 * abs(g @ d)
+    assert np.linalg.norm(fd_H - H @ d) <= 1e-7 * np.linalg.norm(H @ d)
+    # the element-by-element assembly equals the global sparse products
+    Href = p.hessian_reference(q)
+    assert abs(H - Href).max() <= 1e-12 * abs(Href).max()
+
+
+def test_quadrant_energy_equals_full_sheet_energy() -> None:
+    """A state of the class, expanded to the full sheet, has the same enthalpy and a gradient that the
+    class basis sees identically (the quadrant integral ×4 is exact for definite parities)."""
+    quad, full = small_problem("y-odd", "load"), small_problem("full", "load")
+    q = 1e-2 * np.random.default_rng(2).standard_normal(quad.n)
+    qf = full.from_raw(quad.raw(q))
+    assert np.allclose(quad.raw(q)["zeta"], full.raw(qf)["zeta"], atol=1e-15)
+    assert full.enthalpy(qf) == pytest.approx(quad.enthalpy(q), rel=1e-12)
+
+
+# ------------------------------------------------------------------------------ known post-buckling
+def euler_strut(strain: float, *, L: float = 4.0, B: float = 1e-4, nx: int = 16) -> float:
+    """Max deflection of the clamped–clamped FvK strip compressed by ``strain`` (ν = 0, y-independent)."""
+    x = graded_nodes(-L / 2, L / 2, nx)
+    y = graded_nodes(-0.5, 0.5, 2)
+    p = FvKProblem(x, y, nu=0.0, T=-strain, B=B, loading="displacement", parities=state_parities(1, 1))
+    solver = SPDSolver()
+    q_plane = wr.planar_state(p, solver)
+    cz = wr._project_zeta(p, np.outer(wr._bump_raw(x, L), np.r_[1.0, 0.0, 1.0, 0.0, 1.0, 0.0]))
+    q0 = wr.relaxed_start(p, q_plane, 1e-3 * cz, solver)
+    res = minimize(p, q0, 1.0 / np.sqrt(p.reference_diagonal()), energy_scale=strain**2 * L)
+    assert res.converged, res.message
+    field = wr.WrinkledField(x, y, p.raw(res.q), 0.0)
+    return float(np.abs(field.derivative("zeta", np.array([0.0]), np.array([0.2]))).max())
+
+
+def test_euler_strut_amplitude_follows_the_exact_post_buckling_law() -> None:
+    """ν = 0 strip, clamped ends pushed together by a strain Δ: FvK gives a uniform force N = −P_c with
+    P_c = 4π²B/L² and ζ = (A/2)(1 + cos 2πx/L), so ½∫ζ′² = (Δ − P_c) L, i.e. A = (2L/π)√(Δ − P_c)."""
+    L, B = 4.0, 1e-4
+    Pc = 4 * math.pi**2 * B / L**2
+    for ratio in (1.5, 2.0, 4.0):
+        A = euler_strut(ratio * Pc, L=L, B=B)
+        assert A == pytest.approx(2 * L / math.pi * math.sqrt((ratio - 1) * Pc), rel=2e-4)
+    assert euler_strut(0.8 * Pc, L=L, B=B) < 1e-8  # below the Euler load the strut stays straight
+
+
+# ------------------------------------------------------------------------------------ the state
+MESH = [(graded_nodes(-4.0, 4.0, 12, grading=1.5), graded_nodes(-0.5, 0.5, 24))]
+SCENE = Scene(state="wrinkled", eps=6e-8, start="sine3")
+
+
+def test_result_does_not_depend_on_the_unknowns_scaling() -> None:
+    """From one start in the basin of a minimum (the minimum perturbed by 1e-6 relative), Newton with
+    the Jacobi scaling, with no scaling and with the Jacobi scaling times random factors in [0.1, 10]
+    reaches the same state.
+
+    NOTE: the *path* of the shifted (non-convex) phase depends on the scaling, because the shift μ I is
+    added in scaled unknowns; on this landscape of near-degenerate minima two full solves may then end in
+    different minima (found: relative energy differences ~1e-10), and without scaling a 1e-4 perturbation
+    already stalls the shifted phase (μ grows to 1e4: the unscaled diagonal spans 1e-8 … 2e2).  The
+    minimum itself, and the Newton iteration near it, are scaling invariant, which this test checks.
+    """
+    a = wr.solve_class(SCENE, MESH, 1)
+    assert a.result.converged
+    p = a.problem
+    rng = np.random.default_rng(5)
+    q0 = a.result.q * (1.0 + 1e-6 * rng.standard_normal(p.n))
+    base = 1.0 / np.sqrt(p.reference_diagonal())
+    scales = [base, np.ones(p.n), base * 10.0 ** rng.uniform(-1, 1, p.n)]
+    runs = [minimize(p, q0, s, energy_scale=wr.energy_scale(SCENE)) for s in scales]
+    for r in runs:
+        assert r.converged, r.message
+        assert r.energy == pytest.approx(a.energy, rel=1e-13)
+        dz = r.q[p.slices["zeta"]] - a.result.q[p.slices["zeta"]]
+        assert np.abs(dz).max() <= 1e-6 * np.abs(a.result.q[p.slices["zeta"]]).max()
+    assert np.isfinite(a.condition) and a.condition > 1.0
+
+
+def test_certificate_rejects_a_saddle() -> None:
+    """Below threshold the planar state is stationary but unstable: the certificate must say so."""
+    x, y = MESH[0]
+    p = FvKProblem(x, y, nu=0.4, T=0.01, B=SCENE.bending_modulus, parities=state_parities(1, 1))
+    q = wr.planar_state(p, SPDSolver())
+    stationary = minimize(p, q, 1.0 / np.sqrt(p.reference_diagonal()), energy_scale=1e-3, max_iterations=0)
+    cert, _ = wr.certify_full_space(SCENE, x, y, p.raw(q), stationary, "test")
+    assert cert.n_negative > 0 and not cert.certified
+    good = wr.solve_class(SCENE, MESH, 1)
+    cert, _ = wr.certify_full_space(SCENE, x, y, good.raw, good.result, "test")
+    assert cert.certified and cert.n_negative == 0
+
+
+def test_solution_contract_and_determinism() -> None:
+    scene = Scene(state="wrinkled", eps=6e-8, start="random", seed=3)
+    res = Resolution("ci", -3)
+    a, b = wr.solve(scene, res), wr.solve(scene, res)
+    assert a.energy == b.energy
+    xs, ys = np.linspace(-3.9, 3.9, 7), np.linspace(-0.45, 0.45, 7)
+    assert np.array_equal(a.sample_displacement(xs, ys), b.sample_displacement(xs, ys))
+    assert a.sample_stress(xs, ys).shape == (3, 7)
+    assert len(a.branches) == 2 and {br.label.split(", ")[-1] for br in a.branches} == {"ζ y-even", "ζ y-odd"}
+    assert a.energy == min(br.energy for br in a.branches if br.certified) or not a.meta.converged
+    assert a.certificate is not None and a.meta.converged == a.certificate.certified
+    assert a.h_across and a.rows_needed and a.reference_planar_energy is not None
+    assert a.points.shape[1] == 2 and a.triangles.shape[1] == 3
+
+
+def test_far_above_threshold_returns_the_planar_state() -> None:
+    scene = Scene(state="wrinkled", eps=1e-4, start="threshold")  # ε ≈ 100 ε_c
+    sol = wr.solve(scene, Resolution("ci", -3))
+    assert sol.meta.converged
+    assert sol.energy == pytest.approx(sol.reference_planar_energy, rel=1e-12)
+    y = np.linspace(-0.5, 0.5, 41)
+    assert np.abs(sol.sample_displacement(np.zeros_like(y), y)[2]).max() < 1e-9
+    assert sol.diagnostics["eps_c_mesh"] < scene.eps
