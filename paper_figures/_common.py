@@ -1,22 +1,107 @@
-"""Shared helpers of the figure scripts: find stored observations, open a matplotlib figure."""
+"""Shared helpers of the figure modules: select stored rows by scene, attach ladder error bars, open and
+save a matplotlib figure (imported lazily: matplotlib is the optional extra ``figures``).
+
+Error bars: the discretization error u_disc of a value on its finest stored level is the grid
+convergence index of its ladder (``repro.fit.richardson`` over the three finest stored levels; over two
+it is 1.25·|f_fine − f_prev|, no order assumed).  A scene stored on one level only has no error bar.
+"""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
+from typing import Any, Iterable
 
+import numpy as np
 import pandas as pd
 
+from repro.fit import richardson
+from repro.results import Store
+from repro.scenes import EPS_C_PAPER as EPS_C
+from repro.scenes import SCENE_SETS
+from repro.studies import DEFAULT_SCENE, select_scene
+from solvers.api import Scene
 
-def default_rows(store, state: str, L: float = 8.0, nu: float = 0.4, T: float = 0.01) -> pd.DataFrame:
-    """Finest stored, successful observation of the default scene per solver."""
+__all__ = ["default_scene", "scene_rows", "finest_rows", "default_rows", "ladder_error", "sweep_table",
+           "pyplot", "save", "solver_style", "errorbar", "reference_values",
+           "guide", "logscale", "EPS_C"]
+
+# NOTE: ε is shown as ε/ε_c with the paper's ε_c (``EPS_C``, repro.scenes), as the paper's figures do.
+
+
+def default_scene(state: str, tier: str) -> Scene:
+    """The default scene of a state on ``tier``: ``DEFAULT_SCENE`` in that state; for ``wrinkled`` the
+    tier's base of the wrinkled sweeps (its ε depends on the tier, ``repro.scenes``)."""
+    if state == "wrinkled":
+        return SCENE_SETS["wrinkle_T_sweep"].base_for(tier)
+    return DEFAULT_SCENE.replace(state=state)
+
+
+def scene_rows(obs: pd.DataFrame, scene: Scene) -> pd.DataFrame:
+    """Successful rows (status ok) of one scene, every solver and level."""
+    if obs.empty or "state" not in obs:
+        return obs.iloc[0:0]
+    sel = select_scene(obs, scene)
+    return sel[sel.status == "ok"]
+
+
+def finest_rows(rows: pd.DataFrame) -> pd.DataFrame:
+    """The finest stored level of each solver."""
+    if rows.empty:
+        return rows
+    return rows.sort_values("level").groupby("solver").tail(1)
+
+
+def default_rows(store: Store, state: str) -> pd.DataFrame:
+    """Finest stored successful row per solver of the state's default scene."""
+    return finest_rows(scene_rows(store.observations(), default_scene(state, store.tier)))
+
+
+def ladder_error(rows: pd.DataFrame, name: str) -> float:
+    """u_disc of ``name`` on the finest level of ``rows`` (one solver, one scene): GCI of the three finest
+    stored levels, or 1.25·|Δ| of the two finest; NaN with a single level or a non-finite value."""
+    if name not in rows:
+        return math.nan
+    vals = [float(v) for v in rows.sort_values("level")[name].tail(3)]
+    if len(vals) < 2:
+        return math.nan
+    err, _, _ = richardson(vals)
+    return err if math.isfinite(err) else math.nan
+
+
+def sweep_table(store: Store, set_name: str, names: Iterable[str]) -> pd.DataFrame:
+    """One row per solver × scene of scene set ``set_name`` on the store's tier: its sweep parameter
+    (column ``x``), the finest stored level, each observable in ``names`` with its ladder error
+    (column ``<name>_u``), the row key (for its profiles) and the ``Scene``.  Empty when nothing is stored."""
+    ss = SCENE_SETS[set_name]
     obs = store.observations()
-    if obs.empty:
-        return obs
-    sel = obs[(obs.state == state) & (obs.L == L) & (obs.nu == nu) & (obs["T"] == T) & (obs.status == "ok")]
-    return sel.sort_values("level").groupby("solver").tail(1)
+    out: list[dict[str, Any]] = []
+    for sc in ss.scenes(store.tier):
+        rows = scene_rows(obs, sc)
+        if rows.empty:
+            continue
+        for solver, g in rows.groupby("solver"):
+            top = g.sort_values("level").iloc[-1]
+            rec: dict[str, Any] = {"solver": solver, "x": float(getattr(sc, ss.parameter)) if ss.parameter else math.nan,
+                                   "level": int(top.level), "key": top.key, "T": float(sc.T), "eps": float(sc.eps),
+                                   "L": float(sc.L), "n_triangles": int(top.n_triangles), "scene": sc}
+            for n in names:
+                rec[n] = float(top[n]) if n in top and top[n] is not None else math.nan
+                rec[n + "_u"] = ladder_error(g, n)
+            out.append(rec)
+    return pd.DataFrame(out)
+
+
+_STYLES = {"fem": dict(marker="o", ls="-", color="C0"), "dmesh": dict(marker="s", ls="--", color="C1")}
+
+
+def solver_style(solver: str) -> dict[str, Any]:
+    """Marker, line style and colour of a solver (the same in every figure)."""
+    return dict(_STYLES.get(solver, dict(marker="^", ls=":", color="C2")))
 
 
 def pyplot():
+    """matplotlib.pyplot on the non-interactive Agg backend (raises ImportError without the extra)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -26,7 +111,58 @@ def pyplot():
 
 
 def save(fig, out: Path, name: str) -> Path:
+    """Save ``fig`` as ``out/name`` (PNG, 110 dpi) and close it."""
     out.mkdir(parents=True, exist_ok=True)
     path = out / name
-    fig.savefig(path, dpi=120, bbox_inches="tight")
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
     return path
+
+
+def errorbar(ax, x: np.ndarray, y: np.ndarray, u: np.ndarray, solver: str, label: str, **kw: Any) -> None:
+    """Points with their ladder error bars (NaN error: no bar) in the solver's style."""
+    st = solver_style(solver)
+    st.update(kw)
+    u = np.where(np.isfinite(u), u, 0.0)
+    ax.errorbar(x, y, yerr=u, capsize=3, label=label, **st)
+
+
+def reference_values(store: Store, scene: Scene, state: str, name: str) -> dict[str, tuple[float, float, str]]:
+    """Per solver: ``name`` of ``scene`` in the reference ``state`` (ε = 0 for planar and tension field,
+    the default start; as ``repro.plan.reference_scenes``) on its finest level, its ladder error, its key."""
+    ref = scene.replace(state=state, start="default", **({"eps": 0.0} if state in ("planar", "tension_field") else {}))
+    rows = scene_rows(store.observations(), ref)
+    out: dict[str, tuple[float, float, str]] = {}
+    if rows.empty:
+        return out
+    for solver, g in rows.groupby("solver"):
+        top = g.sort_values("level").iloc[-1]
+        if name in top:
+            out[solver] = (float(top[name]), ladder_error(g, name), str(top.key))
+    return out
+
+
+def guide(ax, x: np.ndarray, y: np.ndarray, p: float, label: str, **kw: Any) -> None:
+    """The power law ∝ x^p through the geometric mean of the positive points (x, y): a slope guide."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    ok = (x > 0) & (y > 0) & np.isfinite(x) & np.isfinite(y)
+    if ok.sum() < 1:
+        return
+    lx, ly = np.log(x[ok]).mean(), np.log(y[ok]).mean()
+    xs = np.geomspace(x[ok].min(), x[ok].max(), 20)
+    ax.plot(xs, np.exp(ly + p * (np.log(xs) - lx)), color=kw.pop("color", "k"), ls=kw.pop("ls", ":"), label=label,
+            **kw)
+
+
+def logscale(ax, axis: str = "x") -> None:
+    """A log axis labelled at 1, 2, 5 × 10ᵏ in plain numbers (matplotlib's default labels the minor ticks
+    of a short range in overlapping scientific notation)."""
+    from matplotlib import ticker
+
+    getattr(ax, f"set_{axis}scale")("log")
+    a = ax.xaxis if axis == "x" else ax.yaxis
+    a.set_major_locator(ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+    a.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:.3g}"))
+    a.set_minor_formatter(ticker.NullFormatter())

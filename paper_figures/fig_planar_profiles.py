@@ -1,32 +1,46 @@
-"""Planar σ_yy(x, 0)/T and ⟨σ_yy⟩_y(x)/T against the distance from the clamp, both solvers (Part I;
-Part II Fig. 2A's dashed planar curve).  Made from stored results; never re-solves."""
+"""Planar σ_yy(s, 0)/T and ⟨σ_yy⟩_y(s)/T against the distance from the clamp, both solvers (Part I;
+Part II Fig. 2A's dashed planar curve), with the peak compression and its ladder error bar."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import default_rows, pyplot, save  # noqa: E402
+from repro.results import Store
+from repro.studies import DEFAULT_SCENE as _D
 
-CAPTION = ("Planar state, L̃ = 8, ν = 0.4, T̃ = 0.01: transverse stress on the midline σ_yy(s, 0)/T (solid) and "
-           "width-averaged ⟨σ_yy⟩_y/T (dashed) against the distance s from the clamp, for both solvers.")
+from ._common import default_rows, ladder_error, pyplot, save, scene_rows, solver_style
+
+__all__ = ["main", "CAPTION", "CLAIMS"]
+
+CAPTION = (f"Planar state, L̃ = {_D.L:g}, ν = {_D.nu:g}, T̃ = {_D.T:g}: transverse stress on the midline "
+           "σ_yy(s, 0)/T (solid) and width-averaged ⟨σ_yy⟩_y/T (dashed) against the distance s from the clamp, "
+           "for both solvers (finest stored level); the points mark the peak compression with its "
+           "discretization error (ladder).")
+CLAIMS = ("plane_compression_peak", "plane_linear_in_load")
 
 
-def make(store, out: Path) -> Path | None:
-    rows = default_rows(store, "planar")
+def main(results: Store, out: Path) -> Path | None:
+    """Draw the figure into ``out``; None when no planar row of the default scene is stored."""
+    rows = default_rows(results, "planar")
     if rows.empty:
         return None
+    allrows = scene_rows(results.observations(), _D.replace(state="planar"))
     plt = pyplot()
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(11, 3.8))
     for _, r in rows.iterrows():
-        p = store.profiles(r.key)
+        p = results.profiles(r.key)
         if not p:
             continue
+        st = solver_style(r.solver)
         lab = f"{r.solver} ({int(r.n_triangles)} triangles)"
         for a in (ax, ax2):
-            a.plot(p["s"], p["sigma_yy_mid"], "-", label=f"{lab}, midline")
-            a.plot(p["s"], p["sigma_yy_avg"], "--", label=f"{lab}, width average")
+            a.plot(p["s"], p["sigma_yy_mid"], "-", color=st["color"], label=f"{lab}, midline")
+            a.plot(p["s"], p["sigma_yy_avg"], "--", color=st["color"], label=f"{lab}, width average")
+        g = allrows[allrows.solver == r.solver]
+        for tag in ("mid", "avg"):
+            u = ladder_error(g, f"peak_compression_{tag}")
+            ax2.errorbar([r[f"x_max_{tag}"]], [-r[f"peak_compression_{tag}"]], yerr=[u if u == u else 0.0],
+                         marker=st["marker"], color=st["color"], capsize=3, ls="none")
     for a in (ax, ax2):
         a.axhline(0, color="k", lw=0.5)
         a.set_xlabel("distance from the clamp s / W")
@@ -34,6 +48,4 @@ def make(store, out: Path) -> Path | None:
     ax2.set_ylim(-0.012, 0.004)
     ax2.set_title("zoom on the compressed zone")
     ax.legend(fontsize=7)
-    path = save(fig, out, "planar_profiles.png")
-    plt.close(fig)
-    return path
+    return save(fig, out, "planar_profiles.png")

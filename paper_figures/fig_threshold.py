@@ -1,39 +1,60 @@
-"""Part I's threshold: ε_c(L̃) from both solvers, and the buckling mode at L̃ = 8 (Part II Fig. 9)."""
+"""Part I's threshold: ε_c(L̃) from both solvers with ladder error bars, and the buckling mode at the
+default L̃ (Part II Fig. 9)."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import default_rows, pyplot, save  # noqa: E402
+import numpy as np
 
-CAPTION = ("Buckling threshold: ε_c against L̃ (ν = 0.4; finest stored level; dashed: the paper's ε_c ≈ 1e-6), "
-           "and the first mode at L̃ = 8 along the midline and across the width at its peak.")
+from repro.plan import SMALL_STRAIN_FACTOR
+from repro.results import Store
+from repro.scenes import EPS_C_PAPER, SCENE_SETS
+from repro.studies import DEFAULT_SCENE as _D
+
+from ._common import logscale, default_rows, errorbar, ladder_error, pyplot, save, scene_rows
+
+__all__ = ["main", "CAPTION", "CLAIMS"]
+
+CAPTION = (f"Buckling threshold: ε_c against L̃ (ν = {_D.nu:g}; finest stored level, error bars: its "
+           f"discretization error from the ladder; dashed: the paper's ε_c ≈ {EPS_C_PAPER:g}) at T̃ = {_D.T:g} "
+           f"and for the small-strain twin (T̃ × {SMALL_STRAIN_FACTOR:g}), and the first mode at L̃ = {_D.L:g} "
+           "along the midline and across the width at its peak.")
+CLAIMS = ("threshold_eps_c", "threshold_length_independent", "threshold_wavelength", "threshold_mode_localized")
 
 
-def make(store, out: Path) -> Path | None:
-    obs = store.observations()
+def main(results: Store, out: Path) -> Path | None:
+    """Draw the figure into ``out``; None when no buckling row is stored."""
+    obs = results.observations()
     if obs.empty or "eps_c" not in obs:
         return None
-    ok = obs[(obs.state == "buckling") & (obs.nu == 0.4) & (obs.status == "ok")]
-    b = ok[ok["T"] == 0.01]
-    if b.empty:
+    scenes = SCENE_SETS["buckling_L_sweep"].scenes(results.tier)
+    series = []
+    for scale, tag in ((1.0, f"T̃ = {_D.T:g}"), (SMALL_STRAIN_FACTOR, "small-strain twin")):
+        per_solver: dict[str, list[tuple[float, float, float]]] = {}
+        for sc in scenes:
+            rows = scene_rows(obs, sc.replace(T=sc.T * scale))
+            if rows.empty:
+                continue
+            for solver, g in rows.groupby("solver"):
+                top = g.sort_values("level").iloc[-1]
+                per_solver.setdefault(solver, []).append((sc.L, float(top.eps_c), ladder_error(g, "eps_c")))
+        series += [(tag, s, np.array(v)) for s, v in per_solver.items()]
+    modes = default_rows(results, "buckling")
+    if not series and modes.empty:
         return None
     plt = pyplot()
     fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(15, 4))
-    for T, style, tag in ((0.01, "o-", "T̃ = 0.01"), (1e-6, "s--", "T̃ = 1e-6 (small-strain limit)")):
-        for solver, g in ok[ok["T"] == T].groupby("solver"):
-            g = g[g.level == g.level.max()].sort_values("L")
-            if g.L.nunique() > 2:
-                a1.plot(g.L, g.eps_c, style, label=f"{solver}, {tag}")
-    a1.axhline(1e-6, ls="--", color="gray")
+    for tag, solver, v in series:
+        kw = {} if tag.startswith("T̃") else {"mfc": "none"}
+        errorbar(a1, v[:, 0], v[:, 1], v[:, 2], solver, f"{solver}, {tag}", **kw)
+    a1.axhline(EPS_C_PAPER, ls="--", color="gray", label="paper ε_c")
     a1.set_xlabel("L̃")
     a1.set_ylabel("ε_c")
-    a1.set_xscale("log")
+    logscale(a1, "x")
     a1.legend(fontsize=7)
-    for _, r in default_rows(store, "buckling").iterrows():
-        p = store.profiles(r.key)
+    for _, r in modes.iterrows():
+        p = results.profiles(r.key)
         if p:
             a2.plot(p["mode_x"], p["mode_centerline"], label=r.solver)
             a3.plot(p["mode_y"], p["mode_transverse"], label=r.solver)
@@ -42,6 +63,4 @@ def make(store, out: Path) -> Path | None:
     a3.set_xlabel("y / W")
     a3.set_ylabel("ζ₁(x_peak, y)")
     a2.legend()
-    path = save(fig, out, "threshold.png")
-    plt.close(fig)
-    return path
+    return save(fig, out, "threshold.png")

@@ -2,14 +2,15 @@
 
 Sections: provenance (code version, dependencies, machine); the claims × solvers table (paper value,
 ours ± uncertainty, verdict, wall time, agreement); each claim's evidence; the resolution study with
-observed convergence orders; the figures of ``paper_figures/``; the benchmark tables; the verdict rule.
+observed convergence orders; the figures of ``paper_figures`` (its ``FIGURES`` list) and a fit plot per
+claim (``paper_figures.fits``); the benchmark tables; the verdict rule.  The Markdown is for CI logs; the
+HTML page (``repro.report_html``) is the one to read: self-contained, colour-coded, filterable, with each
+claim linked to its evidence, its fit and its figures.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
-import html
-import importlib.util
 import math
 import os
 import platform
@@ -22,6 +23,7 @@ import pandas as pd
 from repro import verdict as V
 from repro.claims import CLAIMS
 from repro.plan import LADDER
+from repro.report_html import Figure, render
 from repro.results import Store, atomic_write_bytes, code_version
 from repro.studies import (CONVERGED_REL, branch_table, gl_departure, resolution_study, tft_cross_check,
                            wrinkled_cross_check)
@@ -81,12 +83,9 @@ def _claims_table(df: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _provenance_warnings(store: Store) -> str:
+def _provenance_warnings(store: Store, warnings: list[str]) -> str:
     """Rows whose tier or code version differs from what is rendered, listed visibly (issue: a verdict
     of old code must never read as current)."""
-    from repro.execute import versions
-
-    warnings = store.check_provenance(versions())
     if not warnings:
         return "Every stored row is of this tier and of the current code version.\n"
     return "**Provenance warnings** (these rows are shown, but were not computed by the current code):\n\n" + \
@@ -99,20 +98,60 @@ def _default_wrinkled(tier: str):
     return SCENE_SETS["wrinkle_T_sweep"].base_for(tier)
 
 
-def _figures(store: Store, out: Path) -> list[tuple[str, Path]]:
-    figs = []
-    for script in sorted((_ROOT / "paper_figures").glob("fig_*.py")):
-        spec = importlib.util.spec_from_file_location(script.stem, script)
-        mod = importlib.util.module_from_spec(spec)
+def _figures(store: Store, out: Path) -> tuple[list[Figure], list[str]]:
+    """Draw every figure of ``paper_figures.FIGURES`` that has its data; (drawn, one line per failure).
+
+    A figure that raises is reported in the report, not fatal: the report of a long run must still be
+    written (the figures' smoke test, tests/repro/test_figures.py, is where a failure turns CI red)."""
+    try:
+        from paper_figures import FIGURES
+    except ImportError as exc:  # matplotlib is an optional extra; paper_figures needs the source tree
+        print(f"figures skipped: {exc}", file=sys.stderr)
+        return [], [f"figures skipped: {exc}"]
+    figs, failed = [], []
+    for mod in FIGURES:
+        name = mod.__name__.rsplit(".", 1)[-1]
         try:
-            spec.loader.exec_module(mod)
-            path = mod.make(store, out)
-        except ImportError as exc:  # matplotlib is an optional extra
-            print(f"figure {script.name} skipped: {exc}", file=sys.stderr)
+            path = mod.main(store, out)
+        except ImportError as exc:
+            print(f"figure {name} skipped: {exc}", file=sys.stderr)
+            return figs, [f"figures skipped: {exc}"]
+        except Exception as exc:  # noqa: BLE001 — see the docstring
+            print(f"figure {name} failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+            failed.append(f"figure {name} failed: {type(exc).__name__}: {exc}")
             continue
         if path is not None:
-            figs.append((getattr(mod, "CAPTION", script.stem), Path(path)))
-    return figs
+            figs.append(Figure(name, mod.CAPTION, Path(path), tuple(mod.CLAIMS)))
+    return figs, failed
+
+
+def _fit_plots(store: Store, out: Path) -> dict[str, Path]:
+    """The fit plot of every claim with a stored number (``paper_figures.fits``), by claim id."""
+    try:
+        from paper_figures.fits import fit_plot
+    except ImportError as exc:
+        print(f"fit plots skipped: {exc}", file=sys.stderr)
+        return {}
+    plots = {}
+    for c in CLAIMS:
+        try:
+            path = fit_plot(store, c.id, out)
+        except ImportError as exc:
+            print(f"fit plots skipped: {exc}", file=sys.stderr)
+            return plots
+        except Exception as exc:  # noqa: BLE001 — as for the figures
+            print(f"fit plot of {c.id} failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+            continue
+        if path is not None:
+            plots[c.id] = Path(path)
+    return plots
+
+
+def _cell(v: object) -> str:
+    """A table cell: floats to 6 significant figures (rounding for display only; the tables keep all)."""
+    if isinstance(v, float) and math.isfinite(v):
+        return f"{v:.6g}"
+    return str(v)
 
 
 def _md_table(df: pd.DataFrame) -> str:
@@ -121,7 +160,7 @@ def _md_table(df: pd.DataFrame) -> str:
     cols = list(df.columns)
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for _, r in df.iterrows():
-        lines.append("| " + " | ".join(str(r[c]).replace("|", "\\|").replace("\n", " ") for c in cols) + " |")
+        lines.append("| " + " | ".join(_cell(r[c]).replace("|", "\\|").replace("\n", " ") for c in cols) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -132,15 +171,19 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     claims = store.claims()
     obs = store.observations()
     prov = provenance()
-    figs = _figures(store, out / "figures")
+    figs, failed_figs = _figures(store, out / "figures")
+    fits = _fit_plots(store, out / "figures")
     table = _claims_table(claims) if not claims.empty else pd.DataFrame()
     counts = claims.verdict.value_counts().to_dict() if not claims.empty else {}
     study = resolution_study(obs)
+    from repro.execute import versions
+
+    warnings = store.check_provenance(versions())
     md = [f"# ribbon-repro — reproduction report (tier `{tier}`)\n",
           "Xin & Davidovitch, *Stretching Hookean ribbons, Part II* — its claims, Part I's baselines and the "
           "Cerda–Mahadevan model, each checked against two independent solvers (`fem`: scikit-fem; `dmesh`: "
           "discrete triangulated-mesh energy minimizer).\n",
-          "## Provenance\n", _md_table(pd.DataFrame([prov])), _provenance_warnings(store),
+          "## Provenance\n", _md_table(pd.DataFrame([prov])), _provenance_warnings(store, warnings),
           f"Resolution ladder: levels {LADDER} of tier `{tier}` (each level ×4 triangles); "
           "uncertainty u = √(u_fit² + u_disc²).\n",
           "## Verdicts\n", " · ".join(f"{_MARK.get(k, k)}: {v}" for k, v in sorted(counts.items())) + "\n",
@@ -155,6 +198,7 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
                       + (f"; {r.evidence}" if isinstance(r.evidence, str) and r.evidence else "")
                       + (f"; {r.agreement_text}" if r.agreement in ("agree", "disagree") else ""))
         md.append("")
+    i_studies = len(md)
     md += ["## Resolution study (default scene, L̃ = 8, ν = 0.4, T̃ = 0.01)\n",
            "Values on the claim ladder, the observed order of convergence p = log₂(|f₂−f₁|/|f₃−f₂|) and the "
            "grid-convergence-index error of the finest level.\n", "### Planar state\n", _md_table(study),
@@ -183,9 +227,11 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
            "Each cell: value (relative departure from the smallest T̃).  `fem` solves linear plane-stress "
            "elasticity (exactly linear in T̃); `dmesh` integrates the Green–Lagrange strain, as Surface "
            "Evolver's `linear_elastic` does, so it departs at O(T̃).\n", _md_table(gl_departure(obs))]
+    i_figs = len(md)
     md.append("\n## Figures\n")
-    for cap, p in figs:
-        md.append(f"![{cap}](figures/{p.name})\n\n*{cap}*\n")
+    for f in figs:
+        md.append(f"![{f.caption}](figures/{f.path.name})\n\n*{f.caption}*\n")
+    i_tail = len(md)
     wp = store.table("work_precision")
     if not wp.empty:
         from repro.workprecision import time_to
@@ -208,25 +254,8 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     text = "\n".join(md)
     md_path, html_path = out / "report.md", out / "report.html"
     atomic_write_bytes(md_path, text.encode())
-    atomic_write_bytes(html_path, _html(text, table, prov, figs, tier).encode())
+    page = render(tier=tier, title=f"ribbon-repro — reproduction report (tier {tier})", intro_md=md[1], prov=prov, warnings=warnings,
+                  claims=claims, figs=figs, failed_figs=failed_figs, fits=fits,
+                  studies_md="\n".join(md[i_studies:i_figs]), tail_md="\n".join(md[i_tail:]))
+    atomic_write_bytes(html_path, page.encode())
     return md_path, html_path
-
-
-def _html(md_text: str, table: pd.DataFrame, prov: dict, figs: list, tier: str) -> str:
-    """A self-contained HTML page: the claims table as a real table, the rest as preformatted text."""
-    parts = ["<!doctype html><meta charset='utf-8'><title>ribbon-repro report</title>",
-             "<style>body{font-family:sans-serif;max-width:1200px;margin:auto}td,th{border:1px solid #ccc;"
-             "padding:3px;font-size:13px}table{border-collapse:collapse}pre{white-space:pre-wrap}</style>",
-             f"<h1>ribbon-repro — reproduction report (tier {html.escape(tier)})</h1>",
-             pd.DataFrame([prov]).to_html(index=False), "<h2>Claims</h2>"]
-    if not table.empty:
-        t = table.copy()
-        for s in SOLVER_NAMES:
-            if s in t:
-                t[s] = t[s].str.replace("**", "", regex=False)
-        parts.append(t.to_html(index=False, escape=True))
-    for cap, p in figs:
-        parts.append(f"<figure><img src='figures/{html.escape(p.name)}' width='900'><figcaption>{html.escape(cap)}"
-                     "</figcaption></figure>")
-    parts.append("<h2>Full text</h2><pre>" + html.escape(md_text) + "</pre>")
-    return "\n".join(parts)
