@@ -32,7 +32,7 @@ from typing import Any, Iterable
 import numpy as np
 import pandas as pd
 
-from repro.results import Store, atomic_write_bytes
+from repro.results import ResultsCorrupt, Store, atomic_write_bytes
 
 __all__ = ["FORMATS", "ExportError", "ExportReport", "row_name", "select_rows", "field_mesh", "export_fields"]
 
@@ -120,7 +120,11 @@ def export_fields(store: Store, out: Path | str, expr: str | None = None, solver
     index = []
     for _, row in select_rows(store, expr, solvers, levels).iterrows():
         key = str(row["key"])
-        arrays = store.field(key)
+        try:
+            arrays = store.field(key)
+        except ResultsCorrupt as exc:  # one damaged archive must not stop the export of the others
+            report.missing.append((key, str(exc)))
+            continue
         if not arrays:
             report.missing.append((key, _missing_reason(row)))
             continue

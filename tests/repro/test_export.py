@@ -143,6 +143,13 @@ def test_missing_fields_are_reported_not_errors(tmp_path, monkeypatch, capsys):
     level0 = set(store.observations().query("level == 0").key)
     assert {p.stem for p in out.glob("*.vtu")} == level0 - {old}
     assert ("missing field" in cap.err) == (old in level0)
+    # a damaged archive is reported as missing too, and the others are written
+    damaged = sorted(level0 - {old})[0]
+    path = tmp_path / "res" / "ci" / "fields" / f"{damaged}.npz"
+    path.write_bytes(path.read_bytes()[:30])
+    assert cli.main(["export", "--results", str(tmp_path / "res"), "--out", str(out), "--level", "0"]) == 0
+    err = capsys.readouterr().err
+    assert f"missing field: {damaged}: " in err and f"{damaged}.npz is damaged" in err
     # nothing to write at all: exit 3, and why
     for p in (tmp_path / "res" / "ci" / "fields").iterdir():
         p.unlink()
