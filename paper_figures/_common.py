@@ -1,7 +1,7 @@
 """Shared helpers of the figure modules: select stored rows by scene, attach ladder error bars, open and
 save a matplotlib figure (imported lazily: matplotlib is the optional extra ``figures``).
 
-Error bars: the discretization error u_disc of a value on its finest stored level is the grid
+Error bars: the discretization error u_disc of a value on its finest converged level is the grid
 convergence index of its ladder (``repro.fit.richardson`` over the three finest stored levels; over two
 it is 1.25·|f_fine − f_prev|, no order assumed).  A scene stored on one level only has no error bar.
 """
@@ -38,22 +38,28 @@ def default_scene(state: str, tier: str) -> Scene:
 
 
 def scene_rows(obs: pd.DataFrame, scene: Scene) -> pd.DataFrame:
-    """Successful rows (status ok) of one scene, every solver and level."""
+    """Rows of one scene that are data (status ok and converged), every solver and level.
+
+    NOTE: a solve that did not converge (or failed, or is under-resolved) is never drawn as a point: its
+    claims are INCONCLUSIVE for that reason (``repro.evaluate``), and a figure must not show it as data."""
     if obs.empty or "state" not in obs:
         return obs.iloc[0:0]
     sel = select_scene(obs, scene)
-    return sel[sel.status == "ok"]
+    ok = sel.status == "ok"
+    if "converged" in sel:
+        ok &= sel.converged.map(lambda v: str(v).lower() in ("true", "1", "1.0"))
+    return sel[ok]
 
 
 def finest_rows(rows: pd.DataFrame) -> pd.DataFrame:
-    """The finest stored level of each solver."""
+    """The finest level of each solver."""
     if rows.empty:
         return rows
     return rows.sort_values("level").groupby("solver").tail(1)
 
 
 def default_rows(store: Store, state: str) -> pd.DataFrame:
-    """Finest stored successful row per solver of the state's default scene."""
+    """Finest converged row per solver of the state's default scene."""
     return finest_rows(scene_rows(store.observations(), default_scene(state, store.tier)))
 
 
@@ -71,7 +77,7 @@ def ladder_error(rows: pd.DataFrame, name: str) -> float:
 
 def sweep_table(store: Store, set_name: str, names: Iterable[str]) -> pd.DataFrame:
     """One row per solver × scene of scene set ``set_name`` on the store's tier: its sweep parameter
-    (column ``x``), the finest stored level, each observable in ``names`` with its ladder error
+    (column ``x``), the finest converged level, each observable in ``names`` with its ladder error
     (column ``<name>_u``), the row key (for its profiles) and the ``Scene``.  Empty when nothing is stored."""
     ss = SCENE_SETS[set_name]
     obs = store.observations()
@@ -112,8 +118,13 @@ def pyplot():
 
 def save(fig, out: Path, name: str) -> Path:
     """Save ``fig`` as ``out/name`` (PNG, 110 dpi) and close it."""
+    import warnings
+
     out.mkdir(parents=True, exist_ok=True)
     path = out / name
+    with warnings.catch_warnings():  # a layout it cannot satisfy is drawn as it is, not an error
+        warnings.simplefilter("ignore", UserWarning)
+        fig.tight_layout()
     fig.savefig(path, dpi=110, bbox_inches="tight")
     import matplotlib.pyplot as plt
 
@@ -157,12 +168,12 @@ def guide(ax, x: np.ndarray, y: np.ndarray, p: float, label: str, **kw: Any) -> 
 
 
 def logscale(ax, axis: str = "x") -> None:
-    """A log axis labelled at 1, 2, 5 × 10ᵏ in plain numbers (matplotlib's default labels the minor ticks
+    """A log axis labelled at 1, 2, 3, 5 × 10ᵏ in plain numbers (matplotlib's default labels the minor ticks
     of a short range in overlapping scientific notation)."""
     from matplotlib import ticker
 
     getattr(ax, f"set_{axis}scale")("log")
     a = ax.xaxis if axis == "x" else ax.yaxis
-    a.set_major_locator(ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+    a.set_major_locator(ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 3.0, 5.0)))
     a.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:.3g}"))
     a.set_minor_formatter(ticker.NullFormatter())

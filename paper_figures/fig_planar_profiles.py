@@ -14,7 +14,7 @@ __all__ = ["main", "CAPTION", "CLAIMS"]
 
 CAPTION = (f"Planar state, L̃ = {_D.L:g}, ν = {_D.nu:g}, T̃ = {_D.T:g}: transverse stress on the midline "
            "σ_yy(s, 0)/T (solid) and width-averaged ⟨σ_yy⟩_y/T (dashed) against the distance s from the clamp, "
-           "for both solvers (finest stored level); the points mark the peak compression with its "
+           "for both solvers (finest converged level); the points mark the peak compression with its "
            "discretization error (ladder).")
 CLAIMS = ("plane_compression_peak", "plane_linear_in_load")
 

@@ -16,7 +16,7 @@ from ._common import logscale, default_rows, errorbar, ladder_error, pyplot, sav
 
 __all__ = ["main", "CAPTION", "CLAIMS"]
 
-CAPTION = (f"Buckling threshold: ε_c against L̃ (ν = {_D.nu:g}; finest stored level, error bars: its "
+CAPTION = (f"Buckling threshold: ε_c against L̃ (ν = {_D.nu:g}; finest converged level, error bars: its "
            f"discretization error from the ladder; dashed: the paper's ε_c ≈ {EPS_C_PAPER:g}) at T̃ = {_D.T:g} "
            f"and for the small-strain twin (T̃ × {SMALL_STRAIN_FACTOR:g}), and the first mode at L̃ = {_D.L:g} "
            "along the midline and across the width at its peak.")

@@ -14,7 +14,7 @@ from ._common import EPS_C, default_rows, default_scene, pyplot, save, solver_st
 __all__ = ["main", "CAPTION", "CLAIMS"]
 
 CAPTION = ("Wrinkled state over the sheet: ζ(x, y)/max|ζ| of the tier's default wrinkled scene (the base of "
-           "its T̃ and L̃ sweeps) per solver on its finest stored level, sampled on the figure grid; bottom: the "
+           "its T̃ and L̃ sweeps) per solver on its finest converged level, sampled on the figure grid; bottom: the "
            "envelope max_y |ζ(x, y)| along the length.")
 CLAIMS = ("wrinkle_whole_length", "wrinkle_half_width")
 

@@ -14,7 +14,7 @@ from ._common import logscale, EPS_C, errorbar, guide, pyplot, reference_values,
 __all__ = ["main", "CAPTION", "CLAIMS"]
 
 CAPTION = ("Wrinkled state (Fig. 3), ε sweep of the tier: (A) σ_yy(s, 0)/T on the midline for several ε/ε_c "
-           "(finest stored level; dashed: planar, dotted: tension field); (B) the maximal compression, width "
+           "(finest converged level; dashed: planar, dotted: tension field); (B) the maximal compression, width "
            "average (filled) and midline (open), against ε/ε_c with the paper's ε^(1/4) line; (C) the extent of "
            "the compressed zone d = |x_max − x*| (midline) with the planar d (dashed).  Error bars: "
            "discretization error from the ladder.")

@@ -218,3 +218,12 @@ def test_fit_plots(full_store: Store, tmp_path: Path) -> None:
                 "threshold_tension_scaling", "wrinkle_stress_to_tft", "wrinkle_whole_length"):
         assert made[cid] is not None and made[cid].exists(), cid
     assert fits.fit_plot(Store(tmp_path / "empty" / TIER), "wrinkle_wavelength_eps", tmp_path) is None
+
+
+def test_unconverged_rows_are_not_drawn() -> None:
+    from paper_figures._common import scene_rows
+
+    sc = Scene(state="planar")
+    rows = pd.DataFrame([{**{k: getattr(sc, k) for k in SCENE_COLUMNS}, "solver": "fem", "level": lv, "status": st,
+                          "converged": conv} for lv, st, conv in ((-1, "ok", True), (0, "ok", False), (1, "error", False))])
+    assert list(scene_rows(rows, sc).level) == [-1]
