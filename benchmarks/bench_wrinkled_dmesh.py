@@ -4,6 +4,7 @@ Run (heavy: share the machine, one at a time):
     python benchmarks/bench_wrinkled_dmesh.py speed            # t/W = 4e-5, T̃ = 0.01, 128k-triangle sheet
     python benchmarks/bench_wrinkled_dmesh.py rows --eps-ratio 0.2 --levels 0 1 2   # convergence study
     python benchmarks/bench_wrinkled_dmesh.py level --eps-ratio 0.06 --level 1      # one ci solve
+    python benchmarks/bench_wrinkled_dmesh.py steps            # per-step cost at 128k, no full solve
 
 Scene: L̃ = 8, ν = 0.4, T̃ = 0.01, load control, clamped (Part II, Secs. III, V).  ε_c = 9.90e-7 is the
 dmesh buckling threshold of this scene at ci +1 (solvers/dmesh/buckling.py).
@@ -27,6 +28,7 @@ import json
 import time
 
 import numpy as np
+import scipy.sparse as sp
 
 from solvers.api import Resolution, Scene
 from solvers.dmesh import wrinkled as W
@@ -119,6 +121,68 @@ def cmd_speed(args: argparse.Namespace) -> None:
                       "certified": s["certified"], "rows": s["rows"]}))
 
 
+def cmd_steps(args: argparse.Namespace) -> None:
+    """Cost of the pieces at the benchmark density (no full solve): build, Newton steps, one factorization
+    of the Newton matrix, the full-space certificate (4 sectors)."""
+    from solvers.dmesh.bending import bending_stencil
+    from solvers.dmesh.planar import solve_planar
+    from solvers.dmesh.tft_minimize import SPDFactor, nc_newton_minimize
+
+    sc = Scene.from_thickness(4e-5, state="wrinkled", T=0.01)
+    pq, tq = planar_mesh(sc.L, args.n_triangles, symmetric=True)
+    t = time.perf_counter()
+    pts_tri = W.mirror_quarter(pq, tq)
+    st = bending_stencil(*pts_tri, (-0.5 * sc.L, 0.5 * sc.L))
+    prob = W.build_wrinkled_problem(pq, tq, sc, (1, -1), st)
+    t_build = time.perf_counter() - t
+    t = time.perf_counter()
+    res_p = Resolution("ci", 2)
+    pl = solve_planar(sc.replace(state="planar", eps=0.0), res_p, mesh=(pq, tq))
+    u = pl.sample_displacement(pq[:, 0], pq[:, 1]).T.copy()
+    u[:, 2] = 0.0
+    q_plane = prob.quarter.unknowns(u)
+    t_planar = time.perf_counter() - t
+    h = float(np.sqrt(4.0 * (sc.L / (4 * tq.shape[0])) / np.sqrt(3.0)))
+    t = time.perf_counter()
+    res = nc_newton_minimize(prob.energy.energy, prob.energy.gradient, lambda q: prob.hessians(q), q_plane
+                             + 1e-3 * h * W._zeta_unknowns(prob, np.random.default_rng(0).uniform(-1, 1, pq.shape[0])),
+                             prob.quarter.mass, force_scale=2 * sc.T, nc_tol=1e-7 * sc.T / h**2,
+                             nc_length=0.05 * h * np.sqrt(sc.T), rtol=1e-9, max_iter=args.steps, time_limit=1e4,
+                             strict_spd=True)
+    t_steps = time.perf_counter() - t
+    K, _ = prob.hessians(res.q)
+    print(json.dumps({"steps": res.iterations, "wall_steps": t_steps, "timings": res.timings}, default=str),
+          flush=True)
+    # the Newton matrix as the minimizer factors it: K + μ diag(K), μ raised until positive definite
+    f = SPDFactor(strict=True)
+    mu = 1e-6
+    while True:
+        Kc = (K + sp.diags(mu * np.abs(K.diagonal()))).tocsc()
+        t = time.perf_counter()
+        try:
+            f.factor(Kc)
+            t_f1 = time.perf_counter() - t
+            break
+        except np.linalg.LinAlgError:
+            mu *= 10.0
+    t = time.perf_counter()
+    f.factor(Kc)
+    t_f2 = time.perf_counter() - t
+    t = time.perf_counter()
+    prob.hessians(res.q)
+    t_h = time.perf_counter() - t
+    t = time.perf_counter()
+    cert = W.certify(prob, res.q, 1e-9, st)
+    t_c = time.perf_counter() - t
+    print(json.dumps({"n_tri_full": 4 * tq.shape[0], "dofs_quarter": prob.energy.n_unknowns,
+                      "eps_over_eps_c": sc.eps / EPS_C, "build": t_build, "planar": t_planar,
+                      "steps": res.iterations, "step_kinds": [x["kind"] for x in res.history],
+                      "wall_steps": t_steps, "per_step": t_steps / max(res.iterations, 1),
+                      "timings": res.timings, "factor_first": t_f1, "factor_refactor": t_f2,
+                      "hessian_assembly": t_h, "certificate_4_sectors": t_c,
+                      "certificate_per_sector": cert["per_sector"]}, default=str))
+
+
 def cmd_rows(args: argparse.Namespace) -> None:
     sc = BASE.replace(eps=args.eps_ratio * EPS_C)
     seen = _recording()
@@ -148,6 +212,9 @@ def main() -> None:
     sub = ap.add_subparsers(dest="cmd", required=True)
     p = sub.add_parser("speed")
     p.add_argument("--time-limit", type=float, default=1800.0)
+    p = sub.add_parser("steps")
+    p.add_argument("--n-triangles", type=int, default=128_000)
+    p.add_argument("--steps", type=int, default=8)
     p = sub.add_parser("rows")
     p.add_argument("--eps-ratio", type=float, default=0.2)
     p.add_argument("--levels", type=int, nargs="+", default=[0, 1, 2])
@@ -160,7 +227,7 @@ def main() -> None:
     p.add_argument("--T", type=float, default=0.01)
     p.add_argument("--time-limit", type=float, default=1800.0)
     args = ap.parse_args()
-    {"speed": cmd_speed, "rows": cmd_rows, "level": cmd_level}[args.cmd](args)
+    {"speed": cmd_speed, "steps": cmd_steps, "rows": cmd_rows, "level": cmd_level}[args.cmd](args)
 
 
 if __name__ == "__main__":

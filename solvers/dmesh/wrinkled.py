@@ -74,8 +74,11 @@ from solvers.dmesh.tft_minimize import SPDFactor, nc_newton_minimize, second_ord
 
 __all__ = ["ROWS_NEEDED", "WrinkledProblem", "build_wrinkled_problem", "certify", "count_negative", "solve", "solve_wrinkled"]
 
-#: Rows per wavelength (λ/h_across, λ the full period) that λ, A and U need for 1 %: measured by the
-#: convergence study of benchmarks/bench_wrinkled_dmesh.py (see RESULTS_wrinkled_dmesh.md).
+#: Rows per wavelength (λ/h_across, λ the full period) that λ, A and U need for 1 %.  Measured at
+#: ε/ε_c = 0.061 (T̃ = 0.01, L̃ = 8) on ci 0 and ci +1 (benchmarks/RESULTS_wrinkled_dmesh.md §3): λ moves
+#: by 6.5 % from 3.6 to 7.7 rows and U_plane − U by 4.5 %; with second-order convergence that leaves 2.2 %
+#: and 1.5 % at 7.7 rows, so 1 % needs ≈ 11.5 (λ) and 9.5 (U) rows.  NOTE: a two-level estimate with an
+#: assumed order (the third level was too costly in the session that measured it); A not measured.
 ROWS_NEEDED = 12.0
 #: Coarsest nominal mesh size (units of W) used as a continuation level: ci 0 (h = 0.041 at L̃ = 8) is,
 #: ci −1 (h = 0.083: under 2 rows per wavelength at ε/ε_c ≤ 0.2) is not.
