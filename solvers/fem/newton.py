@@ -9,8 +9,10 @@ has a unit diagonal scale; each step solves
 with the smallest shift μ ≥ 0 of the sequence 0, μ₀, 10 μ₀, … for which Ĥ + μ I is positive definite
 (a Cholesky factor exists: ``linalg.SPDSolver.factor``) — a Levenberg–Marquardt-type modified Newton
 (Nocedal & Wright, *Numerical Optimization*, 2nd ed., Sec. 3.4).  The step length is found by Armijo
-backtracking on U; μ is lowered ×10 after a full step and raised ×10 after a short one.  Far from a
-minimum this descends; near a non-degenerate minimum μ = 0 and the iteration is Newton's, quadratic.
+backtracking on U, and after an accepted full step by expansion (α = 1.5, 2, 3, 4 while U decreases:
+the wrinkled state's flat valleys are far from quadratic over one step); μ is lowered ×10 after a full
+step (×100 after an expanded one) and raised ×10 after a short one (α < ¼).  Far from a minimum this
+descends; near a non-degenerate minimum μ = 0 and the iteration is Newton's, quadratic.
 
 Convergence (scaling-invariant): the Newton decrement δ² = gᵀ H⁻¹ g at μ = 0 (so H is positive definite
 on the space solved in) satisfies δ² ≤ rtol² · energy_scale.  δ²/2 is the predicted energy drop to the

@@ -72,11 +72,14 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from skfem import Basis, ElementTriP2, ElementVector, MeshTri
 
 from solvers.api import Resolution, Scene, SolveMeta, Solution
 from solvers.fem import relaxed
+# NOTE: the SPD solver is shared (``fem/linalg.py``): CHOLMOD when installed, reusing its symbolic
+# analysis while the sparsity pattern is unchanged (0.24 s against 1.15 s for spsolve on ci 0, 44k
+# unknowns); without it SuperLU with MMD_AT_PLUS_A (was ``spsolve``: the same solution to rounding).
+from solvers.fem.linalg import SPDSolver as _SPDSolver
 
 __all__ = [
     "ribbon_mesh",
@@ -295,40 +298,6 @@ class RelaxedProblem:
 
 
 # --------------------------------------------------------------------------------------------- newton
-class _SPDSolver:
-    """Sparse SPD solves K d = g: CHOLMOD (optional scikit-sparse) reusing its symbolic analysis while
-    the sparsity pattern is unchanged, SuperLU (scipy) otherwise.
-
-    NOTE: measured on ci 0 (44k unknowns): CHOLMOD refactorization 0.24 s versus 1.15 s for
-    ``scipy.sparse.linalg.spsolve``; the Newton matrix is SPD (convex density plus δ-regularization).
-    """
-
-    def __init__(self) -> None:
-        try:
-            from sksparse.cholmod import analyze  # optional dependency, imported where needed
-
-            self._analyze: Any = analyze
-        except ImportError:  # pragma: no cover - depends on the environment
-            self._analyze = None
-        self._symbolic: Any = None
-        self._key: tuple[int, int] | None = None
-
-    def solve(self, K: sp.spmatrix, g: np.ndarray) -> np.ndarray:
-        K = sp.csc_matrix(K)
-        K.sort_indices()
-        if self._analyze is not None:
-            from sksparse.cholmod import CholmodNotPositiveDefiniteError
-
-            key = (K.shape[0], K.nnz)
-            if self._symbolic is None or self._key != key:
-                self._symbolic, self._key = self._analyze(K), key
-            try:
-                return self._symbolic.cholesky(K)(g)
-            except CholmodNotPositiveDefiniteError as exc:
-                raise RuntimeError(f"Newton matrix not positive definite: {exc}") from None
-        return spla.spsolve(K, g)
-
-
 @dataclass
 class NewtonResult:
     """Outcome of ``newton``: the iterate and an honest account of the iterations."""

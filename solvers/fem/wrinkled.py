@@ -84,8 +84,13 @@ CERTIFICATE_RTOL = 1e-7
 THRESHOLD_NOISE = 0.1
 #: Mesh sequencing: each solve starts on this level of its tier (at most SEQUENCE_MAX_STEPS below the
 #: requested one) and refines level by level (``sequence_levels``).
+#: NOTE: off by default (0 steps).  Measured at t/W = 4e-5 on ci −1 (benchmarks/RESULTS_wrinkled_fem.md):
+#: started from ci −2, whose rows cannot resolve the wrinkles (it buckles at the grid scale, λ = h), the
+#: finer level needed 145 and 67 Newton iterations (after 77 and 76 on ci −2), against 96 and 107 for
+#: the direct solve; prolonging a converged coarse state lands in a strongly indefinite region.  Mesh
+#: sequencing is used to follow one branch across meshes (``trace``) in the convergence study.
 SEQUENCE_BASE_LEVEL = -2
-SEQUENCE_MAX_STEPS = 2
+SEQUENCE_MAX_STEPS = 0
 #: Cost bound of one solve (s, all classes); a solve that runs out returns converged = False.
 TIME_BUDGET = 600.0
 
@@ -354,9 +359,12 @@ def solve_class(
     scale_perturbation_seed: int | None = None,
     deadline: float | None = None,
     solver: SPDSolver | None = None,
+    trace: list[dict[str, Any]] | None = None,
 ) -> ClassSolve:
     """Minimize the FvK enthalpy in the class (ζ even in x, parity ``parity_y`` in y) from scene.start,
-    on the mesh sequence ``meshes`` (coarse to fine; the start is built on the first)."""
+    on the mesh sequence ``meshes`` (coarse to fine; the start is built on the first).  ``trace``, if
+    given, receives one record per mesh (nodes, raw fields, U, U_plane, Newton result): a branch
+    followed across meshes, for convergence studies."""
     t0 = time.perf_counter()
     solver = solver or SPDSolver()
     parity = "even" if parity_y == 1 else "odd"
@@ -381,6 +389,9 @@ def solve_class(
         res = minimize(problem, q0, s, energy_scale=energy_scale(scene), deadline=deadline, solver=level_solver)
         info[f"iterations_mesh_{m}"] = float(res.iterations)
         raw = problem.raw(res.q)
+        if trace is not None:
+            trace.append({"x": x_nodes, "y": y_nodes, "raw": raw, "energy": res.energy, "planar_energy": U_plane,
+                          "result": res})
         if m == 0:
             eps_c0 = eps_c
         if not res.converged and m < len(meshes) - 1 and "time budget" in res.message:
