@@ -21,6 +21,24 @@ Rows are selected by name ``<solver>-<state>`` (``fem-planar``, ``dmesh-tension_
 latest row per scene and resolution is exported (older code versions are history).  A row without a
 stored field (stored before fields were kept, a failed solve, a solution without a mesh) is listed as
 missing, not an error.
+
+What keeping the fields costs (ci tier, measured 2026-12-15 on the 2-core machine at load ≈ 8, lossless
+float64 arrays in a compressed ``.npz``; sampling = ``solution_fields``, write = ``Store.put_field``):
+
+    solver state          level  solve s  sample s  write s  field kB  profiles kB   points  triangles
+    fem    planar            +0     0.49     0.029    0.039       213           24     5587      10800
+    dmesh  planar            +0     0.12     0.030    0.016        88           24     1462       2702
+    dmesh  planar            +2     4.78     0.569    0.317      1378           24    22144      43400
+    fem    buckling          +0    16.6      0.102    0.088       344           30     5587      10800
+    dmesh  buckling          +1    18.5      0.868    0.158      1192           35    22115      43344
+    fem    tension_field     +0    27.9      0.084    0.048       232           62     5643      10816
+    dmesh  tension_field     +1    60.1      0.382    0.175      1597           33    22115      43344
+    dmesh  tension_field     +2   571        2.83     1.19       6339           33    87687     173600
+
+About 1 % of a solve's time (more, in relative terms, only for sub-second planar solves: 0.01–0.07 s
+each), and a field is 4–200 × its row's profiles: ≈ 0.3 GB for the whole ci claim sweep (332 solves),
+most of it the dmesh tension-field and wrinkled solves on ci +2.  A field grows with the mesh (×4–5 per
+level), so a paper-tier dmesh tension-field field is of the order of 0.4 GB.
 """
 
 from __future__ import annotations
