@@ -36,9 +36,10 @@ float64 arrays in a compressed ``.npz``; sampling = ``solution_fields``, write =
     dmesh  tension_field     +2   571        2.83     1.19       6339           33    87687     173600
 
 About 1 % of a solve's time (more, in relative terms, only for sub-second planar solves: 0.01–0.07 s
-each), and a field is 4–200 × its row's profiles: ≈ 0.3 GB for the whole ci claim sweep (332 solves),
+each), and a field is 4–200 × its row's profiles.  Estimated from these sizes and the 332 solves of the
+ci claim sweep (the wrinkled fields taken as large as the tension field's on the same mesh): ≈ 0.3 GB,
 most of it the dmesh tension-field and wrinkled solves on ci +2.  A field grows with the mesh (×4–5 per
-level), so a paper-tier dmesh tension-field field is of the order of 0.4 GB.
+level), so a paper-tier dmesh tension-field field would be of the order of 0.4 GB (not measured).
 """
 
 from __future__ import annotations
