@@ -11,24 +11,34 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from . import (fig_planar_profiles, fig_tension_field, fig_threshold, fig_work_precision, fig_wrinkled_confinement,
-               fig_wrinkled_energy, fig_wrinkled_profiles, fig_wrinkled_sheet, fig_wrinkled_stress,
-               fig_wrinkled_wavelength, fig_wrinkled_xstar)
+from . import (
+    fig_planar_profiles,
+    fig_tension_field,
+    fig_threshold,
+    fig_work_precision,
+    fig_wrinkled_confinement,
+    fig_wrinkled_energy,
+    fig_wrinkled_profiles,
+    fig_wrinkled_sheet,
+    fig_wrinkled_stress,
+    fig_wrinkled_wavelength,
+    fig_wrinkled_xstar,
+)
 
 __all__ = ["FIGURES", "by_claim"]
 
 FIGURES: tuple[ModuleType, ...] = (
-    fig_planar_profiles,       # Part I; Fig. 2A's planar curve
-    fig_threshold,             # Part I; Fig. 9
-    fig_tension_field,         # Fig. 6A–B (ε = 0)
-    fig_wrinkled_stress,       # Fig. 3
-    fig_wrinkled_xstar,        # Fig. 4
-    fig_wrinkled_energy,       # Fig. 5
+    fig_planar_profiles,  # Part I; Fig. 2A's planar curve
+    fig_threshold,  # Part I; Fig. 9
+    fig_tension_field,  # Fig. 6A–B (ε = 0)
+    fig_wrinkled_stress,  # Fig. 3
+    fig_wrinkled_xstar,  # Fig. 4
+    fig_wrinkled_energy,  # Fig. 5
     fig_wrinkled_confinement,  # Fig. 6
-    fig_wrinkled_profiles,     # Fig. 7
-    fig_wrinkled_wavelength,   # Fig. 8
-    fig_wrinkled_sheet,        # ζ over the sheet
-    fig_work_precision,        # cost
+    fig_wrinkled_profiles,  # Fig. 7
+    fig_wrinkled_wavelength,  # Fig. 8
+    fig_wrinkled_sheet,  # ζ over the sheet
+    fig_work_precision,  # cost
 )
 
 

@@ -22,9 +22,22 @@ from repro.scenes import SCENE_SETS
 from repro.studies import DEFAULT_SCENE, select_scene
 from solvers.api import Scene
 
-__all__ = ["default_scene", "scene_rows", "finest_rows", "default_rows", "ladder_error", "sweep_table",
-           "pyplot", "save", "solver_style", "errorbar", "reference_values",
-           "guide", "logscale", "EPS_C"]
+__all__ = [
+    "default_scene",
+    "scene_rows",
+    "finest_rows",
+    "default_rows",
+    "ladder_error",
+    "sweep_table",
+    "pyplot",
+    "save",
+    "solver_style",
+    "errorbar",
+    "reference_values",
+    "guide",
+    "logscale",
+    "EPS_C",
+]
 
 # NOTE: ε is shown as ε/ε_c with the paper's ε_c (``EPS_C``, repro.scenes), as the paper's figures do.
 
@@ -88,9 +101,17 @@ def sweep_table(store: Store, set_name: str, names: Iterable[str]) -> pd.DataFra
             continue
         for solver, g in rows.groupby("solver"):
             top = g.sort_values("level").iloc[-1]
-            rec: dict[str, Any] = {"solver": solver, "x": float(getattr(sc, ss.parameter)) if ss.parameter else math.nan,
-                                   "level": int(top.level), "key": top.key, "T": float(sc.T), "eps": float(sc.eps),
-                                   "L": float(sc.L), "n_triangles": int(top.n_triangles), "scene": sc}
+            rec: dict[str, Any] = {
+                "solver": solver,
+                "x": float(getattr(sc, ss.parameter)) if ss.parameter else math.nan,
+                "level": int(top.level),
+                "key": top.key,
+                "T": float(sc.T),
+                "eps": float(sc.eps),
+                "L": float(sc.L),
+                "n_triangles": int(top.n_triangles),
+                "scene": sc,
+            }
             for n in names:
                 rec[n] = float(top[n]) if n in top and top[n] is not None else math.nan
                 rec[n + "_u"] = ladder_error(g, n)
@@ -140,10 +161,14 @@ def errorbar(ax, x: np.ndarray, y: np.ndarray, u: np.ndarray, solver: str, label
     ax.errorbar(x, y, yerr=u, capsize=3, label=label, **st)
 
 
-def reference_values(store: Store, scene: Scene, state: str, name: str) -> dict[str, tuple[float, float, str]]:
+def reference_values(
+    store: Store, scene: Scene, state: str, name: str
+) -> dict[str, tuple[float, float, str]]:
     """Per solver: ``name`` of ``scene`` in the reference ``state`` (ε = 0 for planar and tension field,
     the default start; as ``repro.plan.reference_scenes``) on its finest level, its ladder error, its key."""
-    ref = scene.replace(state=state, start="default", **({"eps": 0.0} if state in ("planar", "tension_field") else {}))
+    ref = scene.replace(
+        state=state, start="default", **({"eps": 0.0} if state in ("planar", "tension_field") else {})
+    )
     rows = scene_rows(store.observations(), ref)
     out: dict[str, tuple[float, float, str]] = {}
     if rows.empty:
@@ -163,8 +188,14 @@ def guide(ax, x: np.ndarray, y: np.ndarray, p: float, label: str, **kw: Any) -> 
         return
     lx, ly = np.log(x[ok]).mean(), np.log(y[ok]).mean()
     xs = np.geomspace(x[ok].min(), x[ok].max(), 20)
-    ax.plot(xs, np.exp(ly + p * (np.log(xs) - lx)), color=kw.pop("color", "k"), ls=kw.pop("ls", ":"), label=label,
-            **kw)
+    ax.plot(
+        xs,
+        np.exp(ly + p * (np.log(xs) - lx)),
+        color=kw.pop("color", "k"),
+        ls=kw.pop("ls", ":"),
+        label=label,
+        **kw,
+    )
 
 
 def logscale(ax, axis: str = "x") -> None:

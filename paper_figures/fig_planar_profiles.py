@@ -12,10 +12,12 @@ from ._common import default_rows, ladder_error, pyplot, save, scene_rows, solve
 
 __all__ = ["main", "CAPTION", "CLAIMS"]
 
-CAPTION = (f"Planar state, L̃ = {_D.L:g}, ν = {_D.nu:g}, T̃ = {_D.T:g}: transverse stress on the midline "
-           "σ_yy(s, 0)/T (solid) and width-averaged ⟨σ_yy⟩_y/T (dashed) against the distance s from the clamp, "
-           "for both solvers (finest converged level); the points mark the peak compression with its "
-           "discretization error (ladder).")
+CAPTION = (
+    f"Planar state, L̃ = {_D.L:g}, ν = {_D.nu:g}, T̃ = {_D.T:g}: transverse stress on the midline "
+    "σ_yy(s, 0)/T (solid) and width-averaged ⟨σ_yy⟩_y/T (dashed) against the distance s from the clamp, "
+    "for both solvers (finest converged level); the points mark the peak compression with its "
+    "discretization error (ladder)."
+)
 CLAIMS = ("plane_compression_peak", "plane_linear_in_load")
 
 
@@ -39,8 +41,15 @@ def main(results: Store, out: Path) -> Path | None:
         g = allrows[allrows.solver == r.solver]
         for tag in ("mid", "avg"):
             u = ladder_error(g, f"peak_compression_{tag}")
-            ax2.errorbar([r[f"x_max_{tag}"]], [-r[f"peak_compression_{tag}"]], yerr=[u if u == u else 0.0],
-                         marker=st["marker"], color=st["color"], capsize=3, ls="none")
+            ax2.errorbar(
+                [r[f"x_max_{tag}"]],
+                [-r[f"peak_compression_{tag}"]],
+                yerr=[u if u == u else 0.0],
+                marker=st["marker"],
+                color=st["color"],
+                capsize=3,
+                ls="none",
+            )
     for a in (ax, ax2):
         a.axhline(0, color="k", lw=0.5)
         a.set_xlabel("distance from the clamp s / W")

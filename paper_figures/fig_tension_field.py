@@ -11,11 +11,19 @@ from ._common import default_rows, pyplot, save, solver_style
 
 __all__ = ["main", "CAPTION", "CLAIMS"]
 
-CAPTION = (f"Tension field (ε = 0), L̃ = {_D.L:g}, ν = {_D.nu:g}, T̃ = {_D.T:g}: zones (yellow taut, green "
-           "wrinkled, purple slack) per solver, and Φ²(x) from the slaving identity Δ̃ − νT̃ (and measured "
-           "directly by the solver, points) against the planar Δ̃ − νT̃.")
+CAPTION = (
+    f"Tension field (ε = 0), L̃ = {_D.L:g}, ν = {_D.nu:g}, T̃ = {_D.T:g}: zones (yellow taut, green "
+    "wrinkled, purple slack) per solver, and Φ²(x) from the slaving identity Δ̃ − νT̃ (and measured "
+    "directly by the solver, points) against the planar Δ̃ − νT̃."
+)
 _SLAVING = r"$(\tilde\Delta - \nu\tilde T)/\tilde T$"
-CLAIMS = ("tft_compression_free", "tft_slaving", "tft_sqrt_foot", "tft_taut_zone_shorter", "cm_inextensibility")
+CLAIMS = (
+    "tft_compression_free",
+    "tft_slaving",
+    "tft_sqrt_foot",
+    "tft_taut_zone_shorter",
+    "cm_inextensibility",
+)
 
 
 def main(results: Store, out: Path) -> Path | None:
@@ -30,8 +38,15 @@ def main(results: Store, out: Path) -> Path | None:
     for ax, (_, r) in zip(axes[:-1], tft.iterrows()):
         p = results.profiles(r.key)
         if "zone_grid" in p:
-            ax.imshow(p["zone_grid"], extent=tuple(p["zone_grid_extent"]), origin="lower", aspect="auto",
-                      cmap="viridis", vmin=0, vmax=2)
+            ax.imshow(
+                p["zone_grid"],
+                extent=tuple(p["zone_grid_extent"]),
+                origin="lower",
+                aspect="auto",
+                cmap="viridis",
+                vmin=0,
+                vmax=2,
+            )
         ax.set_title(f"{r.solver}: zones (yellow taut, green wrinkled, purple slack)")
         ax.set_ylabel("y / W")
     ax = axes[-1]
@@ -41,13 +56,23 @@ def main(results: Store, out: Path) -> Path | None:
         if p:
             ax.plot(p["s"], p["phi2_slaving"] / r["T"], color=c, label=f"{r.solver} TFT: " + _SLAVING)
             if "solver_phi2_direct" in p:
-                ax.plot(r.L / 2 - abs(p["solver_phi2_direct_x"]), p["solver_phi2_direct"] / r["T"], ".", color=c,
-                        label=f"{r.solver} TFT: " + r"$\Phi^2$ measured / $\tilde T$")
+                ax.plot(
+                    r.L / 2 - abs(p["solver_phi2_direct_x"]),
+                    p["solver_phi2_direct"] / r["T"],
+                    ".",
+                    color=c,
+                    label=f"{r.solver} TFT: " + r"$\Phi^2$ measured / $\tilde T$",
+                )
     for _, r in plane.iterrows():
         p = results.profiles(r.key)
         if p:
-            ax.plot(p["s"], p["phi2_slaving"] / r["T"], ":", color=solver_style(r.solver)["color"],
-                    label=f"{r.solver} planar: " + _SLAVING)
+            ax.plot(
+                p["s"],
+                p["phi2_slaving"] / r["T"],
+                ":",
+                color=solver_style(r.solver)["color"],
+                label=f"{r.solver} planar: " + _SLAVING,
+            )
     ax.set_xlabel("distance from the clamp s / W")
     ax.legend(fontsize=7)
     return save(fig, out, "tension_field.png")

@@ -12,15 +12,22 @@ from repro.results import Store
 from repro.scenes import EPS_C_PAPER, SCENE_SETS
 from repro.studies import DEFAULT_SCENE as _D
 
-from ._common import logscale, default_rows, errorbar, ladder_error, pyplot, save, scene_rows
+from ._common import default_rows, errorbar, ladder_error, logscale, pyplot, save, scene_rows
 
 __all__ = ["main", "CAPTION", "CLAIMS"]
 
-CAPTION = (f"Buckling threshold: ε_c against L̃ (ν = {_D.nu:g}; finest converged level, error bars: its "
-           f"discretization error from the ladder; dashed: the paper's ε_c ≈ {EPS_C_PAPER:g}) at T̃ = {_D.T:g} "
-           f"and for the small-strain twin (T̃ × {SMALL_STRAIN_FACTOR:g}), and the first mode at L̃ = {_D.L:g} "
-           "along the midline and across the width at its peak.")
-CLAIMS = ("threshold_eps_c", "threshold_length_independent", "threshold_wavelength", "threshold_mode_localized")
+CAPTION = (
+    f"Buckling threshold: ε_c against L̃ (ν = {_D.nu:g}; finest converged level, error bars: its "
+    f"discretization error from the ladder; dashed: the paper's ε_c ≈ {EPS_C_PAPER:g}) at T̃ = {_D.T:g} "
+    f"and for the small-strain twin (T̃ × {SMALL_STRAIN_FACTOR:g}), and the first mode at L̃ = {_D.L:g} "
+    "along the midline and across the width at its peak."
+)
+CLAIMS = (
+    "threshold_eps_c",
+    "threshold_length_independent",
+    "threshold_wavelength",
+    "threshold_mode_localized",
+)
 
 
 def main(results: Store, out: Path) -> Path | None:

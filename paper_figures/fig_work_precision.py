@@ -10,8 +10,10 @@ from ._common import pyplot, save, solver_style
 
 __all__ = ["main", "CAPTION", "CLAIMS"]
 
-CAPTION = ("Error against run time: relative error (against the Richardson extrapolation of the three finest "
-           "levels) of each headline observable, per solver and state, over the refinement ladder.")
+CAPTION = (
+    "Error against run time: relative error (against the Richardson extrapolation of the three finest "
+    "levels) of each headline observable, per solver and state, over the refinement ladder."
+)
 CLAIMS: tuple[str, ...] = ()
 
 
@@ -29,7 +31,9 @@ def main(results: Store, out: Path) -> Path | None:
             # whose error is then 0 by construction: such points are not measurements and are not drawn
             g = g[g.rel_error > 0].sort_values("wall_time")
             style = solver_style(solver)
-            ax.loglog(g.wall_time, g.rel_error, marker=style["marker"], ls=style["ls"], label=f"{solver}: {obs}")
+            ax.loglog(
+                g.wall_time, g.rel_error, marker=style["marker"], ls=style["ls"], label=f"{solver}: {obs}"
+            )
         ax.axhline(1e-2, color="gray", lw=0.5)
         ax.axhline(1e-3, color="gray", lw=0.5)
         ax.set_title(st)

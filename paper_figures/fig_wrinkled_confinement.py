@@ -9,15 +9,27 @@ import numpy as np
 
 from repro.results import Store
 
-from ._common import logscale, EPS_C, errorbar, guide, pyplot, reference_values, save, solver_style, sweep_table
+from ._common import (
+    EPS_C,
+    errorbar,
+    guide,
+    logscale,
+    pyplot,
+    reference_values,
+    save,
+    solver_style,
+    sweep_table,
+)
 
 __all__ = ["main", "CAPTION", "CLAIMS", "phi2_from_grid"]
 
-CAPTION = ("Wrinkled state (Fig. 6): (A) the confinement Φ²(s) = ½∫(∂_yζ)² dy measured from the stored ζ grid "
-           "(coarse: the figure's sampling grid, not the mesh) for several ε/ε_c, and the TFT Φ² (red; "
-           "Δ̃_TFT − νT̃); (B) Δ̃(s) − νT̃ for the same ε and the TFT (red); (C) Φ²(0) from ζ against ε/ε_c, "
-           "with Φ²_TFT(0) (dotted); (D) |Φ²(0) − Φ²_TFT(0)| with the paper's ε^(1/2).  Error bars: "
-           "discretization error from the ladder.")
+CAPTION = (
+    "Wrinkled state (Fig. 6): (A) the confinement Φ²(s) = ½∫(∂_yζ)² dy measured from the stored ζ grid "
+    "(coarse: the figure's sampling grid, not the mesh) for several ε/ε_c, and the TFT Φ² (red; "
+    "Δ̃_TFT − νT̃); (B) Δ̃(s) − νT̃ for the same ε and the TFT (red); (C) Φ²(0) from ζ against ε/ε_c, "
+    "with Φ²_TFT(0) (dotted); (D) |Φ²(0) − Φ²_TFT(0)| with the paper's ε^(1/2).  Error bars: "
+    "discretization error from the ladder."
+)
 CLAIMS = ("wrinkle_confinement_convergence", "wrinkle_contraction_convergence")
 
 

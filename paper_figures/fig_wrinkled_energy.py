@@ -8,14 +8,26 @@ import numpy as np
 
 from repro.results import Store
 
-from ._common import logscale, EPS_C, errorbar, guide, pyplot, reference_values, save, solver_style, sweep_table
+from ._common import (
+    EPS_C,
+    errorbar,
+    guide,
+    logscale,
+    pyplot,
+    reference_values,
+    save,
+    solver_style,
+    sweep_table,
+)
 
 __all__ = ["main", "CAPTION", "CLAIMS"]
 
-CAPTION = ("Wrinkled state (Fig. 5): (A) the energy U(ε) against ε/ε_c, with U_TFT (dotted) and U_plane (dashed; "
-           "the planar state on the wrinkled solve's own mesh) of the same solver; (B) the subdominant energy "
-           "U(ε) − U_TFT with the paper's ε^(1/3) (heuristic 13/36).  Error bars: discretization error from the "
-           "ladder (B: of U(ε) and U_TFT combined).")
+CAPTION = (
+    "Wrinkled state (Fig. 5): (A) the energy U(ε) against ε/ε_c, with U_TFT (dotted) and U_plane (dashed; "
+    "the planar state on the wrinkled solve's own mesh) of the same solver; (B) the subdominant energy "
+    "U(ε) − U_TFT with the paper's ε^(1/3) (heuristic 13/36).  Error bars: discretization error from the "
+    "ladder (B: of U(ε) and U_TFT combined)."
+)
 CLAIMS = ("wrinkle_energy_gain_finite", "wrinkle_subdominant_energy")
 
 
@@ -40,8 +52,14 @@ def main(results: Store, out: Path) -> Path | None:
             res = g.U.to_numpy() - tft[0]
             u = np.sqrt(np.nan_to_num(g.U_u.to_numpy()) ** 2 + np.nan_to_num(tft[1]) ** 2)
             ok = res > 0  # a log axis: a non-positive difference is drawn nowhere, and says so below
-            errorbar(a2, x[ok], res[ok], u[ok], solver, f"{solver}: U − U_TFT" + ("" if ok.all() else
-                                                                                   f" ({(~ok).sum()} points ≤ 0)"))
+            errorbar(
+                a2,
+                x[ok],
+                res[ok],
+                u[ok],
+                solver,
+                f"{solver}: U − U_TFT" + ("" if ok.all() else f" ({(~ok).sum()} points ≤ 0)"),
+            )
             allres.append(np.vstack([x[ok], res[ok]]))
     if allres:
         xr = np.hstack(allres)

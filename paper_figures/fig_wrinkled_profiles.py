@@ -9,16 +9,22 @@ import numpy as np
 
 from repro.results import Store
 
-from ._common import logscale, EPS_C, errorbar, pyplot, reference_values, save, solver_style, sweep_table
+from ._common import EPS_C, errorbar, logscale, pyplot, reference_values, save, solver_style, sweep_table
 
 __all__ = ["main", "CAPTION", "CLAIMS"]
 
-CAPTION = ("Wrinkled state (Fig. 7): (A) the transverse profile ζ(0, y) at the centre for several ε/ε_c "
-           "(shifted vertically, each scaled to unit amplitude); (B) the same normalized by max |ζ(0, ·)|, "
-           "unshifted; (C) A/λ at the centre against ε/ε_c; (D) (A/λ)/Φ_TFT(0) against T̃ (the T̃ sweep, "
-           "Φ_TFT(0) of the same solver).  Error bars: discretization error from the ladder.")
-CLAIMS = ("wrinkle_amplitude_ratio_eps_independent", "wrinkle_amplitude_ratio_vs_tft", "wrinkle_half_width",
-          "cm_amplitude")
+CAPTION = (
+    "Wrinkled state (Fig. 7): (A) the transverse profile ζ(0, y) at the centre for several ε/ε_c "
+    "(shifted vertically, each scaled to unit amplitude); (B) the same normalized by max |ζ(0, ·)|, "
+    "unshifted; (C) A/λ at the centre against ε/ε_c; (D) (A/λ)/Φ_TFT(0) against T̃ (the T̃ sweep, "
+    "Φ_TFT(0) of the same solver).  Error bars: discretization error from the ladder."
+)
+CLAIMS = (
+    "wrinkle_amplitude_ratio_eps_independent",
+    "wrinkle_amplitude_ratio_vs_tft",
+    "wrinkle_half_width",
+    "cm_amplitude",
+)
 
 
 def main(results: Store, out: Path) -> Path | None:
@@ -55,7 +61,9 @@ def main(results: Store, out: Path) -> Path | None:
             if ref and ref[0] > 0:
                 xs.append(r.x)
                 ys.append(r.amplitude_ratio / ref[0])
-                rel = np.hypot(np.nan_to_num(r.amplitude_ratio_u / r.amplitude_ratio), np.nan_to_num(ref[1] / ref[0]))
+                rel = np.hypot(
+                    np.nan_to_num(r.amplitude_ratio_u / r.amplitude_ratio), np.nan_to_num(ref[1] / ref[0])
+                )
                 us.append(abs(ys[-1]) * rel)
         if xs:
             errorbar(a4, np.array(xs), np.array(ys), np.array(us), solver, f"{solver}: (A/λ)/Φ_TFT(0)")

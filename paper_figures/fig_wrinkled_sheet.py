@@ -13,9 +13,11 @@ from ._common import EPS_C, default_rows, default_scene, pyplot, save, solver_st
 
 __all__ = ["main", "CAPTION", "CLAIMS"]
 
-CAPTION = ("Wrinkled state over the sheet: ζ(x, y)/max|ζ| of the tier's default wrinkled scene (the base of "
-           "its T̃ and L̃ sweeps) per solver on its finest converged level, sampled on the figure grid; bottom: the "
-           "envelope max_y |ζ(x, y)| along the length.")
+CAPTION = (
+    "Wrinkled state over the sheet: ζ(x, y)/max|ζ| of the tier's default wrinkled scene (the base of "
+    "its T̃ and L̃ sweeps) per solver on its finest converged level, sampled on the figure grid; bottom: the "
+    "envelope max_y |ζ(x, y)| along the length."
+)
 CLAIMS = ("wrinkle_whole_length", "wrinkle_half_width")
 
 
@@ -33,8 +35,16 @@ def main(results: Store, out: Path) -> Path | None:
     for ax, (solver, p) in zip(axes[:-1, 0], prof.items()):
         z = p["zeta_grid"].astype(float)
         top = float(np.abs(z).max()) or 1.0
-        im = ax.imshow(z.T / top, extent=tuple(p["zeta_grid_extent"]), origin="lower", aspect="auto", cmap="RdBu_r",
-                       vmin=-1, vmax=1, interpolation="bilinear")
+        im = ax.imshow(
+            z.T / top,
+            extent=tuple(p["zeta_grid_extent"]),
+            origin="lower",
+            aspect="auto",
+            cmap="RdBu_r",
+            vmin=-1,
+            vmax=1,
+            interpolation="bilinear",
+        )
         ax.set_title(f"{solver}: ζ / {top:.3g} W  (L̃ = {sc.L:g}, T̃ = {sc.T:g}, ε/ε_c = {sc.eps / EPS_C:.3g})")
         ax.set_ylabel("y / W")
         fig.colorbar(im, ax=ax, fraction=0.03, pad=0.01)

@@ -5,21 +5,35 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from repro.results import Store
 
-from ._common import logscale, EPS_C, errorbar, guide, pyplot, reference_values, save, solver_style, sweep_table
+from ._common import (
+    EPS_C,
+    errorbar,
+    guide,
+    logscale,
+    pyplot,
+    reference_values,
+    save,
+    solver_style,
+    sweep_table,
+)
 
 __all__ = ["main", "CAPTION", "CLAIMS"]
 
-CAPTION = ("Wrinkled state (Fig. 3), ε sweep of the tier: (A) σ_yy(s, 0)/T on the midline for several ε/ε_c "
-           "(finest converged level; dashed: planar, dotted: tension field); (B) the maximal compression, width "
-           "average (filled) and midline (open), against ε/ε_c with the paper's ε^(1/4) line; (C) the extent of "
-           "the compressed zone d = |x_max − x*| (midline) with the planar d (dashed).  Error bars: "
-           "discretization error from the ladder.")
-CLAIMS = ("wrinkle_compression_collapse", "wrinkle_compression_below_plane", "wrinkle_compressed_extent",
-          "wrinkle_stress_to_tft")
+CAPTION = (
+    "Wrinkled state (Fig. 3), ε sweep of the tier: (A) σ_yy(s, 0)/T on the midline for several ε/ε_c "
+    "(finest converged level; dashed: planar, dotted: tension field); (B) the maximal compression, width "
+    "average (filled) and midline (open), against ε/ε_c with the paper's ε^(1/4) line; (C) the extent of "
+    "the compressed zone d = |x_max − x*| (midline) with the planar d (dashed).  Error bars: "
+    "discretization error from the ladder."
+)
+CLAIMS = (
+    "wrinkle_compression_collapse",
+    "wrinkle_compression_below_plane",
+    "wrinkle_compressed_extent",
+    "wrinkle_stress_to_tft",
+)
 
 
 def main(results: Store, out: Path) -> Path | None:
@@ -36,11 +50,18 @@ def main(results: Store, out: Path) -> Path | None:
         for i, (_, r) in enumerate(g.iterrows()):
             p = results.profiles(r.key)
             if "sigma_yy_mid" in p:
-                a1.plot(p["s"], p["sigma_yy_mid"], ls=st["ls"], color=cmap(i / max(1, len(g) - 1)),
-                        label=f"{solver}, ε/ε_c = {r.x / EPS_C:.3g}")
+                a1.plot(
+                    p["s"],
+                    p["sigma_yy_mid"],
+                    ls=st["ls"],
+                    color=cmap(i / max(1, len(g) - 1)),
+                    label=f"{solver}, ε/ε_c = {r.x / EPS_C:.3g}",
+                )
         x = g.x.to_numpy() / EPS_C
         errorbar(a2, x, g.peak_compression_avg, g.peak_compression_avg_u, solver, f"{solver}: width average")
-        errorbar(a2, x, g.peak_compression_mid, g.peak_compression_mid_u, solver, f"{solver}: midline", mfc="none")
+        errorbar(
+            a2, x, g.peak_compression_mid, g.peak_compression_mid_u, solver, f"{solver}: midline", mfc="none"
+        )
         errorbar(a3, x, g.d_mid, g.d_mid_u, solver, f"{solver}: d (midline)")
         sc0 = g.iloc[0].scene
         for state, ls in (("planar", "--"), ("tension_field", ":")):
@@ -51,8 +72,14 @@ def main(results: Store, out: Path) -> Path | None:
                     a3.axhline(v, ls="--", color=st["color"], lw=1, label=f"{solver}: planar d")
                 p = results.profiles(key)
                 if "sigma_yy_mid" in p:
-                    a1.plot(p["s"], p["sigma_yy_mid"], ls=ls, color="k" if state == "planar" else "r", lw=1,
-                            label=f"{solver}, {state.replace('_', ' ')}")
+                    a1.plot(
+                        p["s"],
+                        p["sigma_yy_mid"],
+                        ls=ls,
+                        color="k" if state == "planar" else "r",
+                        lw=1,
+                        label=f"{solver}, {state.replace('_', ' ')}",
+                    )
     x = t.x.to_numpy() / EPS_C
     guide(a2, x, t.peak_compression_avg.to_numpy(), 0.25, "paper: ∝ ε^(1/4)")
     guide(a3, x, t.d_mid.to_numpy(), 1 / 9, "paper: ∝ ε^(1/9)")
@@ -68,4 +95,3 @@ def main(results: Store, out: Path) -> Path | None:
     a2.set_ylabel("max compression / T")
     a3.set_ylabel("d / W")
     return save(fig, out, "wrinkled_stress.png")
-

@@ -5,18 +5,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from repro.results import Store
 
-from ._common import logscale, EPS_C, errorbar, guide, pyplot, save, sweep_table
+from ._common import EPS_C, errorbar, guide, logscale, pyplot, save, sweep_table
 
 __all__ = ["main", "CAPTION", "CLAIMS"]
 
-CAPTION = ("Wrinkled state (Fig. 8): (A) the wavelength λ at the centre against ε/ε_c (log–log) with the "
-           "paper's ε^(1/4); (B) λ (ε/ε_c)^(−1/4) against T̃ (the T̃ sweep); (C) λ against L̃ (the L̃ sweep) with "
-           "CM's L̃^(1/2) (scenario A) and L̃^(1/4) (scenario B).  Error bars: discretization error from the "
-           "ladder.")
+CAPTION = (
+    "Wrinkled state (Fig. 8): (A) the wavelength λ at the centre against ε/ε_c (log–log) with the "
+    "paper's ε^(1/4); (B) λ (ε/ε_c)^(−1/4) against T̃ (the T̃ sweep); (C) λ against L̃ (the L̃ sweep) with "
+    "CM's L̃^(1/2) (scenario A) and L̃^(1/4) (scenario B).  Error bars: discretization error from the "
+    "ladder."
+)
 CLAIMS = ("wrinkle_wavelength_eps", "wrinkle_wavelength_tension_independent", "cm_wavelength_length")
 
 
@@ -29,19 +29,25 @@ def main(results: Store, out: Path) -> Path | None:
     fig, (a1, a2, a3) = plt.subplots(1, 3, figsize=(16, 4.2))
     for solver, g in t.groupby("solver"):
         g = g.sort_values("x")
-        errorbar(a1, g.x.to_numpy() / EPS_C, g.wrinkle_wavelength, g.wrinkle_wavelength_u, solver, f"{solver}: λ")
+        errorbar(
+            a1, g.x.to_numpy() / EPS_C, g.wrinkle_wavelength, g.wrinkle_wavelength_u, solver, f"{solver}: λ"
+        )
     guide(a1, t.x.to_numpy() / EPS_C, t.wrinkle_wavelength.to_numpy(), 0.25, "paper: ∝ ε^(1/4)")
     tt = sweep_table(results, "wrinkle_T_sweep", ("wrinkle_wavelength",))
     for solver, g in tt.groupby("solver") if not tt.empty else ():
         g = g.sort_values("x")
         f = (g.eps.to_numpy() / EPS_C) ** -0.25
-        errorbar(a2, g.x, g.wrinkle_wavelength * f, g.wrinkle_wavelength_u * f, solver, f"{solver}: λ ε^(−1/4)")
+        errorbar(
+            a2, g.x, g.wrinkle_wavelength * f, g.wrinkle_wavelength_u * f, solver, f"{solver}: λ ε^(−1/4)"
+        )
     tl = sweep_table(results, "wrinkle_L_sweep", ("wrinkle_wavelength",))
     for solver, g in tl.groupby("solver") if not tl.empty else ():
         g = g.sort_values("x")
         errorbar(a3, g.x, g.wrinkle_wavelength, g.wrinkle_wavelength_u, solver, f"{solver}: λ")
     if not tl.empty:
-        guide(a3, tl.x.to_numpy(), tl.wrinkle_wavelength.to_numpy(), 0.5, "CM (scenario A): ∝ L̃^(1/2)", ls="--")
+        guide(
+            a3, tl.x.to_numpy(), tl.wrinkle_wavelength.to_numpy(), 0.5, "CM (scenario A): ∝ L̃^(1/2)", ls="--"
+        )
         guide(a3, tl.x.to_numpy(), tl.wrinkle_wavelength.to_numpy(), 0.25, "scenario B: ∝ L̃^(1/4)")
     for a, xl in ((a1, "ε / ε_c"), (a2, "T̃"), (a3, "L̃")):
         logscale(a, "x")

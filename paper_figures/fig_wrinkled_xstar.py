@@ -9,14 +9,26 @@ import numpy as np
 
 from repro.results import Store
 
-from ._common import logscale, EPS_C, errorbar, guide, pyplot, reference_values, save, solver_style, sweep_table
+from ._common import (
+    EPS_C,
+    errorbar,
+    guide,
+    logscale,
+    pyplot,
+    reference_values,
+    save,
+    solver_style,
+    sweep_table,
+)
 
 __all__ = ["main", "CAPTION", "CLAIMS"]
 
-CAPTION = ("Wrinkled state (Fig. 4): (A) the extent x*(ε) of the taut zone next to each clamp (σ_yy(s, 0) "
-           "changes sign) against ε/ε_c, with x*_TFT (dotted) and x*_plane (dashed) of the same solver on its "
-           "finest level; (B) |x*(ε) − x*_TFT| with the paper's ε^(1/3).  Error bars: discretization error from "
-           "the ladder (B: of x*(ε) and x*_TFT combined).")
+CAPTION = (
+    "Wrinkled state (Fig. 4): (A) the extent x*(ε) of the taut zone next to each clamp (σ_yy(s, 0) "
+    "changes sign) against ε/ε_c, with x*_TFT (dotted) and x*_plane (dashed) of the same solver on its "
+    "finest level; (B) |x*(ε) − x*_TFT| with the paper's ε^(1/3).  Error bars: discretization error from "
+    "the ladder (B: of x*(ε) and x*_TFT combined)."
+)
 CLAIMS = ("wrinkle_xstar_convergence",)
 
 

@@ -32,7 +32,7 @@ from repro.results import Store
 from repro.scenes import SCENE_SETS
 from repro.verdict import COVERAGE
 
-from ._common import logscale, EPS_C, pyplot, save, scene_rows, solver_style
+from ._common import EPS_C, logscale, pyplot, save, scene_rows, solver_style
 
 __all__ = ["fit_plot", "claim_points", "ylabel"]
 
@@ -49,7 +49,9 @@ def _number(c: Claim, store: Store, a: pd.Series, b: pd.Series | None) -> float:
         pa, pb = store.profiles(a.key), store.profiles(b.key) if b is not None else {}
         if c.observable not in pa or c.observable not in pb:
             return math.nan
-        return float(np.max(np.abs(np.asarray(pa[c.observable], float) - np.asarray(pb[c.observable], float))))
+        return float(
+            np.max(np.abs(np.asarray(pa[c.observable], float) - np.asarray(pb[c.observable], float)))
+        )
     va = float(a.get(c.observable, math.nan))
     if not c.combine:
         return va
@@ -94,9 +96,14 @@ def ylabel(c: Claim) -> str:
     """What the claim's number is, in words short enough for an axis."""
     o, r = c.observable, c.reference_observable or c.observable
     ref = f"{r}[{c.reference}]"
-    return {"": o, "ratio": f"{o} / {ref}", "gain_fraction": f"({ref} − {o}) / |{ref}|",
-            "difference": f"{o} − {ref}", "abs_difference": f"|{o} − {ref}|",
-            "profile_deviation": f"max_s |{o}(s) − {ref}(s)|"}[c.combine]
+    return {
+        "": o,
+        "ratio": f"{o} / {ref}",
+        "gain_fraction": f"({ref} − {o}) / |{ref}|",
+        "difference": f"{o} − {ref}",
+        "abs_difference": f"|{o} − {ref}|",
+        "profile_deviation": f"max_s |{o}(s) − {ref}(s)|",
+    }[c.combine]
 
 
 def _xlabel(c: Claim) -> tuple[str, float]:
@@ -133,7 +140,9 @@ def fit_plot(store: Store, claim_id: str, out: Path) -> Path | None:
         st = solver_style(r.solver)
         col = st["color"]
         u2 = COVERAGE * float(r.uncertainty) if math.isfinite(float(r.uncertainty)) else math.nan
-        note.append(f"{r.solver}: {float(r.value):.4g} ± {float(r.uncertainty):.2g} → {str(r.verdict).upper()}")
+        note.append(
+            f"{r.solver}: {float(r.value):.4g} ± {float(r.uncertainty):.2g} → {str(r.verdict).upper()}"
+        )
         if single:
             _ladder(ax, r, st, u2)
             continue
@@ -141,18 +150,36 @@ def fit_plot(store: Store, claim_id: str, out: Path) -> Path | None:
         if p.empty:
             continue
         x, y, u = p.x.to_numpy() / xs, p.y.to_numpy(), np.nan_to_num(p.u.to_numpy())
-        ax.errorbar(x, y, yerr=u, ls="none", marker=st["marker"], color=col, capsize=3,
-                    label=f"{r.solver} (finest level)")
+        ax.errorbar(
+            x,
+            y,
+            yerr=u,
+            ls="none",
+            marker=st["marker"],
+            color=col,
+            capsize=3,
+            label=f"{r.solver} (finest level)",
+        )
         if c.fit == "power_law":
             _power_law_lines(ax, x, y, float(r.value), u2, col, r.solver)
         elif c.fit == "spread" and len(y):
             m = float(np.mean(y))
             ax.axhline(m, color=col, lw=1, label=f"{r.solver}: mean")
-            ax.axhspan(m - 0.5 * c.tolerance * abs(m), m + 0.5 * c.tolerance * abs(m), color=col, alpha=0.12,
-                       label=f"{r.solver}: spread allowed (tol {c.tolerance:g} of the mean)")
+            ax.axhspan(
+                m - 0.5 * c.tolerance * abs(m),
+                m + 0.5 * c.tolerance * abs(m),
+                color=col,
+                alpha=0.12,
+                label=f"{r.solver}: spread allowed (tol {c.tolerance:g} of the mean)",
+            )
     if single:
-        ax.axhspan(c.paper_value - c.tolerance, c.paper_value + c.tolerance, color="gray", alpha=0.15,
-                   label="paper ± tolerance")
+        ax.axhspan(
+            c.paper_value - c.tolerance,
+            c.paper_value + c.tolerance,
+            color="gray",
+            alpha=0.15,
+            label="paper ± tolerance",
+        )
         ax.axhline(c.paper_value, color="k", ls="--", lw=1, label=f"paper: {c.paper_value:.4g}")
         logscale(ax, "x")
         ax.set_xlabel("triangles (resolution ladder)")
@@ -162,15 +189,22 @@ def fit_plot(store: Store, claim_id: str, out: Path) -> Path | None:
             _paper_slope(ax, allp.x.to_numpy() / xs, allp.y.to_numpy(), c.paper_value)
             logscale(ax, "y")
         elif c.fit in ("greater", "less", "value"):
-            ax.axhline(c.paper_value, color="k", ls="--", lw=1,
-                       label={"greater": "paper: bound (above)", "less": "paper: bound (below)"}.get(c.fit, "paper"))
+            ax.axhline(
+                c.paper_value,
+                color="k",
+                ls="--",
+                lw=1,
+                label={"greater": "paper: bound (above)", "less": "paper: bound (below)"}.get(c.fit, "paper"),
+            )
         xv = pd.concat([p for p in pts.values() if not p.empty]).x.to_numpy() / xs
         if xv.size and np.all(xv > 0) and xv.max() / xv.min() > 3:
             logscale(ax, "x")
         ax.set_xlabel(xl)
     ax.set_ylabel(ylabel(c))
-    paper = {"power_law": f"exponent {c.paper_value:.4g} ± {c.tolerance:g}",
-             "spread": f"spread ≤ {c.tolerance:g}"}.get(c.fit, f"{c.fit} {c.paper_value:.4g} (tol {c.tolerance:g})")
+    paper = {
+        "power_law": f"exponent {c.paper_value:.4g} ± {c.tolerance:g}",
+        "spread": f"spread ≤ {c.tolerance:g}",
+    }.get(c.fit, f"{c.fit} {c.paper_value:.4g} (tol {c.tolerance:g})")
     ax.set_title(f"{c.id}: {c.fit}; paper {paper}\n" + "; ".join(note), fontsize=8)
     ax.legend(fontsize=7)
     return save(fig, out, f"fit_{c.id}.png")
@@ -190,8 +224,14 @@ def _power_law_lines(ax, x: np.ndarray, y: np.ndarray, p: float, u2: float, col,
         pivot = lnc + p * x0
         lo = pivot + (p - u2) * (xx - x0)
         hi = pivot + (p + u2) * (xx - x0)
-        ax.fill_between(np.exp(xx), np.exp(np.minimum(lo, hi)), np.exp(np.maximum(lo, hi)), color=col, alpha=0.15,
-                        label=f"{solver}: exponent ± 2u")
+        ax.fill_between(
+            np.exp(xx),
+            np.exp(np.minimum(lo, hi)),
+            np.exp(np.maximum(lo, hi)),
+            color=col,
+            alpha=0.15,
+            label=f"{solver}: exponent ± 2u",
+        )
     try:  # the fit of these points alone, as a check that the plotted points are the fitted ones
         f = fit_power_law(x[ok], y[ok])
         if abs(f.value - p) > max(1e-6, 1e-3 * abs(p)):
@@ -206,8 +246,14 @@ def _paper_slope(ax, x: np.ndarray, y: np.ndarray, p: float) -> None:
         return
     lx, ly = np.log(x[ok]), np.log(y[ok])
     xx = np.linspace(lx.min(), lx.max(), 30)
-    ax.plot(np.exp(xx), np.exp(ly.mean() + p * (xx - lx.mean())), color="k", ls="--", lw=1,
-            label=f"paper: exponent {p:.4g}")
+    ax.plot(
+        np.exp(xx),
+        np.exp(ly.mean() + p * (xx - lx.mean())),
+        color="k",
+        ls="--",
+        lw=1,
+        label=f"paper: exponent {p:.4g}",
+    )
 
 
 def _ladder(ax, r: pd.Series, st: dict, u2: float) -> None:
@@ -223,9 +269,18 @@ def _ladder(ax, r: pd.Series, st: dict, u2: float) -> None:
 
     c = by_id(r.claim)
     L = claim_scenes(c, str(r.tier) if isinstance(r.get("tier"), str) and r.tier else "ci")[0].L
-    n = [Resolution(str(r.tier) if isinstance(r.get("tier"), str) and r.tier else "ci", int(lv)).n_triangles(L)
-         for lv in levels]
+    n = [
+        Resolution(str(r.tier) if isinstance(r.get("tier"), str) and r.tier else "ci", int(lv)).n_triangles(L)
+        for lv in levels
+    ]
     ax.plot(n, vals, marker=st["marker"], ls=st["ls"], color=st["color"], label=f"{r.solver}: ladder")
     if math.isfinite(u2):
-        ax.errorbar([n[-1]], [vals[-1]], yerr=[u2], color=st["color"], capsize=4, lw=2,
-                    label=f"{r.solver}: finest ± 2u")
+        ax.errorbar(
+            [n[-1]],
+            [vals[-1]],
+            yerr=[u2],
+            color=st["color"],
+            capsize=4,
+            lw=2,
+            label=f"{r.solver}: finest ± 2u",
+        )

@@ -25,8 +25,14 @@ from repro.claims import CLAIMS
 from repro.plan import LADDER
 from repro.report_html import Figure, render
 from repro.results import Store, atomic_write_bytes, code_version
-from repro.studies import (CONVERGED_REL, branch_table, gl_departure, resolution_study, tft_cross_check,
-                           wrinkled_cross_check)
+from repro.studies import (
+    CONVERGED_REL,
+    branch_table,
+    gl_departure,
+    resolution_study,
+    tft_cross_check,
+    wrinkled_cross_check,
+)
 from solvers import SOLVER_NAMES
 
 __all__ = ["build_report", "provenance"]
@@ -246,16 +252,21 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
         md.append(_md_table(ext[["extreme", "solver", "level", "outcome", "wall_time", "expectation", "detail"]]
                             .assign(wall_time=lambda d: d.wall_time.map(lambda t: f"{t:.1f} s"))))
     bench = sorted((_ROOT / "benchmarks").glob("RESULTS_*.md"))
+    i_bench = len(md)
     if bench:
         md.append("## Benchmarks (cost and accuracy; `benchmarks/`, rerun with the command in each section)\n")
         for b in bench:
             md.append(b.read_text().replace("\n# ", "\n### ").replace("\n## ", "\n#### ") + "\n")
+    i_rule = len(md)
     md += ["## Verdict rule\n", V.RULES + "\n"]
     text = "\n".join(md)
     md_path, html_path = out / "report.md", out / "report.html"
     atomic_write_bytes(md_path, text.encode())
-    page = render(tier=tier, title=f"ribbon-repro — reproduction report (tier {tier})", intro_md=md[1], prov=prov, warnings=warnings,
+    page = render(tier=tier, title=f"ribbon-repro — reproduction report (tier {tier})", intro_md=md[1], prov=prov,
+                  warnings=warnings,
                   claims=claims, figs=figs, failed_figs=failed_figs, fits=fits,
-                  studies_md="\n".join(md[i_studies:i_figs]), tail_md="\n".join(md[i_tail:]))
+                  studies_md="\n".join(md[i_studies:i_figs]),
+                  tail_md="\n".join(md[i_tail:i_bench] + md[i_rule:]),
+                  benchmarks=[(b.name, b.read_text()) for b in bench])
     atomic_write_bytes(html_path, page.encode())
     return md_path, html_path

@@ -28,13 +28,19 @@ from solvers.api import STATES
 __all__ = ["Figure", "render", "md_to_html", "NOT_RUN"]
 
 NOT_RUN = "not run"
-_LABEL = {V.PASS: "PASS", V.FAIL: "FAIL", V.INCONCLUSIVE: "INCONCLUSIVE", V.SKIPPED: "skipped", NOT_RUN: "not run"}
+_LABEL = {
+    V.PASS: "PASS",
+    V.FAIL: "FAIL",
+    V.INCONCLUSIVE: "INCONCLUSIVE",
+    V.SKIPPED: "skipped",
+    NOT_RUN: "not run",
+}
 _ORDER = (V.PASS, V.FAIL, V.INCONCLUSIVE, V.SKIPPED, NOT_RUN)
 _MEANING = {
     V.PASS: "ours ± 2u lies inside the paper's value ± the claim's tolerance",
     V.FAIL: "ours ± 2u lies wholly outside it: the claim does not hold in this solver",
     V.INCONCLUSIVE: "the numbers cannot decide (too large an uncertainty, a solve that did not converge or "
-                    "is under-resolved, a refused fit, or solvers that disagree)",
+    "is under-resolved, a refused fit, or solvers that disagree)",
     V.SKIPPED: "the solver does not implement a state the claim needs — never a pass",
     NOT_RUN: "no row in claims.csv for this claim and solver",
 }
@@ -51,11 +57,14 @@ class Figure:
 
 
 _CSS = """
-body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;max-width:1400px;margin:0 auto;padding:0 18px 60px;
+body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;max-width:1400px;margin:0 auto;
+ padding:0 18px 60px;
  color:#1f2328;line-height:1.45;font-size:15px}
-h1{font-size:26px;margin:18px 0 4px}h2{font-size:21px;margin-top:34px;border-bottom:2px solid #d0d7de;padding-bottom:3px}
+h1{font-size:26px;margin:18px 0 4px}
+h2{font-size:21px;margin-top:34px;border-bottom:2px solid #d0d7de;padding-bottom:3px}
 h3{font-size:17px;margin:22px 0 6px}h4{font-size:15px}
-nav.toc{position:sticky;top:0;background:#f6f8fa;border-bottom:1px solid #d0d7de;padding:6px 10px;z-index:5;font-size:14px}
+nav.toc{position:sticky;top:0;background:#f6f8fa;
+ border-bottom:1px solid #d0d7de;padding:6px 10px;z-index:5;font-size:14px}
 nav.toc a{margin-right:14px}
 a{color:#0969da;text-decoration:none}a:hover{text-decoration:underline}
 code{background:#f2f4f6;padding:0 3px;border-radius:3px;font-size:90%}
@@ -68,8 +77,10 @@ th{background:#f6f8fa}
 #claims th{position:sticky;top:34px;z-index:2}
 #claims td.num{white-space:nowrap;font-variant-numeric:tabular-nums}
 tr.v-pass td.verdict{background:#dafbe1}tr.v-fail td.verdict{background:#ffd8d3}
-tr.v-inconclusive td.verdict{background:#fff1b8}tr.v-skipped td.verdict,tr.v-not-run td.verdict{background:#eaeef2;color:#57606a}
-.badge{display:inline-block;padding:1px 7px;border-radius:10px;font-weight:600;font-size:12px;white-space:nowrap}
+tr.v-inconclusive td.verdict{background:#fff1b8}
+tr.v-skipped td.verdict,tr.v-not-run td.verdict{background:#eaeef2;color:#57606a}
+.badge{display:inline-block;padding:1px 7px;
+ border-radius:10px;font-weight:600;font-size:12px;white-space:nowrap}
 .b-pass{background:#1a7f37;color:#fff}.b-fail{background:#cf222e;color:#fff}.b-inconclusive{background:#bf8700;color:#fff}
 .b-skipped,.b-not-run{background:#8c959f;color:#fff}
 .b-agree{background:#dafbe1;color:#1a7f37}.b-disagree{background:#ffd8d3;color:#a40e26}
@@ -82,7 +93,8 @@ tr.v-inconclusive td.verdict{background:#fff1b8}tr.v-skipped td.verdict,tr.v-not
 .summary td{text-align:center}
 .warn{background:#fff8c5;border:1px solid #d4a72c;padding:8px 12px;border-radius:6px}
 .ok{background:#dafbe1;border:1px solid #4ac26b;padding:6px 12px;border-radius:6px}
-.claim{border:1px solid #d0d7de;border-left:6px solid #8c959f;border-radius:6px;padding:6px 14px 10px;margin:14px 0}
+.claim{border:1px solid #d0d7de;
+ border-left:6px solid #8c959f;border-radius:6px;padding:6px 14px 10px;margin:14px 0}
 .claim.v-pass{border-left-color:#1a7f37}.claim.v-fail{border-left-color:#cf222e}.claim.v-inconclusive{border-left-color:#bf8700}
 .claim .body{display:flex;gap:18px;flex-wrap:wrap}.claim .text{flex:1 1 520px;min-width:320px}
 .claim .plot img{width:520px;max-width:100%;border:1px solid #eaeef2}
@@ -197,8 +209,14 @@ def _verdict(r: pd.Series | None) -> str:
 
 
 def _paper(c: Claim) -> str:
-    what = {"power_law": "exponent", "spread": "spread ≤", "greater": ">", "less": "<", "value": "=",
-            "mesh_variation": "mesh variation ≤"}[c.fit]
+    what = {
+        "power_law": "exponent",
+        "spread": "spread ≤",
+        "greater": ">",
+        "less": "<",
+        "value": "=",
+        "mesh_variation": "mesh variation ≤",
+    }[c.fit]
     if c.fit in ("spread", "mesh_variation"):
         return f"{what} {c.tolerance:g}"
     return f"{what} {c.paper_value:.4g}" + (f" ± {c.tolerance:g}" if c.fit not in ("greater", "less") else "")
@@ -213,27 +231,36 @@ def _summary(claims: pd.DataFrame) -> str:
             counts[_verdict(_row_of(claims, c.id, s))] += 1
         body.append(f"<tr><th>{_e(s)}</th>" + "".join(f"<td>{counts[v]}</td>" for v in _ORDER) + "</tr>")
     legend = "".join(f"<div>{_badge(v)}</div><div>{_e(_MEANING[v])}</div>" for v in _ORDER)
-    return (f"<table class='summary'><tr><th>solver</th>{head}</tr>{''.join(body)}</table>"
-            f"<div class='legend'>{legend}<div><span class='badge b-refuted'>refuted</span></div><div>a finding of "
-            "ours contradicts the claim (the registry records it): FAIL is the expected verdict there</div>"
-            "<div><span class='badge b-agree'>agree</span></div><div>the solvers' numbers agree within "
-            "2·√(u₁² + u₂²) (the verdict rule, below)</div></div>"
-            "<p class='small'>u = √(u_fit² + u_disc²): the fit's regression error and the discretization error of "
-            "the finest mesh of the resolution ladder. Hover a value for its two parts.</p>")
+    return (
+        f"<table class='summary'><tr><th>solver</th>{head}</tr>{''.join(body)}</table>"
+        f"<div class='legend'>{legend}<div><span class='badge b-refuted'>refuted</span></div><div>a finding of "
+        "ours contradicts the claim (the registry records it): FAIL is the expected verdict there</div>"
+        "<div><span class='badge b-agree'>agree</span></div><div>the solvers' numbers agree within "
+        "2·√(u₁² + u₂²) (the verdict rule, below)</div></div>"
+        "<p class='small'>u = √(u_fit² + u_disc²): the fit's regression error and the discretization error of "
+        "the finest mesh of the resolution ladder. Hover a value for its two parts.</p>"
+    )
 
 
 def _claims_table(claims: pd.DataFrame, figs: list[Figure], fits: dict[str, Path]) -> str:
     states = [s for s in STATES if any(_state(c) == s for c in CLAIMS)]
     verdicts = [v for v in _ORDER]
     opts = {"state": states, "solver": list(SOLVER_NAMES), "verdict": verdicts}
-    filt = "".join(f"<label>{k} <select id='f-{k}'><option value=''>all</option>"
-                   + "".join(f"<option value='{_e(_slug(v))}'>{_e(_LABEL.get(v, v))}</option>" for v in vals)
-                   + "</select></label>" for k, vals in opts.items())
-    filt = (f"<div class='filters'>{filt}<label>text <input id='f-text' type='search' placeholder='claim, source, "
-            "reason…'></label><button id='f-reset' type='button'>show all</button>"
-            "<span id='shown' class='small'></span></div>")
-    head = ("<thead><tr><th>claim</th><th>state</th><th>source</th><th>solver</th><th>paper</th><th>ours ± u</th>"
-            "<th>verdict</th><th>solvers agree?</th><th>wall time</th><th>see</th></tr></thead>")
+    filt = "".join(
+        f"<label>{k} <select id='f-{k}'><option value=''>all</option>"
+        + "".join(f"<option value='{_e(_slug(v))}'>{_e(_LABEL.get(v, v))}</option>" for v in vals)
+        + "</select></label>"
+        for k, vals in opts.items()
+    )
+    filt = (
+        f"<div class='filters'>{filt}<label>text <input id='f-text' type='search' placeholder='claim, source, "
+        "reason…'></label><button id='f-reset' type='button'>show all</button>"
+        "<span id='shown' class='small'></span></div>"
+    )
+    head = (
+        "<thead><tr><th>claim</th><th>state</th><th>source</th><th>solver</th><th>paper</th><th>ours ± u</th>"
+        "<th>verdict</th><th>solvers agree?</th><th>wall time</th><th>see</th></tr></thead>"
+    )
     body = []
     for c in CLAIMS:
         figs_c = [f for f in figs if c.id in f.claims]
@@ -244,7 +271,11 @@ def _claims_table(claims: pd.DataFrame, figs: list[Figure], fits: dict[str, Path
             if r is not None:
                 ours = _fmt(r.value, r.uncertainty)
                 tip = f"u_fit = {_fmt(r.u_fit)}, u_disc = {_fmt(r.u_disc)}"
-                wall = f"{_num(r.wall_time):.1f} s" if math.isfinite(_num(r.wall_time)) and v != V.SKIPPED else ""
+                wall = (
+                    f"{_num(r.wall_time):.1f} s"
+                    if math.isfinite(_num(r.wall_time)) and v != V.SKIPPED
+                    else ""
+                )
                 agree = _agree_badge(r.get("agreement"), r.get("agreement_text"))
                 own = str(r.get("solver_verdict") or "")
                 if own and own != v:
@@ -258,12 +289,15 @@ def _claims_table(claims: pd.DataFrame, figs: list[Figure], fits: dict[str, Path
             if c.id in fits:
                 links.append(f"<a href='#fit-{_e(c.id)}'>fit</a>")
             links += [f"<a href='#fig-{_e(f.name)}'>figure</a>" for f in figs_c[:2]]
-            body.append(f"<tr class='v-{_slug(v)}' data-state='{_e(_state(c))}' data-solver='{_e(s)}' "
-                        f"data-verdict='{_e(_slug(v))}'><td><a href='#claim-{_e(c.id)}'><code>{_e(c.id)}</code></a></td>"
-                        f"<td>{_e(_state(c))}</td><td class='small'>{_e(c.source)}</td><td>{_e(s)}</td>"
-                        f"<td class='num'>{_e(_paper(c))}</td><td class='num' title='{_e(tip)}'>{_e(ours)}</td>"
-                        f"<td class='verdict'>{_badge(v)}{note}</td><td>{agree}</td><td class='num'>{wall}</td>"
-                        f"<td>{' · '.join(links)}</td></tr>")
+            body.append(
+                f"<tr class='v-{_slug(v)}' data-state='{_e(_state(c))}' data-solver='{_e(s)}' "
+                f"data-verdict='{_e(_slug(v))}'><td><a href='#claim-{_e(c.id)}' title='{_e(c.statement)}'>"
+                f"<code>{_e(c.id)}</code></a></td>"
+                f"<td>{_e(_state(c))}</td><td class='small'>{_e(c.source)}</td><td>{_e(s)}</td>"
+                f"<td class='num'>{_e(_paper(c))}</td><td class='num' title='{_e(tip)}'>{_e(ours)}</td>"
+                f"<td class='verdict'>{_badge(v)}{note}</td><td>{agree}</td><td class='num'>{wall}</td>"
+                f"<td>{' · '.join(links)}</td></tr>"
+            )
     # NOTE: no overflow wrapper here: a sticky header sticks to its scrolling ancestor, and the page is that
     return f"{filt}<table id='claims'>{head}<tbody>{''.join(body)}</tbody></table>"
 
@@ -281,38 +315,54 @@ def _evidence(claims: pd.DataFrame, figs: list[Figure], fits: dict[str, Path]) -
                 continue
             parts = [f"<b>{_e(s)}</b>: {_badge(_verdict(r))} — {_e(r.reason)}"]
             if math.isfinite(_num(r.value)):
-                parts.append(f"value <b>{_e(_fmt(r.value, r.uncertainty))}</b> (fit {_e(_fmt(r.u_fit))}, "
-                             f"discretization {_e(_fmt(r.u_disc))})")
+                parts.append(
+                    f"value <b>{_e(_fmt(r.value, r.uncertainty))}</b> (fit {_e(_fmt(r.u_fit))}, "
+                    f"discretization {_e(_fmt(r.u_disc))})"
+                )
             if isinstance(r.get("evidence"), str) and r.evidence:
                 parts.append(f"<span class='small'>{_e(r.evidence)}</span>")
             if r.get("agreement") in ("agree", "disagree"):
                 parts.append(f"{_agree_badge(r.agreement, '')} {_e(r.get('agreement_text', ''))}")
             items.append("<li>" + "<br>".join(parts) + "</li>")
-        refuted = (f"<p><span class='badge b-refuted'>refuted</span> by our numerics ({_e(', '.join(c.refuted_by))}): "
-                   f"{_e(c.refuted)}</p>" if c.refuted else "")
+        refuted = (
+            f"<p><span class='badge b-refuted'>refuted</span> by our numerics ({_e(', '.join(c.refuted_by))}): "
+            f"{_e(c.refuted)}</p>"
+            if c.refuted
+            else ""
+        )
         note = f"<p class='small'>Note: {_e(c.note)}</p>" if c.note else ""
         see = [f"<a href='#fig-{_e(f.name)}'>{_e(f.name)}</a>" for f in figs if c.id in f.claims]
-        plot = (f"<div class='plot' id='fit-{_e(c.id)}'><img alt='fit of {_e(c.id)}' src='{img_src(fits[c.id])}'></div>"
-                if c.id in fits else "")
-        out.append(f"<section class='claim v-{_slug(worst)}' id='claim-{_e(c.id)}'><h3><code>{_e(c.id)}</code> — "
-                   f"{_e(c.source)} <span class='small'>({_e(_state(c))}; fit {_e(c.fit)}; paper {_e(_paper(c))})"
-                   f"</span></h3><div class='body'><div class='text'><p>{_e(c.statement)}</p>"
-                   f"<p class='small'>Tolerance {c.tolerance:g}: {_e(c.tolerance_why)}.</p>{refuted}{note}"
-                   f"<ul>{''.join(items)}</ul>"
-                   + (f"<p>Figures: {' · '.join(see)}</p>" if see else "")
-                   + f"<p class='small'><a href='#claims-table'>↑ claims table</a></p></div>{plot}</div></section>")
+        plot = (
+            f"<div class='plot' id='fit-{_e(c.id)}'><img alt='fit of {_e(c.id)}' src='{img_src(fits[c.id])}'></div>"
+            if c.id in fits
+            else ""
+        )
+        out.append(
+            f"<section class='claim v-{_slug(worst)}' id='claim-{_e(c.id)}'><h3><code>{_e(c.id)}</code> — "
+            f"{_e(c.source)} <span class='small'>({_e(_state(c))}; fit {_e(c.fit)}; paper {_e(_paper(c))})"
+            f"</span></h3><div class='body'><div class='text'><p>{_e(c.statement)}</p>"
+            f"<p class='small'>Tolerance {c.tolerance:g}: {_e(c.tolerance_why)}.</p>{refuted}{note}"
+            f"<ul>{''.join(items)}</ul>"
+            + (f"<p>Figures: {' · '.join(see)}</p>" if see else "")
+            + f"<p class='small'><a href='#claims-table'>↑ claims table</a></p></div>{plot}</div></section>"
+        )
     return "".join(out)
 
 
 def _figures(figs: list[Figure], failed: list[str]) -> str:
     if not figs and not failed:
-        return "<p>No figure could be drawn: nothing they need is stored (or matplotlib is not installed).</p>"
+        return (
+            "<p>No figure could be drawn: nothing they need is stored (or matplotlib is not installed).</p>"
+        )
     out = []
     for f in figs:
         links = " ".join(f"<a href='#claim-{_e(cid)}'><code>{_e(cid)}</code></a>" for cid in f.claims)
-        out.append(f"<figure id='fig-{_e(f.name)}'><img alt='{_e(f.name)}' src='{img_src(f.path)}'>"
-                   f"<figcaption><b>{_e(f.name)}</b>: {_e(f.caption)}"
-                   + (f"<br><span class='small'>Illustrates: {links}</span>" if links else "") + "</figcaption></figure>")
+        out.append(
+            f"<figure id='fig-{_e(f.name)}'><img alt='{_e(f.name)}' src='{img_src(f.path)}'>"
+            f"<figcaption><b>{_e(f.name)}</b>: {_e(f.caption)}"
+            + (f"<br><span class='small'>Illustrates: {links}</span>" if links else "")
+            + "</figcaption></figure>"
+        )
     if failed:
         out.append("<div class='warn'>" + "<br>".join(_e(x) for x in failed) + "</div>")
     return "".join(out)
@@ -320,14 +370,23 @@ def _figures(figs: list[Figure], failed: list[str]) -> str:
 
 # ---- a small Markdown renderer for the report's own Markdown (headings, tables, lists, code, emphasis) -----
 
+
 def _inline(s: str) -> str:
     s = html.escape(s, quote=False)
+    s = re.sub(r"``([^`]+)``", r"<code>\1</code>", s)  # reStructuredText literals (the verdict rule)
     s = re.sub(r"`([^`]+)`", r"<code>\1</code>", s)
     s = re.sub(r"\*\*([^*]+)\*\*", r"<b>\1</b>", s)
     s = re.sub(r"(?<![\w*])\*([^*\s][^*]*?)\*(?![\w*])", r"<i>\1</i>", s)
     s = re.sub(r"(?<![\w])_\(([^)]*)\)_", r"<i>(\1)</i>", s)
-    s = re.sub(r"\[([^\]]+)\]\(([^)\s]+)\)", lambda m: f"<a href='{m.group(2)}'>{m.group(1)}</a>"
-               if not m.group(2).startswith(("http:", "https:")) else f"{m.group(1)} ({m.group(2)})", s)
+    s = re.sub(
+        r"\[([^\]]+)\]\(([^)\s]+)\)",
+        lambda m: (
+            f"<a href='{m.group(2)}'>{m.group(1)}</a>"
+            if not m.group(2).startswith(("http:", "https:"))
+            else f"{m.group(1)} ({m.group(2)})"
+        ),
+        s,
+    )
     return s
 
 
@@ -338,17 +397,22 @@ def _cells(line: str) -> list[str]:
     return [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", body)]
 
 
-def md_to_html(text: str, shift: int = 0) -> str:
-    """Render the subset of Markdown the report writes (headings shifted by ``shift`` levels)."""
+def md_to_html(text: str, shift: int = 0, top: int = 1) -> str:
+    """Render the subset of Markdown the report writes: ATX headings (shifted by ``shift`` levels, none
+    above ``top``), pipe tables, bullet lists with indented continuation lines, fenced and indented code,
+    inline code, bold, italics and relative links (an http(s) link is printed, never fetched)."""
     out: list[str] = []
     lines = text.split("\n")
     i, para, in_list = 0, [], False
 
-    def flush() -> None:
-        nonlocal para, in_list
+    def close_para() -> None:
+        nonlocal para
         if para:
-            out.append("<p>" + "<br>".join(_inline(p.rstrip()) for p in para) + "</p>")
+            out.append("<p>" + "<br>".join(_inline(p) for p in para) + "</p>")
             para = []
+
+    def close_list() -> None:
+        nonlocal in_list
         if in_list:
             out.append("</ul>")
             in_list = False
@@ -357,84 +421,148 @@ def md_to_html(text: str, shift: int = 0) -> str:
         ln = lines[i]
         st = ln.strip()
         if st.startswith("```"):
-            flush()
+            close_para()
+            close_list()
             j = i + 1
             while j < len(lines) and not lines[j].strip().startswith("```"):
                 j += 1
-            out.append("<pre>" + html.escape("\n".join(lines[i + 1:j])) + "</pre>")
+            out.append("<pre>" + html.escape("\n".join(lines[i + 1 : j])) + "</pre>")
             i = j + 1
+            continue
+        if in_list and st and ln[:1] in (" ", "\t") and out[-1].endswith("</li>"):
+            out[-1] = out[-1][: -len("</li>")] + " " + _inline(st) + "</li>"  # a bullet's continuation line
+            i += 1
+            continue
+        if ln.startswith("    ") and st and not para and not in_list:
+            j = i
+            while j < len(lines) and (lines[j].startswith("    ") or not lines[j].strip()):
+                j += 1
+            block = [b[4:] for b in lines[i:j]]
+            while block and not block[-1].strip():
+                block.pop()
+            out.append("<pre>" + html.escape("\n".join(block)) + "</pre>")
+            i = j
             continue
         m = re.match(r"^(#{1,6})\s+(.*)$", st)
         if m:
-            flush()
-            n = min(6, len(m.group(1)) + shift)
+            close_para()
+            close_list()
+            n = min(6, max(top, len(m.group(1)) + shift))
             out.append(f"<h{n}>{_inline(m.group(2))}</h{n}>")
         elif st.startswith("|"):
-            flush()
+            close_para()
+            close_list()
             block = []
             while i < len(lines) and lines[i].strip().startswith("|"):
                 block.append(lines[i])
                 i += 1
-            rows = [_cells(b) for b in block if not re.match(r"^\|?\s*:?-{2,}", b.strip().lstrip("|").strip())]
+            rows = [
+                _cells(b) for b in block if not re.match(r"^\|?\s*:?-{2,}", b.strip().lstrip("|").strip())
+            ]
             if rows:
                 head = "".join(f"<th>{_inline(c)}</th>" for c in rows[0])
-                body = "".join("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in rows[1:])
-                out.append(f"<div class='scroll'><table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>")
+                body = "".join(
+                    "<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in rows[1:]
+                )
+                out.append(
+                    f"<div class='scroll'><table><thead><tr>{head}</tr></thead><tbody>{body}</tbody>"
+                    "</table></div>"
+                )
             continue
         elif re.match(r"^[-*]\s+", st):
-            if para:
-                out.append("<p>" + "<br>".join(_inline(p) for p in para) + "</p>")
-                para = []
+            close_para()
             if not in_list:
                 out.append("<ul>")
                 in_list = True
             item = re.sub(r"^[-*]\s+", "", st)
             out.append(f"<li>{_inline(item)}</li>")
         elif not st:
-            flush()
+            close_para()
+            close_list()
         else:
-            if in_list:
-                out.append("</ul>")
-                in_list = False
+            close_list()
             para.append(st)
         i += 1
-    flush()
+    close_para()
+    close_list()
     return "\n".join(out)
 
 
-def render(*, tier: str, title: str, intro_md: str, prov: dict[str, str], warnings: list[str],
-           claims: pd.DataFrame, figs: list[Figure], failed_figs: list[str], fits: dict[str, Path],
-           studies_md: str, tail_md: str) -> str:
-    """The whole page."""
+def render(
+    *,
+    tier: str,
+    title: str,
+    intro_md: str,
+    prov: dict[str, str],
+    warnings: list[str],
+    claims: pd.DataFrame,
+    figs: list[Figure],
+    failed_figs: list[str],
+    fits: dict[str, Path],
+    studies_md: str,
+    tail_md: str,
+    benchmarks: list[tuple[str, str]] = (),
+) -> str:
+    """The whole page (``benchmarks``: (name, Markdown) of each ``benchmarks/RESULTS_*.md``, folded)."""
+    bench = "".join(
+        f"<details><summary><code>{_e(name)}</code></summary>{md_to_html(text, shift=2, top=4)}</details>"
+        for name, text in benchmarks
+    )
+    if bench:
+        bench = (
+            "<h3>Benchmarks</h3><p>Cost and accuracy of each solver and state (<code>benchmarks/</code>; each "
+            "section names the command that reproduces it). Click one to open it.</p>" + bench
+        )
     prov_rows = "".join(f"<tr><th>{_e(k)}</th><td>{_e(v)}</td></tr>" for k, v in prov.items())
     short = ", ".join(f"{k} {prov[k]}" for k in ("code version", "git commit", "generated") if k in prov)
     if warnings:
         first, rest = warnings[:3], warnings[3:]
-        warn = (f"<div class='warn'><b>{len(warnings)} provenance warning{'s' * (len(warnings) > 1)}</b> — these "
-                "rows are shown, but were not computed by the current code:<ul>"
-                + "".join(f"<li>{_e(w)}</li>" for w in first) + "</ul>"
-                + (f"<details><summary>{len(rest)} more</summary><ul>" + "".join(f"<li>{_e(w)}</li>" for w in rest)
-                   + "</ul></details>" if rest else "") + "</div>")
+        warn = (
+            f"<div class='warn'><b>{len(warnings)} provenance warning{'s' * (len(warnings) > 1)}</b> — these "
+            "rows are shown, but were not computed by the current code:<ul>"
+            + "".join(f"<li>{_e(w)}</li>" for w in first)
+            + "</ul>"
+            + (
+                f"<details><summary>{len(rest)} more</summary><ul>"
+                + "".join(f"<li>{_e(w)}</li>" for w in rest)
+                + "</ul></details>"
+                if rest
+                else ""
+            )
+            + "</div>"
+        )
     else:
         warn = "<div class='ok'>Every stored row is of this tier and of the current code version.</div>"
-    toc = ("<nav class='toc'><a href='#summary'>Summary</a><a href='#claims-table'>Claims</a>"
-           "<a href='#evidence'>Evidence per claim</a><a href='#figures'>Figures</a><a href='#studies'>Resolution "
-           "study &amp; cross-checks</a><a href='#more'>Cost, extremes, benchmarks, verdict rule</a></nav>")
+    toc = (
+        "<nav class='toc'><a href='#summary'>Summary</a><a href='#claims-table'>Claims</a>"
+        "<a href='#evidence'>Evidence per claim</a><a href='#figures'>Figures</a><a href='#studies'>Resolution "
+        "study &amp; cross-checks</a><a href='#more'>Cost, extremes, benchmarks, verdict rule</a></nav>"
+    )
     return "\n".join([
         "<!doctype html><html lang='en'><head><meta charset='utf-8'>",
         "<meta name='viewport' content='width=device-width, initial-scale=1'>",
         f"<title>ribbon-repro report — tier {_e(tier)}</title><style>{_CSS}</style></head><body>",
-        toc, f"<h1>{_e(title)}</h1>", f"<div class='lead'>{md_to_html(intro_md)}</div>",
+        toc,
+        f"<h1>{_e(title)}</h1>",
+        f"<div class='lead'>{md_to_html(intro_md)}</div>",
         f"<details><summary>Provenance: {_e(short)} (click for dependencies and machine)</summary>"
-        f"<table>{prov_rows}</table></details>", warn,
-        "<h2 id='summary'>Summary</h2>", _summary(claims),
+        f"<table>{prov_rows}</table></details>",
+        warn,
+        "<h2 id='summary'>Summary</h2>",
+        _summary(claims),
         "<h2 id='claims-table'>Claims</h2>",
         "<p class='small'>One row per claim × solver. Filter by state, solver and verdict, or type to search; the "
         "address bar keeps the filter (e.g. <code>#state=wrinkled&amp;verdict=fail</code>). “evidence” opens the "
         "claim's ladder and reasons, “fit” its fit plot, “figure” the paper figure it belongs to.</p>",
         _claims_table(claims, figs, fits),
-        "<h2 id='evidence'>Evidence per claim</h2>", _evidence(claims, figs, fits),
-        "<h2 id='figures'>Figures</h2>", _figures(figs, failed_figs),
-        "<h2 id='studies'>Resolution study and cross-checks</h2>", md_to_html(studies_md, shift=1),
-        "<h2 id='more'>Cost, extremes, benchmarks and the verdict rule</h2>", md_to_html(tail_md, shift=1),
-        f"<script>{_JS}</script></body></html>"])
+        "<h2 id='evidence'>Evidence per claim</h2>",
+        _evidence(claims, figs, fits),
+        "<h2 id='figures'>Figures</h2>",
+        _figures(figs, failed_figs),
+        "<h2 id='studies'>Resolution study and cross-checks</h2>",
+        md_to_html(studies_md, shift=1, top=3),
+        "<h2 id='more'>Cost, extremes, benchmarks and the verdict rule</h2>",
+        md_to_html(tail_md, shift=1, top=3),
+        bench,
+        f"<script>{_JS}</script></body></html>",
+    ])

@@ -43,10 +43,23 @@ def _err(level: int, solver: str) -> float:
 
 def _planar(sc: Scene) -> dict[str, float]:
     nuT = sc.nu * sc.T
-    return {"peak_compression_mid": 0.0076, "peak_compression_avg": 0.0042, "x_star_mid": 0.45, "x_max_mid": 0.2,
-            "d_mid": 0.25, "x_star_avg": 0.5, "x_max_avg": 0.22, "d_avg": 0.28, "delta_center": nuT,
-            "U": -0.5 * sc.T**2 * sc.L, "min_principal_over_T": -0.0076, "taut_fraction": 0.8,
-            "wrinkled_fraction": 0.2, "slack_fraction": 0.0, "realized_tension_over_T": 1.0}
+    return {
+        "peak_compression_mid": 0.0076,
+        "peak_compression_avg": 0.0042,
+        "x_star_mid": 0.45,
+        "x_max_mid": 0.2,
+        "d_mid": 0.25,
+        "x_star_avg": 0.5,
+        "x_max_avg": 0.22,
+        "d_avg": 0.28,
+        "delta_center": nuT,
+        "U": -0.5 * sc.T**2 * sc.L,
+        "min_principal_over_T": -0.0076,
+        "taut_fraction": 0.8,
+        "wrinkled_fraction": 0.2,
+        "slack_fraction": 0.0,
+        "realized_tension_over_T": 1.0,
+    }
 
 
 def _tft(sc: Scene) -> dict[str, float]:
@@ -54,11 +67,26 @@ def _tft(sc: Scene) -> dict[str, float]:
     nuT = sc.nu * sc.T
     delta = 1.3 * nuT
     phi2 = delta - nuT
-    p.update(x_star_mid=0.35, x_max_mid=0.35, d_mid=0.0, peak_compression_mid=0.0, peak_compression_avg=0.0,
-             delta_center=delta, U_plane=p["U"], U=p["U"] * 1.02, energy_gain=-0.02 * p["U"],
-             energy_gain_fraction=0.02, phi2_direct_center=phi2 * 1.01, phi2_center=phi2 * 1.01,
-             phi_center=math.sqrt(phi2 * 1.01), slaving_mismatch=0.01, strain_gap_over_nuT=0.99,
-             phi2_foot_exponent=1.02, phiprime2_exponent=-0.97, min_principal_over_T=0.0)
+    p.update(
+        x_star_mid=0.35,
+        x_max_mid=0.35,
+        d_mid=0.0,
+        peak_compression_mid=0.0,
+        peak_compression_avg=0.0,
+        delta_center=delta,
+        U_plane=p["U"],
+        U=p["U"] * 1.02,
+        energy_gain=-0.02 * p["U"],
+        energy_gain_fraction=0.02,
+        phi2_direct_center=phi2 * 1.01,
+        phi2_center=phi2 * 1.01,
+        phi_center=math.sqrt(phi2 * 1.01),
+        slaving_mismatch=0.01,
+        strain_gap_over_nuT=0.99,
+        phi2_foot_exponent=1.02,
+        phiprime2_exponent=-0.97,
+        min_principal_over_T=0.0,
+    )
     return p
 
 
@@ -68,23 +96,42 @@ def _wrinkled(sc: Scene) -> dict[str, float]:
     lam = 0.15 * e**0.25 * (sc.L / 8.0) ** 0.3
     ratio = 0.6 * math.sqrt(t["phi2_center"]) * (sc.T / 0.01) ** 0.06
     p = dict(t)
-    p.update(peak_compression_mid=0.0076 * e**0.25, peak_compression_avg=0.0042 * e**0.25, d_mid=0.25 * e ** (1 / 9),
-             d_avg=0.28 * e ** (1 / 9), x_star_mid=t["x_star_mid"] + 0.1 * e ** (1 / 3),
-             U=t["U"] + 0.001 * abs(t["U_plane"]) * e ** (1 / 3), phi2_center=t["phi2_center"] * (1 + 0.1 * e**0.5),
-             wrinkle_wavelength=lam, wrinkle_wavelength_spectral=lam * 1.01, amplitude_ratio=ratio,
-             wrinkle_amplitude=ratio * lam, wrinkle_count=float(round(2.0 / lam)), wrinkle_half_width_fraction=0.5,
-             wrinkle_length_fraction=0.9, residual_stress_center_over_T=-1e-4,
-             residual_stress_times_lambda2_over_B=3.0, rows_per_wavelength=12.0)
+    p.update(
+        peak_compression_mid=0.0076 * e**0.25,
+        peak_compression_avg=0.0042 * e**0.25,
+        d_mid=0.25 * e ** (1 / 9),
+        d_avg=0.28 * e ** (1 / 9),
+        x_star_mid=t["x_star_mid"] + 0.1 * e ** (1 / 3),
+        U=t["U"] + 0.001 * abs(t["U_plane"]) * e ** (1 / 3),
+        phi2_center=t["phi2_center"] * (1 + 0.1 * e**0.5),
+        wrinkle_wavelength=lam,
+        wrinkle_wavelength_spectral=lam * 1.01,
+        amplitude_ratio=ratio,
+        wrinkle_amplitude=ratio * lam,
+        wrinkle_count=float(round(2.0 / lam)),
+        wrinkle_half_width_fraction=0.5,
+        wrinkle_length_fraction=0.9,
+        residual_stress_center_over_T=-1e-4,
+        residual_stress_times_lambda2_over_B=3.0,
+        rows_per_wavelength=12.0,
+    )
     p["energy_gain"] = p["U_plane"] - p["U"]
     return p
 
 
 def _buckling(sc: Scene) -> dict[str, float]:
     eps_c = 1e-6 * (1 + 0.12 * math.exp(-(sc.L - 4.0)))
-    return {"eps_c": eps_c, "eps_c2": 0.9 * eps_c, "mode_gap": 0.1,
-            "t_over_W_c": math.sqrt(12 * (1 - sc.nu**2) * eps_c * sc.T), "mode_peak_distance": 0.4,
-            "mode_wavelength": 0.15, "mode_half_wavelength": 0.075, "mode_wavelength_spectral": 0.15,
-            "mode_in_compressed_fraction": 0.83}
+    return {
+        "eps_c": eps_c,
+        "eps_c2": 0.9 * eps_c,
+        "mode_gap": 0.1,
+        "t_over_W_c": math.sqrt(12 * (1 - sc.nu**2) * eps_c * sc.T),
+        "mode_peak_distance": 0.4,
+        "mode_wavelength": 0.15,
+        "mode_half_wavelength": 0.075,
+        "mode_wavelength_spectral": 0.15,
+        "mode_in_compressed_fraction": 0.83,
+    }
 
 
 _VALUES = {"planar": _planar, "tension_field": _tft, "wrinkled": _wrinkled, "buckling": _buckling}
@@ -94,19 +141,30 @@ def _profiles(sc: Scene, v: dict[str, float]) -> dict[str, np.ndarray]:
     s = np.linspace(0.0, sc.L / 2, 201)
     if sc.state == "buckling":
         x, y = np.linspace(-sc.L / 2, sc.L / 2, 401), np.linspace(-0.5, 0.5, 201)
-        return {"mode_x": x, "mode_centerline": np.exp(-((np.abs(x) - sc.L / 2 + 0.5) ** 2) * 8),
-                "mode_y": y, "mode_transverse": np.cos(2 * np.pi * y / 0.15) * np.exp(-(y / 0.3) ** 2)}
+        return {
+            "mode_x": x,
+            "mode_centerline": np.exp(-((np.abs(x) - sc.L / 2 + 0.5) ** 2) * 8),
+            "mode_y": y,
+            "mode_transverse": np.cos(2 * np.pi * y / 0.15) * np.exp(-((y / 0.3) ** 2)),
+        }
     comp = v["peak_compression_mid"]
-    syy = 0.05 * np.exp(-6 * s) - comp * np.exp(-((s - 0.45) / 0.3) ** 2) * (s > 0.2)
+    syy = 0.05 * np.exp(-6 * s) - comp * np.exp(-(((s - 0.45) / 0.3) ** 2)) * (s > 0.2)
     delta = v["delta_center"] * (1 - np.exp(-3 * s))
-    prof = {"s": s, "sigma_yy_mid": syy, "sigma_yy_avg": 0.6 * syy, "delta": delta,
-            "phi2_slaving": delta - sc.nu * sc.T}
+    prof = {
+        "s": s,
+        "sigma_yy_mid": syy,
+        "sigma_yy_avg": 0.6 * syy,
+        "delta": delta,
+        "phi2_slaving": delta - sc.nu * sc.T,
+    }
     if sc.state == "tension_field":
         X, Y = np.meshgrid(np.linspace(-sc.L / 2, sc.L / 2, 161), np.linspace(-0.5, 0.5, 21))
         prof["zone_grid"] = np.where(np.abs(X) > sc.L / 2 - 0.35, 2, 1).astype(np.int8)
         prof["zone_grid_extent"] = np.array([-sc.L / 2, sc.L / 2, -0.5, 0.5])
         prof["solver_phi2_direct_x"] = np.linspace(0, sc.L / 2, 20)
-        prof["solver_phi2_direct"] = np.interp(sc.L / 2 - prof["solver_phi2_direct_x"], s, prof["phi2_slaving"])
+        prof["solver_phi2_direct"] = np.interp(
+            sc.L / 2 - prof["solver_phi2_direct_x"], s, prof["phi2_slaving"]
+        )
     if sc.state == "wrinkled":
         lam, amp = v["wrinkle_wavelength"], v["wrinkle_amplitude"]
         y = np.linspace(-0.5, 0.5, 401)
@@ -116,9 +174,14 @@ def _profiles(sc: Scene, v: dict[str, float]) -> dict[str, np.ndarray]:
         X, Yg = np.meshgrid(b, ys, indexing="ij")
         _, Y2 = np.meshgrid(xs, ys, indexing="ij")
         grid = amp * X * np.cos(np.pi * Y2 / lam) * np.exp(-((Y2 / 0.3) ** 4))
-        prof.update(zeta_center_y=y, zeta_center=amp * np.cos(np.pi * y / lam) * g, envelope_x=xs,
-                    envelope=np.abs(grid).max(axis=1), zeta_grid=grid.astype(np.float32),
-                    zeta_grid_extent=np.array([-sc.L / 2, sc.L / 2, -0.5, 0.5]))
+        prof.update(
+            zeta_center_y=y,
+            zeta_center=amp * np.cos(np.pi * y / lam) * g,
+            envelope_x=xs,
+            envelope=np.abs(grid).max(axis=1),
+            zeta_grid=grid.astype(np.float32),
+            zeta_grid_extent=np.array([-sc.L / 2, sc.L / 2, -0.5, 0.5]),
+        )
         e = sc.eps / EPS_C_PAPER
         prof["sigma_yy_mid"] = syy * (0.3 + e**0.25)
         prof["delta"] = delta + 1e-4 * e**0.5 * np.exp(-s)
@@ -138,14 +201,29 @@ def _row(job: Job) -> tuple[dict, dict]:
     row["phi2_slaving_center"] = row["delta_center"] - sc.nu * sc.T
     row["U_over_T2"] = row["U"] / sc.T**2
     row.update({k: getattr(sc, k) for k in SCENE_COLUMNS})
-    row.update(solver=job.solver, tier=TIER, level=lv, n_triangles=job.resolution.n_triangles(sc.L), status="ok",
-               converged=True, iterations=3, residual=1e-12, n_dofs=100, wall_time=0.5 * 4.0**lv,
-               message="fixture", key=job.key(VERSION), code_version=VERSION)
+    row.update(
+        solver=job.solver,
+        tier=TIER,
+        level=lv,
+        n_triangles=job.resolution.n_triangles(sc.L),
+        status="ok",
+        converged=True,
+        iterations=3,
+        residual=1e-12,
+        n_dofs=100,
+        wall_time=0.5 * 4.0**lv,
+        message="fixture",
+        key=job.key(VERSION),
+        code_version=VERSION,
+    )
     return row, prof
 
 
-def build_fixture_store(root: Path, states: tuple[str, ...] = ("planar", "buckling", "tension_field", "wrinkled"),
-                        with_claims: bool = True) -> Store:
+def build_fixture_store(
+    root: Path,
+    states: tuple[str, ...] = ("planar", "buckling", "tension_field", "wrinkled"),
+    with_claims: bool = True,
+) -> Store:
     """A ``ci`` store under ``root/ci`` holding synthetic rows for every planned job of ``states``
     (both solvers), and (``with_claims``) the claims evaluated from them, with agreement."""
     store = Store(Path(root) / TIER)
@@ -159,11 +237,28 @@ def build_fixture_store(root: Path, states: tuple[str, ...] = ("planar", "buckli
             apply_agreement(res, per_solver_fit=c.fit == "mesh_variation")
             recs += [r.record() for r in res]
         store.write_claims(pd.DataFrame(recs))
-        store.write_table("work_precision", pd.DataFrame(
-            [{"solver": s, "state": "planar", "observable": "x_star_mid", "level": lv, "wall_time": 0.1 * 4.0**lv,
-              "n_triangles": 10_000 * 4**lv, "n_dofs": 20_000 * 4**lv, "value": 0.45, "reference": 0.45,
-              "observed_order": 2.0, "rel_error": 0.01 * 4.0 ** (-lv), "converged": True, "code_version": VERSION}
-             for s in ("fem", "dmesh") for lv in (-2, -1, 0)]))
+        store.write_table(
+            "work_precision",
+            pd.DataFrame([
+                {
+                    "solver": s,
+                    "state": "planar",
+                    "observable": "x_star_mid",
+                    "level": lv,
+                    "wall_time": 0.1 * 4.0**lv,
+                    "n_triangles": 10_000 * 4**lv,
+                    "n_dofs": 20_000 * 4**lv,
+                    "value": 0.45,
+                    "reference": 0.45,
+                    "observed_order": 2.0,
+                    "rel_error": 0.01 * 4.0 ** (-lv),
+                    "converged": True,
+                    "code_version": VERSION,
+                }
+                for s in ("fem", "dmesh")
+                for lv in (-2, -1, 0)
+            ]),
+        )
     return store
 
 
@@ -214,8 +309,14 @@ def test_fit_plots(full_store: Store, tmp_path: Path) -> None:
 
     claims = full_store.claims()
     made = {cid: fits.fit_plot(full_store, cid, tmp_path) for cid in claims.claim.unique()}
-    for cid in ("wrinkle_wavelength_eps", "wrinkle_subdominant_energy", "wrinkle_amplitude_ratio_eps_independent",
-                "threshold_tension_scaling", "wrinkle_stress_to_tft", "wrinkle_whole_length"):
+    for cid in (
+        "wrinkle_wavelength_eps",
+        "wrinkle_subdominant_energy",
+        "wrinkle_amplitude_ratio_eps_independent",
+        "threshold_tension_scaling",
+        "wrinkle_stress_to_tft",
+        "wrinkle_whole_length",
+    ):
         assert made[cid] is not None and made[cid].exists(), cid
     assert fits.fit_plot(Store(tmp_path / "empty" / TIER), "wrinkle_wavelength_eps", tmp_path) is None
 
@@ -224,6 +325,14 @@ def test_unconverged_rows_are_not_drawn() -> None:
     from paper_figures._common import scene_rows
 
     sc = Scene(state="planar")
-    rows = pd.DataFrame([{**{k: getattr(sc, k) for k in SCENE_COLUMNS}, "solver": "fem", "level": lv, "status": st,
-                          "converged": conv} for lv, st, conv in ((-1, "ok", True), (0, "ok", False), (1, "error", False))])
+    rows = pd.DataFrame([
+        {
+            **{k: getattr(sc, k) for k in SCENE_COLUMNS},
+            "solver": "fem",
+            "level": lv,
+            "status": st,
+            "converged": conv,
+        }
+        for lv, st, conv in ((-1, "ok", True), (0, "ok", False), (1, "error", False))
+    ])
     assert list(scene_rows(rows, sc).level) == [-1]

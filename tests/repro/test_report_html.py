@@ -36,9 +36,19 @@ def report(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, object
 
 def _chromium(*args: str, timeout: float = 120) -> subprocess.CompletedProcess:
     with tempfile.TemporaryDirectory() as profile:
-        cmd = [BROWSER, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-               "--disable-component-update", "--disable-sync", "--no-first-run", f"--user-data-dir={profile}",
-               "--virtual-time-budget=10000", *args]
+        cmd = [
+            BROWSER,
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--no-first-run",
+            f"--user-data-dir={profile}",
+            "--virtual-time-budget=10000",
+            *args,
+        ]
         return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
 
 
@@ -58,12 +68,21 @@ def test_page_is_self_contained(report) -> None:
 
 
 def test_markdown_subset() -> None:
-    h = md_to_html("## A `b`\n\n| x | y |\n|---|---|\n| 1 | a\\|b |\n\n- **bold** item\n- *it*\n\ntext\n```\ncode <x>\n```")
+    h = md_to_html(
+        "## A `b`\n\n| x | y |\n|---|---|\n| 1 | a\\|b |\n\n- **bold** item\n- *it*\n\ntext\n```\ncode <x>\n```"
+    )
     assert "<h2>A <code>b</code></h2>" in h and "<td>a|b</td>" in h and "<li><b>bold</b> item</li>" in h
     assert "<i>it</i>" in h and "<pre>code &lt;x&gt;</pre>" in h
+    h = md_to_html(
+        "# T\n\n- one\n  two\n\nrun:\n\n    cmd --x\n\n[l](x.md) [w](https://e.org)", shift=1, top=3
+    )
+    assert "<h3>T</h3>" in h and "<li>one two</li>" in h and "<pre>cmd --x</pre>" in h
+    assert "<a href='x.md'>l</a>" in h and "href='https" not in h
 
 
-@pytest.mark.skipif(BROWSER is None, reason="no headless Chromium (apt-get install chromium) to render the report")
+@pytest.mark.skipif(
+    BROWSER is None, reason="no headless Chromium (apt-get install chromium) to render the report"
+)
 def test_renders_in_chromium(report, tmp_path: Path) -> None:
     md, page, store = report
     n_rows = sum(len(c.solvers) for c in CLAIMS)
@@ -71,7 +90,9 @@ def test_renders_in_chromium(report, tmp_path: Path) -> None:
     assert 'data-filter-ready="1"' in dom, "the filter script did not run"
     assert f'data-shown-rows="{n_rows}"' in dom and f"showing {n_rows} of {n_rows} rows" in dom
     m = re.search(r'data-images-ok="(\d+)/(\d+)"', dom)
-    assert m and m.group(1) == m.group(2) and int(m.group(2)) > 10, f"images not all decoded: {m and m.group(0)}"
+    assert m and m.group(1) == m.group(2) and int(m.group(2)) > 10, (
+        f"images not all decoded: {m and m.group(0)}"
+    )
     claims = store.claims()
     n_fail = int(((claims.verdict == "fail") & (claims.solver == "fem")).sum())
     dom = _chromium("--dump-dom", page.resolve().as_uri() + "#solver=fem&verdict=fail").stdout
