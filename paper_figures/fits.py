@@ -158,7 +158,7 @@ def fit_plot(store: Store, claim_id: str, out: Path) -> Path | None:
             marker=st["marker"],
             color=col,
             capsize=3,
-            label=f"{r.solver} (finest level)",
+            label=f"{r.solver} (finest converged level)",
         )
         if c.fit == "power_law":
             _power_law_lines(ax, x, y, float(r.value), u2, col, r.solver)
@@ -194,7 +194,8 @@ def fit_plot(store: Store, claim_id: str, out: Path) -> Path | None:
                 color="k",
                 ls="--",
                 lw=1,
-                label={"greater": "paper: bound (above)", "less": "paper: bound (below)"}.get(c.fit, "paper"),
+                label={"greater": f"claim: every point above {c.paper_value:.4g}",
+                       "less": f"claim: every point below {c.paper_value:.4g}"}.get(c.fit, "paper"),
             )
         xv = pd.concat([p for p in pts.values() if not p.empty]).x.to_numpy() / xs
         if xv.size and np.all(xv > 0) and xv.max() / xv.min() > 3:
@@ -204,7 +205,9 @@ def fit_plot(store: Store, claim_id: str, out: Path) -> Path | None:
     paper = {
         "power_law": f"exponent {c.paper_value:.4g} ± {c.tolerance:g}",
         "spread": f"spread ≤ {c.tolerance:g}",
-    }.get(c.fit, f"{c.fit} {c.paper_value:.4g} (tol {c.tolerance:g})")
+        "greater": f"> {c.paper_value:.4g}",
+        "less": f"< {c.paper_value:.4g}",
+    }.get(c.fit, f"{c.paper_value:.4g} ± {c.tolerance:g}")
     ax.set_title(f"{c.id}: {c.fit}; paper {paper}\n" + "; ".join(note), fontsize=8)
     ax.legend(fontsize=7)
     return save(fig, out, f"fit_{c.id}.png")
