@@ -80,6 +80,7 @@ def test_buckling_batch_runs_after_its_planar_twins(tmp_path, monkeypatch):
     assert sorted(store.observations().status) == ["error", "error", "ok", "ok"]
 
 
+@pytest.mark.slow
 def test_local_executor_in_processes_matches_serial(tmp_path):
     """The process-pool path of the local executor (real cheap solves: the pool's spawned workers do not
     see a monkeypatch) stores the same rows as the serial one, wall times aside."""
