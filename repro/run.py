@@ -24,7 +24,7 @@ if TYPE_CHECKING:
 
 __all__ = ["LADDER", "Job", "ClaimResult", "jobs_for", "solve_and_observe", "run_jobs", "evaluate",
            "apply_agreement", "evaluate_claim", "run", "select", "results_dir", "versions", "claim_scenes",
-           "resolution_for", "SMALL_STRAIN_FACTOR", "needs_twin"]
+           "resolution_for", "SMALL_STRAIN_FACTOR", "needs_twin", "planned_jobs"]
 
 
 def needs_twin(c: Claim, solver: str) -> bool:
@@ -96,10 +96,27 @@ def run(expr: str | None = None, tier: str = "ci", solvers: Iterable[str] = SOLV
     pairs = select(expr, CLAIMS, tuple(solvers))
     store = Store(results_dir(tier, base))
     ver = versions()
+    claims = list(dict.fromkeys(c for c, _ in pairs))
+    wanted = {c.id: [s for c2, s in pairs if c2 is c] for c in claims}
+    # every solve of the selection in one batch, so that parallel workers (or a cluster) see all of it
+    run_jobs(store, planned_jobs(claims, wanted, tier), n_workers, quiet, ver, executor)
     results: list[ClaimResult] = []
-    for c in dict.fromkeys(c for c, _ in pairs):
-        results += evaluate_claim(c, store, tier, [s for c2, s in pairs if c2 is c], n_workers, quiet, ver,
-                                  executor)
-    df = pd.DataFrame([r.record() for r in results])
-    store.write_claims(df)
-    return df
+    for c in claims:
+        rs = evaluate_claim(c, store, tier, wanted[c.id], n_workers, quiet, ver, executor)
+        store.write_claims(pd.DataFrame([r.record() for r in rs]))  # each claim as soon as it is judged
+        results += rs
+    return pd.DataFrame([r.record() for r in results])
+
+
+def planned_jobs(claims: Iterable[Claim], wanted: dict[str, list[str]], tier: str) -> list[Job]:
+    """The jobs of every (claim, wanted solver) pair and of their small-strain twins, without repeats,
+    cheap first (``plan.jobs_for``'s order)."""
+    jobs: dict[Job, None] = {}
+    for c in claims:
+        for s in wanted[c.id]:
+            if s not in c.solvers or not set(c.needs) <= set(get_solver(s).states):
+                continue
+            jobs.update(dict.fromkeys(jobs_for([c], [s], tier)))
+            if needs_twin(c, s):
+                jobs.update(dict.fromkeys(jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR)))
+    return sorted(jobs, key=lambda j: (j.resolution.level, j.scene.state != "planar"))
