@@ -28,7 +28,7 @@ from repro.observables.registry import OBSERVABLE_NAMES
 from repro.plan import Job, jobs_for
 from repro.results import Store
 from repro.scenes import EPS_C_PAPER
-from solvers.api import Scene
+from solvers.api import Resolution, Scene
 
 pytest.importorskip("matplotlib")
 
@@ -336,3 +336,58 @@ def test_unconverged_rows_are_not_drawn() -> None:
         for lv, st, conv in ((-1, "ok", True), (0, "ok", False), (1, "error", False))
     ])
     assert list(scene_rows(rows, sc).level) == [-1]
+
+
+def _analytic_solution(sc: Scene):
+    """A Solution with analytic fields: a planar-like stress with a compressed zone near each clamp and,
+    for the wrinkled state, ζ = A·b(x)·cos(πy/λ) with a transverse envelope (for the real observables)."""
+    from solvers.api import Solution, SolveMeta
+
+    T, L, lam, amp = sc.T, sc.L, 0.08, 2e-3
+
+    def stress(x, y):
+        s = L / 2 - np.abs(np.asarray(x, float))
+        syy = T * (0.05 * np.exp(-6 * s) - 0.0076 * np.exp(-(((s - 0.45) / 0.3) ** 2)))
+        return np.vstack([np.full_like(s, T), syy, np.zeros_like(s)])
+
+    def disp(x, y):
+        x, y = np.asarray(x, float), np.asarray(y, float)
+        b = np.clip((L / 2 - np.abs(x)) / 0.6, 0, 1)
+        z = amp * b * np.cos(np.pi * y / lam) * np.exp(-((y / 0.3) ** 4)) if sc.state == "wrinkled" else 0 * x
+        return np.vstack([T * x, -sc.nu * T * y * 1.2, z])
+
+    meta = SolveMeta("fake", converged=True, iterations=1, residual=0.0, n_dofs=10, wall_time=0.01)
+    return Solution(sc, Resolution(TIER, 0), meta, sample_stress=stress, sample_displacement=disp,
+                    energy=-0.5 * T**2 * L, realized_tension=T, reference_planar_energy=-0.51 * T**2 * L,
+                    confinement=(lambda x: np.full_like(np.asarray(x, float), 0.2 * sc.nu * T))
+                    if sc.state == "tension_field" else None,
+                    h_across=0.005 if sc.state == "wrinkled" else None,
+                    rows_needed=8.0 if sc.state == "wrinkled" else None,
+                    profiles={"phi2_direct": (np.linspace(0, L / 2, 9), np.full(9, 0.2 * sc.nu * T))}
+                    if sc.state == "tension_field" else {})
+
+
+@pytest.mark.parametrize("state", ["planar", "tension_field", "wrinkled"])
+def test_fixture_profiles_are_those_the_observables_store(state: str, tmp_path: Path) -> None:
+    """The fixture writes the profile names the real observables write (so the figures read real rows),
+    and the figures of a state draw from a row made by the real observables."""
+    from repro.observables import observe
+    from repro.scenes import SCENE_SETS
+
+    sc = SCENE_SETS["wrinkle_T_sweep"].base_for(TIER) if state == "wrinkled" else Scene(state=state)
+    obs, prof = observe(_analytic_solution(sc))
+    fake = _profiles(sc, _VALUES[state](sc))
+    assert set(fake) <= set(prof), f"fixture profiles the observables do not store: {set(fake) - set(prof)}"
+    if state != "wrinkled":
+        return
+    store = Store(tmp_path / TIER)
+    job = Job("dmesh", sc, Resolution(TIER, 0))
+    row = {**obs, **{k: getattr(sc, k) for k in SCENE_COLUMNS}}
+    row.update(solver="dmesh", level=0, n_triangles=1000, status="ok", converged=True, wall_time=1.0,
+               key=job.key(VERSION))
+    store.put(row, prof)
+    import paper_figures.fig_wrinkled_profiles as fp
+    import paper_figures.fig_wrinkled_sheet as fs
+
+    assert fs.main(store, tmp_path / "out") is not None
+    assert fp.main(store, tmp_path / "out") is not None  # on ci the default ε is a point of the ε sweep
