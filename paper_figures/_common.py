@@ -36,6 +36,7 @@ __all__ = [
     "reference_values",
     "guide",
     "logscale",
+    "legend_or_note",
     "EPS_C",
 ]
 
@@ -199,12 +200,33 @@ def guide(ax, x: np.ndarray, y: np.ndarray, p: float, label: str, **kw: Any) -> 
 
 
 def logscale(ax, axis: str = "x") -> None:
-    """A log axis labelled at 1, 2, 3, 5 × 10ᵏ in plain numbers (matplotlib's default labels the minor ticks
-    of a short range in overlapping scientific notation)."""
+    """A log axis labelled in plain numbers at 1…9, 1-2-3-5, 1-2-5 or 1 × 10ᵏ, as its range allows
+    (matplotlib's default labels the minor ticks of a short range in overlapping scientific notation)."""
+    import math
+
     from matplotlib import ticker
 
     getattr(ax, f"set_{axis}scale")("log")
+    lo, hi = ax.get_xlim() if axis == "x" else ax.get_ylim()
+    decades = math.log10(hi / lo) if lo > 0 and hi > lo else 1.0
+    subs: tuple[float, ...] = (1.0,)
+    for span, s in ((0.4, tuple(range(1, 10))), (1.3, (1, 2, 3, 5)), (2.5, (1, 2, 5))):
+        if decades < span:
+            subs = tuple(float(v) for v in s)
+            break
     a = ax.xaxis if axis == "x" else ax.yaxis
-    a.set_major_locator(ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 3.0, 5.0)))
+    a.set_major_locator(ticker.LogLocator(base=10.0, subs=subs))
     a.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:.3g}"))
     a.set_minor_formatter(ticker.NullFormatter())
+
+
+def legend_or_note(ax, missing: str, fontsize: int = 7) -> None:
+    """The panel's legend, or, where nothing was drawn, a line saying which rows are missing (a blank
+    panel reads as a bug)."""
+    if ax.has_data():
+        ax.legend(fontsize=fontsize)
+    else:
+        ax.text(0.5, 0.5, f"not stored:\n{missing}", transform=ax.transAxes, ha="center", va="center",
+                color="0.4")
+        ax.set_xticks([])
+        ax.set_yticks([])

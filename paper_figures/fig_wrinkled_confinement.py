@@ -13,6 +13,7 @@ from ._common import (
     EPS_C,
     errorbar,
     guide,
+    legend_or_note,
     logscale,
     pyplot,
     reference_values,
@@ -88,11 +89,11 @@ def main(results: Store, out: Path) -> Path | None:
     for a, lab in ((a1, "Φ²(s) from ζ"), (a2, r"$\tilde\Delta(s) - \nu\tilde T$")):
         a.set_xlabel("distance from the clamp s / W")
         a.set_ylabel(lab)
-        a.legend(fontsize=6)
-    for a in (a3, a4):
+        legend_or_note(a, "profiles of the ε sweep", fontsize=6)
+    for a, missing in ((a3, "Φ²(0) of the ε sweep"), (a4, "Φ²_TFT(0) (tension-field rows)")):
         logscale(a, "x")
         a.set_xlabel("ε / ε_c")
-        a.legend(fontsize=7)
+        legend_or_note(a, missing)
     a3.set_ylabel("Φ²(0)")
     a4.set_ylabel("|Φ²(0) − Φ²_TFT(0)|")
     return save(fig, out, "wrinkled_confinement.png")

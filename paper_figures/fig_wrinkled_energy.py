@@ -12,6 +12,7 @@ from ._common import (
     EPS_C,
     errorbar,
     guide,
+    legend_or_note,
     logscale,
     pyplot,
     reference_values,
@@ -65,10 +66,10 @@ def main(results: Store, out: Path) -> Path | None:
         xr = np.hstack(allres)
         guide(a2, xr[0], xr[1], 1 / 3, "paper: ∝ ε^(1/3)")
         logscale(a2, "y")
-    for a in (a1, a2):
+    for a, missing in ((a1, "U of the ε sweep"), (a2, "U_TFT (tension-field rows)")):
         logscale(a, "x")
         a.set_xlabel("ε / ε_c")
-        a.legend(fontsize=7)
+        legend_or_note(a, missing)
     a1.set_ylabel("U  [Y W²]")
     a2.set_ylabel("U − U_TFT  [Y W²]")
     return save(fig, out, "wrinkled_energy.png")

@@ -9,7 +9,17 @@ import numpy as np
 
 from repro.results import Store
 
-from ._common import EPS_C, errorbar, logscale, pyplot, reference_values, save, solver_style, sweep_table
+from ._common import (
+    EPS_C,
+    errorbar,
+    legend_or_note,
+    logscale,
+    pyplot,
+    reference_values,
+    save,
+    solver_style,
+    sweep_table,
+)
 
 __all__ = ["main", "CAPTION", "CLAIMS"]
 
@@ -78,7 +88,6 @@ def main(results: Store, out: Path) -> Path | None:
     logscale(a4, "x")
     a4.set_xlabel("T̃")
     a4.set_ylabel("(A/λ) / Φ_TFT(0)")
-    for a in (a3, a4):
-        if a.has_data():
-            a.legend(fontsize=7)
+    for a, missing in ((a3, "A/λ of the ε sweep"), (a4, "the wrinkled T̃ sweep and its tension-field rows")):
+        legend_or_note(a, missing)
     return save(fig, out, "wrinkled_profiles.png")

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from repro.results import Store
 
-from ._common import EPS_C, errorbar, guide, logscale, pyplot, save, sweep_table
+from ._common import EPS_C, errorbar, guide, legend_or_note, logscale, pyplot, save, sweep_table
 
 __all__ = ["main", "CAPTION", "CLAIMS"]
 
@@ -49,13 +49,13 @@ def main(results: Store, out: Path) -> Path | None:
             a3, tl.x.to_numpy(), tl.wrinkle_wavelength.to_numpy(), 0.5, "CM (scenario A): ∝ L̃^(1/2)", ls="--"
         )
         guide(a3, tl.x.to_numpy(), tl.wrinkle_wavelength.to_numpy(), 0.25, "scenario B: ∝ L̃^(1/4)")
-    for a, xl in ((a1, "ε / ε_c"), (a2, "T̃"), (a3, "L̃")):
-        logscale(a, "x")
-        a.set_xlabel(xl)
-        if a.has_data():
-            a.legend(fontsize=7)
     for a in (a1, a3):
         logscale(a, "y")
         a.set_ylabel("λ / W")
+    for a, xl, missing in ((a1, "ε / ε_c", "the ε sweep"), (a2, "T̃", "the wrinkled T̃ sweep"),
+                           (a3, "L̃", "the wrinkled L̃ sweep")):
+        logscale(a, "x")
+        a.set_xlabel(xl)
+        legend_or_note(a, missing)
     a2.set_ylabel("λ (ε/ε_c)^(−1/4) / W")
     return save(fig, out, "wrinkled_wavelength.png")

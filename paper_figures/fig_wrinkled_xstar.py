@@ -13,6 +13,7 @@ from ._common import (
     EPS_C,
     errorbar,
     guide,
+    legend_or_note,
     logscale,
     pyplot,
     reference_values,
@@ -62,9 +63,9 @@ def main(results: Store, out: Path) -> Path | None:
         logscale(a2, "x")
         logscale(a2, "y")
     logscale(a1, "x")
-    for a in (a1, a2):
+    for a, missing in ((a1, "x* of the ε sweep"), (a2, "x*_TFT (tension-field rows)")):
         a.set_xlabel("ε / ε_c")
-        a.legend(fontsize=7)
+        legend_or_note(a, missing)
     a1.set_ylabel("x* / W")
     a2.set_ylabel("|x* − x*_TFT| / W")
     return save(fig, out, "wrinkled_xstar.png")
