@@ -76,6 +76,7 @@ th,td{border:1px solid #d0d7de;padding:3px 6px;vertical-align:top;text-align:lef
 th{background:#f6f8fa}
 #claims th{position:sticky;top:34px;z-index:2}
 #claims td.num{white-space:nowrap;font-variant-numeric:tabular-nums}
+#claims{width:100%}#claims td:first-child code{overflow-wrap:anywhere}
 tr.v-pass td.verdict{background:#dafbe1}tr.v-fail td.verdict{background:#ffd8d3}
 tr.v-inconclusive td.verdict{background:#fff1b8}
 tr.v-skipped td.verdict,tr.v-not-run td.verdict{background:#eaeef2;color:#57606a}
