@@ -15,11 +15,25 @@ SE 2.70 pitfalls, checked (tests/solvers/se/test_pitfalls.py):
   * ``linear_elastic`` is the Green–Lagrange (Saint-Venant–Kirchhoff) energy with modulus 1 integrated over
     the reference (form-factor) area: it equals Eq. S1 to 1e-15 relative on a random 3D deformation, so it
     is compared with dmesh (same kinematics), not with small-strain fem.
+  * ``linear_metric`` (eigenvalues in the lumped-area metric) is refused with an optimizing parameter
+    ("ERROR 2444"): the tension-field stability threshold is converted to the Euclidean metric.
+  * SE differentiates the energy with respect to an ``optimizing_parameter`` (the load-control grip) by
+    central differences: in the double build that leaves ≈ 1e-9 of the clamp force at ci 0 (1.6e-9 at
+    ci +2); the long-double build (``evolver-nox-ld``, same package) reaches 1e-11 and is used for planar.
+  * SE's state is the vertex position and ``v_force`` lags one step: convergence is confirmed by the
+    gradient recomputed from the returned displacements (solvers/se/fields.py, Eq. R1).
+  * the flat sheet under tension is a saddle; ``hessian``/``hessian_seek`` stall near it, ``saddle`` leaves it.
+
+``wrinkled`` (ε > 0) is not implemented: it needs SE's bending quantity and, at the ladder the harness
+uses (ci 0…+2, λ resolved), more ``saddle`` rounds than the time allowed (the tension field alone costs
+minutes at ci +1, benchmarks/RESULTS_se.md); the harness reports it as "not runnable yet: needs wrinkled".
 """
 
-STATE_MODULES: dict[str, str] = {"planar": "planar"}
+STATE_MODULES: dict[str, str] = {"planar": "planar", "tension_field": "tension_field"}
 
 #: SE's ``linear_elastic`` integrates the Green–Lagrange strain: it departs from linear elasticity at O(T̃).
 SMALL_STRAIN = False
 
-LADDER_SHIFT: dict[str, int] = {}
+#: Same mesh as dmesh, so the same folding limit: the zero-bending sheet cannot fold on ci −2 and folds only
+#: partly on ci −1 (measured for se: benchmarks/RESULTS_se.md), so the tension field runs on ci 0, +1, +2.
+LADDER_SHIFT: dict[str, int] = {"tension_field": 2}

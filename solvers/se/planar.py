@@ -91,6 +91,7 @@ def planar_solution(scene: Scene, resolution: Resolution, m: SheetModel, run, rt
         extra={"domain": "quarter" if m.quarter else "full", "n_triangles_mesh": int(m.triangles.shape[0]),
                "n_triangles_full_equivalent": int(copies * m.triangles.shape[0]),
                "n_triangles_budget": int(resolution.n_triangles(scene.L)), "se_wall": run.wall_time,
+               "se_cpu": run.extra.get("cpu_time"), "se_binary": run.extra.get("binary"),
                "se_energy_change": de, "se_max_force": fmax, "grip_displacement": grip,
                "energy_history": [float(r[1]) for r in run.lines["ITER"]],
                "stress_measure": "second Piola-Kirchhoff S = C:E (per facet)",

@@ -31,23 +31,27 @@ EVOLVER = "evolver"
 EVOLVER_LD = "evolver-nox-ld"
 
 
-def evolver_path() -> str | None:
-    """Absolute path of the binary to run: ``evolver-nox-ld`` if on PATH (with ``evolver``), else ``evolver``,
-    else None."""
+def evolver_path(precision: str = "long") -> str | None:
+    """Absolute path of the binary to run, None without ``evolver`` on PATH.
+
+    ``precision="long"``: ``evolver-nox-ld`` if on PATH, else ``evolver``; ``"double"``: ``evolver``.
+    """
     if shutil.which(EVOLVER) is None:
         return None
-    return shutil.which(EVOLVER_LD) or shutil.which(EVOLVER)
+    if precision == "long":
+        return shutil.which(EVOLVER_LD) or shutil.which(EVOLVER)
+    return shutil.which(EVOLVER)
 
 
-def grip_pdelta() -> float:
+def grip_pdelta(precision: str = "long") -> float:
     """Finite-difference step of the grip parameter for the binary in use (best measured, see EVOLVER_LD)."""
-    path = evolver_path() or ""
+    path = evolver_path(precision) or ""
     return 1e-9 if os.path.basename(path) == EVOLVER_LD else 3e-8
 
 
-def require_evolver() -> str:
+def require_evolver(precision: str = "long") -> str:
     """The binary's path; raises ``api.NotSupported("evolver not on PATH")`` without it."""
-    path = evolver_path()
+    path = evolver_path(precision)
     if path is None:
         raise NotSupported("evolver not on PATH")
     return path
@@ -72,13 +76,17 @@ class EvolverRun:
 
 
 def run_evolver(datafile: str, script: str, n_vertices: int, timeout: float,
-                tags: tuple[str, ...] = ("ITER", "RESULT", "EIG", "PHASE")) -> EvolverRun:
+                tags: tuple[str, ...] = ("ITER", "RESULT", "EIG", "PHASE"), precision: str = "long") -> EvolverRun:
     """Run SE on ``datafile`` with the command ``script``; the script must write the vertices
     (``id u_x u_y ζ`` per line) to the file named by the placeholder ``{VERTS}``.
 
-    Returns an :class:`EvolverRun`; a timeout or a non-zero exit is reported there, never raised.
+    Returns an :class:`EvolverRun` (``extra["cpu_time"]``: the child's user + system CPU seconds, which
+    on a shared machine says more than the wall time); a timeout or a non-zero exit is reported there,
+    never raised.
     """
-    exe = require_evolver()
+    import resource
+
+    exe = require_evolver(precision)
     with tempfile.TemporaryDirectory(prefix="se_") as tmp:
         fe, cmd, verts = (os.path.join(tmp, f) for f in ("sheet.fe", "run.cmd", "verts.txt"))
         with open(fe, "w") as f:
@@ -87,6 +95,7 @@ def run_evolver(datafile: str, script: str, n_vertices: int, timeout: float,
             f.write(script.replace("{VERTS}", verts))
         env = dict(os.environ, EVOLVERPATH=tmp + ":::")  # no search of the doc/example folders
         t0 = time.perf_counter()
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         timed_out = False
         try:
             proc = subprocess.run([exe, "-x", "-i", "-f", cmd, fe], capture_output=True, text=True,
@@ -98,6 +107,8 @@ def run_evolver(datafile: str, script: str, n_vertices: int, timeout: float,
                   (e.stderr.decode() if isinstance(e.stderr, bytes) else (e.stderr or ""))
             rc = -9
         wall = time.perf_counter() - t0
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
         lines: dict[str, list[list[str]]] = {t: [] for t in tags}
         for ln in out.splitlines():
             parts = ln.split()
@@ -109,4 +120,5 @@ def run_evolver(datafile: str, script: str, n_vertices: int, timeout: float,
             if raw.shape[0] == n_vertices:
                 disp = np.empty((n_vertices, 3))
                 disp[raw[:, 0].astype(np.int64) - 1] = raw[:, 1:4]
-    return EvolverRun(lines, disp, wall, rc, timed_out, out[-4000:])
+    return EvolverRun(lines, disp, wall, rc, timed_out, out[-4000:],
+                      {"cpu_time": cpu, "binary": os.path.basename(exe)})

@@ -88,9 +88,11 @@ def test_v_force_is_the_force_before_the_last_step() -> None:
 @pytest.mark.needs_no_evolver
 def test_without_evolver_every_state_raises_not_supported(monkeypatch) -> None:
     monkeypatch.setenv("PATH", "/nonexistent")
-    from solvers import get_solver
+    import solvers.se as se
+    from solvers import StateDispatchSolver
 
-    for state in get_solver("se").states:
+    solver = StateDispatchSolver("se", "solvers.se", se.STATE_MODULES, se.SMALL_STRAIN, se.LADDER_SHIFT)
+    for state in solver.states:
         eps = 0.0 if state != "wrinkled" else 0.01
         with pytest.raises(NotSupported, match="evolver not on PATH"):
-            get_solver("se").solve(Scene(state=state, eps=eps), Resolution("ci", -2))
+            solver.solve(Scene(state=state, eps=eps), Resolution("ci", -2))

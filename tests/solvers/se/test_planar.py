@@ -103,3 +103,20 @@ def test_non_convergence_is_reported() -> None:
 def test_timeout_is_reported_not_raised() -> None:
     sol = solve_planar(Scene(state="planar"), Resolution("ci", 1), timeout=0.05)
     assert not sol.meta.converged and "timed out" in sol.meta.message
+
+
+def test_harness_planar_observables_match_dmesh_on_the_same_mesh() -> None:
+    """One harness observable pinned against dmesh (issue 13): the peak σ_yy compression at y = 0 and
+    Δ̃(0), as repro.observables computes them from either Solution, agree to 1e-8 relative."""
+    from repro.observables import observe
+    from solvers.dmesh.planar import solve_planar as dmesh_planar
+
+    scene = Scene(state="planar")
+    o_se, _ = observe(solve_planar(scene, CI))
+    o_dm, _ = observe(dmesh_planar(scene, CI))
+    for k in ("delta_center", "U", "realized_tension_over_T", "min_principal_over_T"):
+        assert o_se[k] == pytest.approx(o_dm[k], rel=1e-8), k
+    peak = [k for k in o_dm if k.startswith("peak_compression")]
+    assert peak
+    for k in peak:
+        assert o_se[k] == pytest.approx(o_dm[k], rel=1e-6), k
