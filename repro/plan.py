@@ -44,13 +44,16 @@ class Job:
 
 def resolution_for(solver: str, c: Claim, tier: str, level: int) -> Resolution:
     """The resolution a ladder level means for this solver and claim: its ``ladder_shift`` for the
-    claim's states, the largest of them, applied to *every* scene of the claim.
+    state of the claim's own scenes, applied to *every* scene of the claim (its reference state too).
 
     NOTE: one shift per claim, not per scene: a claim that compares two states (U_TFT against U_plane,
-    x*_TFT / x*_plane) must compare them on the same mesh.
+    x*_TFT / x*_plane) must compare them on the same mesh.  It is the shift of the state the claim is
+    about: for every claim of the registry before the wrinkled state this equals the largest shift of
+    its states (buckling ≥ planar, tension field ≥ planar); a wrinkled claim measured against the
+    tension field runs on the wrinkled ladder, whose cost bounds the ci tier (README, "Tiers").
     """
     shifts = get_solver(solver).ladder_shift
-    return Resolution(tier, level + max((shifts.get(st, 0) for st in c.needs), default=0))
+    return Resolution(tier, level + shifts.get(SCENE_SETS[c.scenes].state, 0))
 
 
 def ladder_text(solver: str, c: Claim, tier: str) -> str:
