@@ -74,11 +74,11 @@ from solvers.dmesh.tft_minimize import SPDFactor, nc_newton_minimize, second_ord
 
 __all__ = ["ROWS_NEEDED", "WrinkledProblem", "build_wrinkled_problem", "certify", "count_negative", "solve", "solve_wrinkled"]
 
-#: Rows per wavelength (λ/h_across, λ the full period) that λ, A and U need for 1 %.  Measured on ci 0 and
-#: ci +1 (benchmarks/RESULTS_wrinkled_dmesh.md §3–4; T̃ = 0.01, L̃ = 8): at ε/ε_c = 0.2, λ moves by 13 %, A by
-#: 15 % and U_plane − U by 3 % from 3.9 to 9.0 rows (at ε/ε_c = 0.06: λ 6.5 %, U 4.5 % from 3.6 to 7.7);
-#: with second-order convergence that leaves ≈ 5 % on A at 9 rows, so 1 % needs ≈ 9·√5 ≈ 20 rows.
-#: NOTE: a two-level estimate with an assumed order; the three-level study is in the RESULTS file.
+#: Rows per wavelength (λ/h_across, λ the full period) that λ, A and U need for 1 %.  Measured by the
+#: three-level study ci 0, +1, +2 at ε/ε_c = 0.2 (T̃ = 0.01, L̃ = 8; benchmarks/RESULTS_wrinkled_dmesh.md §5,
+#: all levels certified): at 3.9, 9.0, 18.1 rows, λ is off the finest by 13.8 %, 0.8 %; U_plane − U by
+#: 4.4 %, 1.3 % (observed order 1.2, so ≈ 1 % error left at 18 rows); A by 11 %, 4.4 % (not monotone: the
+#: lowest branch switches y-parity).  λ needs ≈ 9 rows, U and A ≈ 18–20: 20.
 ROWS_NEEDED = 20.0
 #: Coarsest nominal mesh size (units of W) used as a continuation level: ci 0 (h = 0.041 at L̃ = 8) is,
 #: ci −1 (h = 0.083: under 2 rows per wavelength at ε/ε_c ≤ 0.2) is not.
