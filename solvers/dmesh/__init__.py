@@ -13,11 +13,11 @@ SMALL_STRAIN = False
 #: sheet cannot fold at all on ci −2 (h ≈ 0.17: the planar state is a stable discrete minimum there) and
 #: folds only partly on ci −1 (energy gain 7× smaller than on ci 0, Φ²(0) 4× smaller), so its ladder is
 #: ci 0, +1, +2 (benchmarks/RESULTS_tension_field_dmesh.md §1, §4: ≈ 2, 15, 100 s per solve).
-#: Wrinkled: λ must be resolved by ROWS_NEEDED ≈ 20 rows (solvers/dmesh/wrinkled.py).  Measured
-#: (T̃ = 0.01, L̃ = 8): at ε/ε_c = 0.06, λ = 0.129 W on ci 0 (h_across = 0.0357: 3.6 rows) and 0.138 W on ci +1
-#: (0.0179: 7.7 rows); at ε/ε_c = 0.2, λ = 0.139 → 0.160 W (3.9 → 9.0 rows).  So only ci +2 (h_across =
-#: 0.0089: 15–18 rows) comes near it: the ladder is ci 0, +1, +2, and even its top is flagged under-resolved
-#: below ε/ε_c ≈ 0.35 (λ ∝ ε^¼).  NOTE: per solve ≈ 35 s on ci 0 and 190–380 s on ci +1 here (both parities,
-#: a loaded machine; benchmarks/RESULTS_wrinkled_dmesh.md): this shift is what the resolution needs, not what
-#: the ci time budget affords.
+#: Wrinkled: λ must be resolved by ROWS_NEEDED = 20 rows (solvers/dmesh/wrinkled.py: U and A need ≈ 18–20
+#: rows for 1 %, λ ≈ 9).  Measured (T̃ = 0.01, L̃ = 8): at ε/ε_c = 0.2 λ ≈ 0.16 W, i.e. 3.9, 9.0, 18.1 rows
+#: on ci 0, +1, +2 (h_across = 0.0357, 0.0179, 0.0089); at ε/ε_c = 0.06 λ ≈ 0.13–0.14 W (3.6, 7.7 rows on
+#: ci 0, +1).  So the ladder is ci 0, +1, +2, and even its top is flagged under-resolved below
+#: ε/ε_c ≈ 0.25 (λ ∝ ε^¼).  NOTE: cost per solve (both parities, certified, continued level by level):
+#: ≈ 35–60 s on ci 0, 190–380 s on ci +1, ≈ 590 s on ci +2 (benchmarks/RESULTS_wrinkled_dmesh.md §2, §5,
+#: a loaded 2-core machine): this shift is what the resolution needs, not what the ci time budget affords.
 LADDER_SHIFT = {"buckling": 1, "tension_field": 2, "wrinkled": 2}
