@@ -41,7 +41,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import scipy.sparse as sp
@@ -75,13 +75,21 @@ SCALINGS = ("jacobi", "none")
 #: ny² ≈ WRINKLE_Y_SHARE · N_rect: more rows across the width than the buckling mesh (0.8), because the
 #: wrinkles are finer than the threshold mode and vary slowly along x in the bulk.
 WRINKLE_Y_SHARE = 2.0
-#: Rows per wavelength λ/h this discretization needs for 1 % on λ, A and U (see the measurement in
-#: benchmarks/RESULTS_wrinkled_fem.md).
-ROWS_NEEDED = 6.0
+#: Rows per wavelength λ/h this discretization needs for 1 % on λ, A and U.  Measured (benchmarks/
+#: RESULTS_wrinkled_fem.md, section 2): one branch (y-even, from sine8, t/W = 4e-5) followed across ci −1,
+#: 0, +1 by mesh sequencing; at 5.4 rows per λ (ci 0) it differs from the 10.8-row solution (ci +1) by
+#: 0.52 % in λ, 0.35 % in A, 2.3e-6 in U and 0.66 % in U_plane − U; with an order ≥ 2 the error of the
+#: finer solution is ≤ 1/3 of that difference, so the error at 5.4 rows is < 0.9 % (< 1 %).  At 3.1 rows
+#: (ci −1) the branch is not even the same (13 against 11 half-waves; λ off by 14 %).
+ROWS_NEEDED = 5.4
 #: Relative Newton decrement at which the full-space certificate accepts the gradient as small.
 CERTIFICATE_RTOL = 1e-7
 #: Relative size of the seeded noise added to the threshold mode (start "threshold").
 THRESHOLD_NOISE = 0.1
+#: Nonlinear elimination of the in-plane field in the Newton iteration (``in_plane_relaxation``).
+#: NOTE: off.  Measured at t/W = 4e-5, ci −1, start "default": 200 (not converged) and 192 Newton
+#: iterations with it, 96 and 107 without; the shifted steps are made for the coupled system.
+IN_PLANE_RELAXATION = False
 #: Mesh sequencing: each solve starts on this level of its tier (at most SEQUENCE_MAX_STEPS below the
 #: requested one) and refines level by level (``sequence_levels``).
 #: NOTE: off by default (0 steps).  Measured at t/W = 4e-5 on ci −1 (benchmarks/RESULTS_wrinkled_fem.md):
@@ -216,6 +224,25 @@ def planar_state(problem: FvKProblem, solver: SPDSolver) -> np.ndarray:
     g = problem.gradient(q)[su]
     q[su] = -solver.solve(H, g)
     return q
+
+
+def in_plane_relaxation(problem: FvKProblem, solver: SPDSolver) -> Callable[[np.ndarray], np.ndarray]:
+    """q ↦ q with the in-plane part replaced by its exact minimizer at fixed ζ.
+
+    The FvK enthalpy is quadratic in u at fixed ζ with the constant linear elastic stiffness K_uu, so
+    u ← u − K_uu⁻¹ ∇_u U(u, ζ) is exact; K_uu is factorized once.
+    """
+    su = slice(0, problem.slices["zeta"].start)
+    solve_uu = SPDSolver(solver.method).factor(problem.hessian(np.zeros(problem.n))[su, su])
+    if solve_uu is None:
+        raise RuntimeError("in-plane stiffness not positive definite")
+
+    def relax(q: np.ndarray) -> np.ndarray:
+        out = q.copy()
+        out[su] -= solve_uu(problem.gradient(q)[su])
+        return out
+
+    return relax
 
 
 def relaxed_start(problem: FvKProblem, q_plane: np.ndarray, cz: np.ndarray, solver: SPDSolver) -> np.ndarray:
@@ -386,7 +413,9 @@ def solve_class(
         else:
             q0 = problem.from_raw(prolong(raw, meshes[m - 1], (x_nodes, y_nodes)))
         s = _scale(problem, scaling, scale_perturbation_seed)
-        res = minimize(problem, q0, s, energy_scale=energy_scale(scene), deadline=deadline, solver=level_solver)
+        relax = in_plane_relaxation(problem, level_solver) if IN_PLANE_RELAXATION else None
+        res = minimize(problem, q0, s, energy_scale=energy_scale(scene), deadline=deadline, solver=level_solver,
+                       relax=relax)
         info[f"iterations_mesh_{m}"] = float(res.iterations)
         raw = problem.raw(res.q)
         if trace is not None:
