@@ -75,13 +75,15 @@ SCALINGS = ("jacobi", "none")
 #: ny² ≈ WRINKLE_Y_SHARE · N_rect: more rows across the width than the buckling mesh (0.8), because the
 #: wrinkles are finer than the threshold mode and vary slowly along x in the bulk.
 WRINKLE_Y_SHARE = 2.0
-#: Rows per wavelength λ/h this discretization needs for 1 % on λ, A and U.  Measured (benchmarks/
-#: RESULTS_wrinkled_fem.md, section 2): one branch (y-even, from sine8, t/W = 4e-5) followed across ci −1,
-#: 0, +1 by mesh sequencing; at 5.4 rows per λ (ci 0) it differs from the 10.8-row solution (ci +1) by
-#: 0.52 % in λ, 0.35 % in A, 2.3e-6 in U and 0.66 % in U_plane − U; with an order ≥ 2 the error of the
-#: finer solution is ≤ 1/3 of that difference, so the error at 5.4 rows is < 0.9 % (< 1 %).  At 3.1 rows
-#: (ci −1) the branch is not even the same (13 against 11 half-waves; λ off by 14 %).
-ROWS_NEEDED = 5.4
+#: Rows per wavelength this discretization needs for 1 % on λ, A and U, in the harness's convention
+#: (``repro/observables/wrinkled.py``): rows per *full period* 2|y⁺ − y⁻|/h, the paper's λ = |y⁺ − y⁻|
+#: being the half period.  Measured (benchmarks/RESULTS_wrinkled_fem.md, section 2): one branch
+#: (y-even, from sine8, t/W = 4e-5) followed across ci −1, 0, +1 by mesh sequencing; at 10.7 rows per
+#: period (5.4 per |y⁺ − y⁻|, ci 0) it differs from the 21.6-row solution (ci +1) by 0.52 % in λ,
+#: 0.35 % in A, 2.3e-6 in U and 0.66 % in U_plane − U; with an order ≥ 2 the error of the finer solution
+#: is ≤ 1/3 of that difference, so the error at 10.7 rows is < 0.9 % (< 1 %).  At 6.1 rows (ci −1) the
+#: branch is not even the same (13 against 11 half-waves; λ off by 14 %).
+ROWS_NEEDED = 10.8
 #: Relative Newton decrement at which the full-space certificate accepts the gradient as small.
 CERTIFICATE_RTOL = 1e-7
 #: Relative size of the seeded noise added to the threshold mode (start "threshold").
