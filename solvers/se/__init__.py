@@ -18,8 +18,12 @@ SE 2.70 pitfalls, checked (tests/solvers/se/test_pitfalls.py):
   * ``linear_metric`` (eigenvalues in the lumped-area metric) is refused with an optimizing parameter
     ("ERROR 2444"): the tension-field stability threshold is converted to the Euclidean metric.
   * SE differentiates the energy with respect to an ``optimizing_parameter`` (the load-control grip) by
-    central differences: in the double build that leaves ≈ 1e-9 of the clamp force at ci 0 (1.6e-9 at
-    ci +2); the long-double build (``evolver-nox-ld``, same package) reaches 1e-11 and is used for planar.
+    central differences (error erratic in the step): the double build leaves ≈ 4e-10 … 1.6e-9 of the clamp
+    force; the long-double build (``evolver-nox-ld``, same package, used for planar) ≤ 3.5e-10 on ci −2…+1
+    down to T̃ = 1e-6, but 1.4e-9 at ci +2, T̃ = 1e-6 (reported not converged; solvers/se/runner.py).
+  * stopping Newton on ΔU alone leaves the grip unconverged (U is flat in it): the loop also tests Δgrip.
+  * SE reads the datafile's numbers as doubles: form factors written there prestrain each facet by
+    ≈ 1e-16 (1.25e-9 of the clamp force at T̃ = 1e-6); every script recomputes them in SE from xref, yref.
   * SE's state is the vertex position and ``v_force`` lags one step: convergence is confirmed by the
     gradient recomputed from the returned displacements (solvers/se/fields.py, Eq. R1).
   * the flat sheet under tension is a saddle; ``hessian``/``hessian_seek`` stall near it, ``saddle`` leaves it.

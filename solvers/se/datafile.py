@@ -7,7 +7,8 @@ What the file declares (Xin & Davidovitch, Part II, Sec. II, Eqs. 1–3; W = 1, 
   the reference triangle's k-th vertex), each with ``tension 0`` (NOTE: SE gives every facet a surface
   tension 1, i.e. an area energy, unless told otherwise — checked in tests/solvers/se), the extra attribute
   ``poisson_ratio`` ν and ``form_factors`` {s11, s12, s22} = the dot products of the *reference* edges
-  X₁−X₀, X₂−X₀ (so a perturbed start is not mistaken for the unstrained shape);
+  X₁−X₀, X₂−X₀ (so a perturbed start is not mistaken for the unstrained shape; every script recomputes
+  them in SE's own precision from xref, yref: :data:`solvers.se.scripts.FORM_FACTORS`);
 * the energy ``quantity stretch energy method linear_elastic global`` (Green–Lagrange / Saint-Venant–
   Kirchhoff, Eq. S1 of :mod:`solvers.se.kinematics`; its modulus is Y = 1);
 * the clamps x = ±L̃/2: level-set constraint 1, x = xref + gsgn·grip, one shared grip displacement for all

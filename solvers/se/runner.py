@@ -22,12 +22,14 @@ __all__ = ["EVOLVER", "EVOLVER_LD", "evolver_path", "require_evolver", "grip_pde
 
 #: Name of the Surface Evolver binary looked up on PATH (Debian package ``evolver-nox``).
 EVOLVER = "evolver"
-#: The long-double build of the same package, used when present.  NOTE: SE differentiates the energy with
-#: respect to an ``optimizing_parameter`` (the load-control grip) by central differences of the total
-#: energy; in double precision that derivative has a floor of ≈ 1e-9 of the clamp force at ci 0 and
-#: ≈ 1.6e-9 at ci +2 (truncation ∝ pdelta²/h², round-off ∝ n_facets/pdelta; measured in
-#: benchmarks/RESULTS_se.md), above the 1e-9 gradient tolerance; the long-double build reaches 3e-12 –
-#: 1e-11 with pdelta = 1e-9 at ≈ 1.3× the run time.
+#: The long-double build of the same package, used when present (planar state).  NOTE: SE differentiates
+#: the energy with respect to an ``optimizing_parameter`` (the load-control grip) by central differences
+#: with step ``pdelta``; the error is erratic in pdelta, not a clean power law.  Measured (ci 0, clamped,
+#: load control; recomputed ‖∇U‖/clamp force): double build, pdelta 1e-7 → 1e-9, 3e-8 → 4e-10, 1e-8 →
+#: 1.2e-9 at T̃ = 0.01, and ∝ 1/h² finer (1.6e-9 at ci +2 for 3e-8); long-double build, pdelta = 3e-10:
+#: ≤ 3.5e-10 over ci −2 … +1 and T̃ = 1e-6 … 0.1, 1.4e-9 at ci +2 and T̃ = 1e-6 (the small-strain twin of
+#: T̃ = 0.01); pdelta ≤ 1e-12 does not move the grip at all.  Planar runs use the long-double build (its
+#: cost is ≈ 1.3× the double's), the tension field the double build (rtol 1e-8 there).
 EVOLVER_LD = "evolver-nox-ld"
 
 
@@ -46,7 +48,7 @@ def evolver_path(precision: str = "long") -> str | None:
 def grip_pdelta(precision: str = "long") -> float:
     """Finite-difference step of the grip parameter for the binary in use (best measured, see EVOLVER_LD)."""
     path = evolver_path(precision) or ""
-    return 1e-9 if os.path.basename(path) == EVOLVER_LD else 3e-8
+    return 3e-10 if os.path.basename(path) == EVOLVER_LD else 3e-8
 
 
 def require_evolver(precision: str = "long") -> str:

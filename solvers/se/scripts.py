@@ -9,21 +9,41 @@ variables have longer names.
 
 from __future__ import annotations
 
-__all__ = ["PRELUDE", "newton_loop", "dump_vertices", "result_line"]
+__all__ = ["FORM_FACTORS", "PRELUDE", "newton_loop", "dump_vertices", "result_line"]
 
-#: Toggles every run needs: in-plane Hessian moves; no interactive pauses.
-PRELUDE = "hessian_normal off\n"
+#: The form factors {s11, s12, s22} of every facet, computed by SE from the reference coordinates xref, yref
+#: of its vertices in SE's own order (facet vertex k = tail of its k-th edge).  NOTE: SE reads the
+#: datafile's numbers as doubles, so form factors written there carry ≈ 1e-16 relative rounding against
+#: the Gram matrix of the (exact, double) reference coordinates: a prestrain of 1e-16 that left the
+#: sliding strip at T̃ = 1e-6 with a gradient of 1.25e-9 of the clamp force; computed here in SE's
+#: precision from the same coordinates it is 2.5e-12 (tests/solvers/se/test_pitfalls.py).
+FORM_FACTORS = (
+    "foreach facet ff do { "
+    "set ff.form_factors[1] (ff.vertex[2].xref - ff.vertex[1].xref)^2 + (ff.vertex[2].yref - ff.vertex[1].yref)^2; "
+    "set ff.form_factors[2] (ff.vertex[2].xref - ff.vertex[1].xref)*(ff.vertex[3].xref - ff.vertex[1].xref)"
+    " + (ff.vertex[2].yref - ff.vertex[1].yref)*(ff.vertex[3].yref - ff.vertex[1].yref); "
+    "set ff.form_factors[3] (ff.vertex[3].xref - ff.vertex[1].xref)^2 + (ff.vertex[3].yref - ff.vertex[1].yref)^2; }\n"
+    "recalc\n"
+)
+
+#: What every run does first: in-plane Hessian moves; the reference form factors in SE's precision.
+PRELUDE = "hessian_normal off\n" + FORM_FACTORS
 
 
 def newton_loop(max_iter: int, rel_tol: float, tag: str = "ITER", min_iter: int = 2) -> str:
-    """Plain ``hessian`` (Newton) steps until |ΔU| ≤ rel_tol·|U| (after ``min_iter`` steps).
+    """Plain ``hessian`` (Newton) steps until |ΔU| ≤ rel_tol·|U| and |Δgrip| ≤ rel_tol·|grip| (after
+    ``min_iter`` steps).
 
-    Prints ``ITER k U ΔU grip`` after each step; leaves ``itn`` (steps done) and ``de`` (last ΔU).
+    NOTE: the grip's derivatives are SE's finite differences, so it converges linearly while U is flat
+    in it (ΔU ~ k δa²): stopping on ΔU alone left the grip off by up to 5e-7 of the clamp force (ci 0,
+    T̃ = 1e-4); hence the grip test.  Prints ``ITER k U ΔU grip``; leaves ``itn`` and ``de``.
     """
     return (
-        f"for ( itn := 1 ; itn <= {max_iter} ; itn++ ) {{ e0 := total_energy; hessian; de := e0 - total_energy; "
-        f'printf "{tag} %d %.17g %.17g %.17g\\n", itn, total_energy, de, grip; '
-        f"if itn >= {min_iter} and abs(de) <= {rel_tol!r}*abs(total_energy) then break; }};\n"
+        f"for ( itn := 1 ; itn <= {max_iter} ; itn++ ) {{ e0 := total_energy; gripold := grip; hessian; "
+        "de := e0 - total_energy; dgrip := grip - gripold; "
+        f'printf "{tag} %d %.17g %.17g %.17g %.17g\\n", itn, total_energy, de, grip, dgrip; '
+        f"if itn >= {min_iter} and abs(de) <= {rel_tol!r}*abs(total_energy) and abs(dgrip) <= {rel_tol!r}*abs(grip) "
+        "then break; };\n"
     )
 
 

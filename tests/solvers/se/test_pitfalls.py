@@ -85,6 +85,20 @@ def test_v_force_is_the_force_before_the_last_step() -> None:
     assert se_force > 100.0 * np.abs(g).max()
 
 
+def test_form_factors_from_the_datafile_prestrain_the_sheet_at_1e_16() -> None:
+    """SE reads datafile numbers as doubles: form factors written there differ from the Gram matrix of the
+    reference coordinates by ≈ 1e-16 relative, a prestrain that a T̃ = 1e-6 strip feels at 1e-9 of its
+    clamp force; recomputed in SE (scripts.FORM_FACTORS) it is gone."""
+    from solvers.se.fields import residual
+
+    m = planar_model(Scene(state="planar", T=1e-6, loading="displacement", clamp="sliding"), Resolution("ci", -2))
+    body = newton_loop(30, 1e-12) + dump_vertices() + "quit\n"
+    written = run_evolver(write_datafile(m), "hessian_normal off\n" + body, m.X.shape[0], 60)
+    recomputed = run_evolver(write_datafile(m), PRELUDE + body, m.X.shape[0], 60)
+    r_w, r_r = residual(m, written.displacements)[0], residual(m, recomputed.displacements)[0]
+    assert r_w > 1e-10 and r_r < 1e-11, (r_w, r_r)  # measured 1.25e-9 and 2.5e-12
+
+
 @pytest.mark.needs_no_evolver
 def test_without_evolver_every_state_raises_not_supported(monkeypatch) -> None:
     monkeypatch.setenv("PATH", "/nonexistent")

@@ -27,15 +27,7 @@ CI = Resolution("ci", 0)
 @pytest.mark.parametrize("T", [1e-6, 0.01, 0.1])
 def test_sliding_strip_is_the_uniform_green_lagrange_uniaxial_state(loading: str, T: float) -> None:
     sol = solve(Scene(L=8.0, nu=NU, T=T, loading=loading, clamp="sliding"), COARSE)
-    if T >= 1e-3:
-        assert sol.meta.converged, sol.meta.message
-    else:
-        # NOTE: SE's state is the vertex position and its reference the form factors, both carrying
-        # ≈ 1e-16 absolute strain: the force floor is ≈ 1e-16/T̃ relative (measured 1.25e-9 at T̃ = 1e-6,
-        # over the 1e-9 tolerance).  Reported as not converged, with the residual; the fields still
-        # match the exact state to 1e-8.
-        assert sol.meta.residual < 1e-8, sol.meta.message
-        assert sol.meta.converged or "not converged" in sol.meta.message
+    assert sol.meta.converged, sol.meta.message
     lam = 1.0 + T if loading == "displacement" else None
     if lam is None:  # nominal stress λ S_xx = T with S_xx = E_xx = (λ² − 1)/2 (Y = 1, S_yy = 0)
         lam = 1.0 + T
