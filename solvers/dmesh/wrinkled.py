@@ -472,7 +472,7 @@ def solve_wrinkled(
     rtol: float = 1e-9,
     nc_rtol: float = 1e-7,
     max_iter: int = 400,
-    time_limit: float = 600.0,
+    time_limit: float = 1200.0,
     hessian: str = "exact",
     mesh: tuple[np.ndarray, np.ndarray] | None = None,
     continuation: bool = True,
@@ -489,7 +489,8 @@ def solve_wrinkled(
     nc_rtol : float
         κ = nc_rtol · T̃/h² of the minimizer's own negative-curvature test (the certificate is exact inertia).
     max_iter, time_limit : int, float
-        Bounds per parity on minimizer steps and wall time (s).
+        Bound on minimizer steps per parity, and on the wall time (s) of each level of the continuation
+        (its coarser levels included); a solve that runs out of either reports ``converged=False``.
     hessian : {"exact", "tension_field"}
         Newton matrix: the exact K = K_s + K_b, or K_s⁺ + K_b (stress-clamped; for comparison).
     mesh : (points, triangles), optional
