@@ -133,7 +133,11 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None
         res.verdict, res.reason = V.INCONCLUSIVE, str(exc)
         return _done(res)
     res.wall_time = float(sum(float(r.get("wall_time", 0.0)) for r in used.values()))
-    problem = _status_problem(list(used.values()))
+    finest = resolution_for(solver, c, tier, LADDER[-1]).level
+    coarse_unresolved = sorted({int(r["level"]) for r in used.values()
+                                if r.get("status") == UNDER_RESOLVED and int(r["level"]) != finest})
+    problem = _status_problem([r for r in used.values()
+                               if not (r.get("status") == UNDER_RESOLVED and int(r["level"]) != finest)])
     res.converged = problem is None
     if problem:
         res.verdict, res.reason = V.INCONCLUSIVE, problem
@@ -163,7 +167,9 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None
         for lv in LADDER:
             v, ufit = at_level(observable, lv)
             vals.append(v)
-        udisc, order, _ = richardson(vals)
+        # NOTE: a coarse level that does not resolve λ is outside the asymptotic range, so no order is
+        # measured from it: the finest two levels give the no-order estimate safety·|f₃ − f₂|
+        udisc, order, _ = richardson(vals[-2:] if coarse_unresolved else vals)
         return vals[-1], ufit, udisc, order, vals
 
     try:
@@ -179,6 +185,9 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None
     res.verdict, res.reason = d.verdict, d.reason
     shown = ", ".join(f"{v:.6g}" for v in vals)
     order_text = f"observed order {order:.2f}" if res.order_measured else "observed order not measurable (GCI without an order)"
+    if coarse_unresolved:
+        order_text += (f"; levels {', '.join(f'{lv:+d}' for lv in coarse_unresolved)} do not resolve λ "
+                       "(under-resolved), so the error is |finest − next| without an order")
     ev = [f"ladder (levels {ladder_text(solver, c, tier)}): {shown}; {order_text}"]
     for comp in c.companions:
         try:
@@ -197,7 +206,8 @@ def _pairs(main: list[dict], ref: list[dict]) -> list[tuple[dict, dict]]:
 
 
 def _status_problem(used: list[dict]) -> str | None:
-    """Why stored rows cannot support a verdict (failed, under-resolved, not converged), or None."""
+    """Why stored rows cannot support a verdict (failed, under-resolved — on the finest level, the one
+    the verdict reads —, not converged), or None."""
     for r in used:
         if r.get("status") == "error":
             return f"solve failed ({r['state']} L={r['L']:g} level {r['level']}): {r['message']}"

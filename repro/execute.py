@@ -3,9 +3,10 @@ observe, store each as it finishes.
 
 Each scene is solved once per solver and resolution, whatever number of claims use it; finished
 observations are stored as they complete, so an interrupted run resumes without losing them.  A solve
-that raises, does not converge, or is under-resolved (a wrinkled solve whose λ/h is below the rows its
-solver needs) becomes an observation with that status; every claim that needs it is INCONCLUSIVE with
-the cause, and the rest of the sweep goes on.
+that raises, does not converge, or is under-resolved (a wrinkled solve whose 2λ/h is below the rows its
+solver needs) becomes an observation with that status; a claim that needs it is INCONCLUSIVE with the
+cause (under-resolution: on its finest level, ``repro.verdict.RULES``), and the rest of the sweep goes
+on.
 
 Besides its observables and profiles, each solve keeps its fields on its own mesh
 (``solution_fields``: nodal u_x, u_y, ζ, per-triangle σ_xx, σ_yy, σ_xy, the tension-field zones, the

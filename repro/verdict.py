@@ -9,7 +9,10 @@ follows, where ``tol`` is the claim's tolerance:
 * bound claims (ours > bound, ours < bound): PASS if the whole interval ours ± 2u lies on the claimed
   side, FAIL if it lies wholly on the other side, otherwise INCONCLUSIVE;
 * INCONCLUSIVE whatever the numbers if a solve did not converge, a solve failed, the fit was refused
-  (fewer than 3 points, less than half a decade), or the uncertainty is not finite;
+  (fewer than 3 points, less than half a decade), the uncertainty is not finite, or — wrinkled state —
+  the finest level does not resolve the wavelength (2λ/h below the rows the solver's own convergence
+  test needs for 1 %: "under-resolved"); under-resolved coarser levels are outside the asymptotic range,
+  so the discretization error is then safety·|f_finest − f_next| with no order measured;
 * SKIPPED if the solver does not implement a state the claim needs ("not runnable yet: needs …") —
   "could not check" is never a pass;
 * after both solvers ran: if their values differ by more than 2·sqrt(u₁² + u₂²) + 1e-7·max|value| (the
