@@ -19,25 +19,15 @@ import time
 import numpy as np
 
 from solvers.api import Resolution, Scene
-from solvers.fem.wrinkled import solve_wrinkled
+from solvers.fem.wrinkled import solve_wrinkled, wrinkle_count
 
 
 def centre_observables(sol) -> tuple[float, float]:
-    """(λ, A) of ζ(0, y): λ = |y⁺ − y⁻| (zero crossings nearest the centre, or twice the distance from
-    the central zero to the next one for a y-odd profile), A = max |ζ(0, y)|."""
+    """(λ, A) of ζ(0, y): λ = |y⁺ − y⁻|, the zero crossings bracketing the crest nearest the centre
+    (``wrinkled.wrinkle_count``, the harness's rule for both parities), A = max |ζ(0, y)|."""
     y = np.linspace(-0.5, 0.5, 20001)
     z = sol.sample_displacement(np.zeros_like(y), y)[2]
-    A = float(np.abs(z).max())
-    s = np.sign(z)
-    i = np.nonzero(s[:-1] * s[1:] < 0)[0]
-    zc = y[i] - z[i] * (y[i + 1] - y[i]) / (z[i + 1] - z[i])
-    if A < 1e-12 or zc.size < 2:
-        return float("nan"), A
-    centre = float(np.interp(0.0, y, z))
-    if abs(centre) < 1e-3 * A:
-        others = np.sort(np.abs(zc[np.abs(zc) > 1e-6]))
-        return 2.0 * float(others[0]), A
-    return float(zc[zc > 0].min() - zc[zc < 0].max()), A
+    return wrinkle_count(y, z)[0], float(np.abs(z).max())
 
 
 def main() -> None:

@@ -161,29 +161,27 @@ class WrinkledField:
 
 
 def wrinkle_count(y: np.ndarray, z: np.ndarray) -> tuple[float, int]:
-    """(λ, half-waves) of a profile ζ(0, y): λ = |y⁺ − y⁻| of the zero crossings nearest y = 0 on either
-    side of the central extremum (Part II, Sec. V; for a y-odd profile, whose centre is a zero, twice
-    the distance between the zero at 0 and the nearest other one), and the number of half-waves with
-    |ζ| above 1 % of its maximum.  NaN, 0 for a flat profile.
+    """(λ, half-waves) of a profile ζ(0, y), sampled on the increasing grid y.
+
+    λ = |y⁺ − y⁻|, the zero crossings bracketing the crest nearest y = 0 (Part II, Sec. V; the rule of
+    ``repro/observables/wrinkled.py``, one rule for both parities: for a y-odd profile ζ(0, 0) = 0 and
+    the crest is beside the centre), a half period; half-waves: the sign changes between the lobes with
+    |ζ| above 1 % of its maximum, plus one.  NaN, 0 for a flat profile.
     """
-    amp = float(np.abs(z).max()) if z.size else 0.0
+    a = np.abs(z)
+    amp = float(a.max()) if a.size else 0.0
     if amp <= 1e-12:
         return math.nan, 0
     s = np.sign(z)
     idx = np.nonzero(s[:-1] * s[1:] < 0)[0]
     zc = y[idx] - z[idx] * (y[idx + 1] - y[idx]) / (z[idx + 1] - z[idx])
-    big = np.abs(z) > 0.01 * amp
-    lobes = int(np.count_nonzero(np.diff(np.concatenate([[0], big.astype(int)])) == 1))
-    if zc.size < 2:
-        return math.nan, max(lobes, 1)
-    if np.min(np.abs(zc)) < 1e-9 or abs(z[np.argmin(np.abs(y))]) < 1e-3 * amp:  # y-odd: zero at the centre
-        others = np.sort(np.abs(zc[np.abs(zc) > 1e-6]))
-        lam = 2.0 * float(others[0]) if others.size else math.nan
-    else:
-        plus, minus = zc[zc > 0], zc[zc < 0]
-        lam = float(plus.min() - minus.max()) if plus.size and minus.size else math.nan
-    # half-waves: sign changes between significant lobes + 1
-    sig = s[big]
+    exact = np.nonzero(s[1:-1] == 0)[0] + 1  # a sample exactly at a zero (y = 0 of a y-odd profile)
+    zc = np.sort(np.concatenate([zc, y[exact[s[exact - 1] * s[exact + 1] < 0]]]))
+    inner = np.nonzero((a[1:-1] >= a[:-2]) & (a[1:-1] >= a[2:]) & (a[1:-1] >= 0.25 * amp))[0] + 1
+    crest = y[inner[np.argmin(np.abs(y[inner]))]] if inner.size else y[int(np.argmax(a))]
+    below, above = zc[zc < crest], zc[zc > crest]
+    lam = float(above.min() - below.max()) if below.size and above.size else math.nan
+    sig = s[a > 0.01 * amp]
     n_half = int(np.count_nonzero(sig[1:] != sig[:-1]) + 1) if sig.size else 0
     return lam, n_half
 

@@ -79,6 +79,16 @@ def test_euler_strut_amplitude_follows_the_exact_post_buckling_law() -> None:
     assert euler_strut(0.8 * Pc, L=L, B=B) < 1e-8  # below the Euler load the strut stays straight
 
 
+def test_wrinkle_count_one_rule_for_both_parities() -> None:
+    """λ = |y⁺ − y⁻| around the crest nearest the centre is the half period for cos and sin patterns."""
+    for n in (4001, 4000):  # with and without a sample at y = 0
+        y = np.linspace(-0.5, 0.5, n)
+        env = np.exp(-((y / 0.2) ** 2))
+        for pattern in (np.cos, np.sin):
+            lam, half_waves = wr.wrinkle_count(y, pattern(2 * np.pi * y / 0.1) * env)
+            assert lam == pytest.approx(0.05, rel=1e-5) and half_waves >= 10
+
+
 # ------------------------------------------------------------------------------------ the state
 MESH = [(graded_nodes(-4.0, 4.0, 12, grading=1.5), graded_nodes(-0.5, 0.5, 24))]
 SCENE = Scene(state="wrinkled", eps=6e-8, start="sine3")
