@@ -72,12 +72,14 @@ TFT = Scene(state="tension_field")
 WRINKLED = Scene(state="wrinkled", eps=0.0037 * EPS_C_PAPER)
 
 #: ε/ε_c of the wrinkled ε sweep: the paper's range (t/W = 5e-6 … 4e-5 at T̃ = 0.01) on ``standard`` and
-#: ``paper``, five points over 1.2 decades; on ``ci`` a decade closer to threshold, where λ is long
-#: enough for the ci meshes (see README, "Tiers").
+#: ``paper``, five points over 1.2 decades.  On ``ci``, three points over 0.6 decade closer to threshold:
+#: there λ is long enough for fem's ci 0 mesh (2λ/h ≈ 14–20 rows against the 10.8 it needs; at the
+#: paper's ε it has 5–10) and a fem solve takes about a minute (benchmarks/RESULTS_wrinkled_fem.md); the
+#: far-from-threshold exponents are then tested where they need not hold yet (README, "Tiers").
 WRINKLE_EPS_PAPER = (9.3e-4, 0.002, 0.0037, 0.0075, 0.015)
-WRINKLE_EPS_CI = (0.02, 0.035, 0.06, 0.11, 0.2)
+WRINKLE_EPS_CI = (0.1, 0.2, 0.4)
 #: ε/ε_c of the wrinkled T̃ and L̃ sweeps on ``ci`` (the paper's 0.0037 elsewhere).
-WRINKLE_EPS_CI_FIXED = 0.06
+WRINKLE_EPS_CI_FIXED = 0.2
 _WRINKLED_CI = (("ci", WRINKLED.replace(eps=WRINKLE_EPS_CI_FIXED * EPS_C_PAPER)),)
 
 SCENE_SETS: dict[str, SceneSet] = _sets(
