@@ -53,8 +53,11 @@ FIELDS = ("ux", "uy", "zeta")
 Parities = Mapping[str, tuple[int, int]]
 
 
-def state_parities(px: int, py: int) -> dict[str, tuple[int, int]]:
-    """Parities of the ribbon's fields when ζ has parity (px, py): u_x odd in x, u_y odd in y."""
+def state_parities(px: int, py: int | None) -> dict[str, tuple[int, int | None]]:
+    """Parities of the ribbon's fields when ζ has parity (px, py): u_x odd in x, u_y odd in y.
+    ``py=None``: no symmetry in y (the half space x ≥ 0 with ζ of parity px in x)."""
+    if py is None:
+        return {"ux": (-1, None), "uy": (1, None), "zeta": (px, None)}
     return {"ux": (-1, 1), "uy": (1, -1), "zeta": (px, py)}
 
 
@@ -108,10 +111,17 @@ class FvKProblem:
         self.space_x, self.space_y = sx, sy
         qx, wx = sx.quadrature()
         qy, wy = sy.quadrature()
-        if self.parities is not None:
-            # quadrant: fields of definite parity have an even energy density
-            kx, ky = qx > 0.0, qy > 0.0
-            qx, wx, qy, wy = qx[kx], 2.0 * wx[kx], qy[ky], 2.0 * wy[ky]
+        # half domains: where every field has a definite parity in x (in y) the energy density is even
+        # in x (in y), and the integrals run over x > 0 (y > 0), doubled
+        par_all = self.parities or {}
+        self._half_x = bool(par_all) and all(par_all.get(f, (None, None))[0] is not None for f in FIELDS)
+        self._half_y = bool(par_all) and all(par_all.get(f, (None, None))[1] is not None for f in FIELDS)
+        if self._half_x:
+            kx = qx > 0.0
+            qx, wx = qx[kx], 2.0 * wx[kx]
+        if self._half_y:
+            ky = qy > 0.0
+            qy, wy = qy[ky], 2.0 * wy[ky]
         self.qx, self.qy = qx, qy
         self.w = np.outer(wx, wy).ravel()
         Ex = {d: sx.evaluate(qx, d) for d in (0, 1)}
@@ -131,7 +141,7 @@ class FvKProblem:
         one_y[0::2] = 1.0
         self._grip_raw = (gx, one_y)
         ux_par = par.get("ux", (-1, 1))
-        has_grip_mode = ux_par[0] == -1 and ux_par[1] == 1
+        has_grip_mode = ux_par[0] in (-1, None) and ux_par[1] in (1, None)
         self.has_grip = has_grip_mode and self.loading == "load"
         self.grip_offset = 0.5 * self.T * self.L if (self.loading == "displacement" and has_grip_mode) else 0.0
         grip_d = {(dx, dy): np.kron(Ex[dx] @ gx, Ey[dy] @ one_y) for dx, dy in ((1, 0), (0, 1))}
@@ -174,7 +184,6 @@ class FvKProblem:
         nz0 = self.slices["zeta"].start
         self._BA = sp.block_diag([sp.csr_matrix((nz0, nz0)), self.B * self.A], format="csr")
         self._assembler: ElementAssembler | None = None
-        self._quadrant = self.parities is not None
 
     # ------------------------------------------------------------------------------------ fields
     def split(self, q: np.ndarray) -> dict[str, np.ndarray]:
@@ -347,8 +356,8 @@ class ElementAssembler:
         p = problem
         sx, sy = p.space_x, p.space_y
         nx, ny = sx.nodes.size - 1, sy.nodes.size - 1
-        ix = np.arange(nx // 2 if p._quadrant else 0, nx)
-        jy = np.arange(ny // 2 if p._quadrant else 0, ny)
+        ix = np.arange(nx // 2 if p._half_x else 0, nx)
+        jy = np.arange(ny // 2 if p._half_y else 0, ny)
         from numpy.polynomial.legendre import leggauss
 
         g, _ = leggauss(p.n_gauss)

@@ -92,6 +92,10 @@ THRESHOLD_NOISE = 0.1
 #: NOTE: off.  Measured at t/W = 4e-5, ci −1, start "default": 200 (not converged) and 192 Newton
 #: iterations with it, 96 and 107 without; the shifted steps are made for the coupled system.
 IN_PLANE_RELAXATION = False
+#: When every symmetric branch is a saddle, minimize once more in the half space (``escape_class``),
+#: from the lowest saddle mixed with ESCAPE_MIX of the other parity's pattern.
+ESCAPE = True
+ESCAPE_MIX = 0.05
 #: Mesh sequencing: each solve starts on this level of its tier (at most SEQUENCE_MAX_STEPS below the
 #: requested one) and refines level by level (``sequence_levels``).
 #: NOTE: off by default (0 steps).  Measured at t/W = 4e-5 on ci −1 (benchmarks/RESULTS_wrinkled_fem.md):
@@ -433,6 +437,45 @@ def solve_class(
                       condition=cond, wall_time=time.perf_counter() - t0, info=info)
 
 
+def escape_class(
+    scene: Scene,
+    mesh: tuple[np.ndarray, np.ndarray],
+    saddle: ClassSolve,
+    other: ClassSolve | None,
+    *,
+    scaling: str = "jacobi",
+    deadline: float | None = None,
+) -> ClassSolve:
+    """Leave a symmetric saddle: minimize in the half space (ζ even in x, no parity in y) from the saddle
+    mixed with ``ESCAPE_MIX`` of the other y-parity branch's ζ (same maximum; cos + η sin is a shift of
+    the pattern across the width, the direction found unstable), or with seeded noise without one."""
+    t0 = time.perf_counter()
+    x, y = mesh
+    solver = SPDSolver()
+    problem = FvKProblem(x, y, nu=scene.nu, T=scene.T, B=scene.bending_modulus, loading=scene.loading,
+                         parities=state_parities(1, None))
+    U_plane = problem.enthalpy(planar_state(problem, solver))
+    q0 = problem.from_raw(saddle.raw)
+    sz = problem.slices["zeta"]
+    if other is not None and np.abs(other.raw["zeta"]).max() > 0:
+        zeros = np.zeros_like(other.raw["zeta"])
+        dz = problem.from_raw({"ux": zeros, "uy": zeros, "zeta": other.raw["zeta"]})[sz]
+    else:
+        rng = np.random.default_rng(scene.seed)
+        dz = rng.standard_normal(sz.stop - sz.start)
+    dz *= np.abs(q0[sz]).max() / max(np.abs(dz).max(), 1e-300)
+    q0[sz] += ESCAPE_MIX * dz
+    s = _scale(problem, scaling, None)
+    res = minimize(problem, q0, s, energy_scale=energy_scale(scene), deadline=deadline, solver=solver)
+    cond = math.nan
+    if res.factor is not None and res.scaled_hessian is not None:
+        cond = condition_estimate(res.scaled_hessian, res.factor)
+    return ClassSolve(parity_y=0, label=f"{saddle.label} → escaped, ζ y-free", problem=problem, result=res,
+                      raw=problem.raw(res.q), energy=res.energy, planar_energy=U_plane, eps_c=saddle.eps_c,
+                      condition=cond, wall_time=time.perf_counter() - t0,
+                      info={"iterations_mesh_0": float(res.iterations)})
+
+
 def certify_full_space(scene: Scene, x_nodes: np.ndarray, y_nodes: np.ndarray, raw: dict[str, np.ndarray],
                        reduced: MinimizeResult, symmetry: str) -> tuple[MinimumCertificate, dict[str, float]]:
     """Full-space (no symmetry) minimum certificate of the state ``raw`` (see module docstring)."""
@@ -488,14 +531,27 @@ def solve_wrinkled(
                           deadline=deadline, solver=solver) for py in parities]
     branches: list[Branch] = []
     certs: list[tuple[MinimumCertificate, dict[str, float]]] = []
-    for cs in solves:
-        sym = f"quadrant: ζ x-even, y-{'even' if cs.parity_y == 1 else 'odd'}"
+
+    def record(cs: ClassSolve) -> None:
+        sym = ("half: ζ x-even, y-free" if cs.parity_y == 0
+               else f"quadrant: ζ x-even, y-{'even' if cs.parity_y == 1 else 'odd'}")
         cert, info = certify_full_space(scene, x, y, cs.raw, cs.result, sym)
         certs.append((cert, info))
         field_ = WrinkledField(x, y, cs.raw, scene.nu)
         lam, n_half = wrinkle_count(*field_.center_profile())
         branches.append(Branch(label=cs.label, energy=cs.energy, wavelength=lam, n_wrinkles=n_half,
                                certified=cert.certified, n_negative=cert.n_negative))
+
+    for cs in solves:
+        record(cs)
+    if ESCAPE and not any(c.certified for c, _ in certs):
+        # every symmetric branch is a saddle (or unconverged): leave the lowest converged saddle
+        saddles = [i for i, (c, _) in enumerate(certs) if solves[i].result.converged and c.n_negative > 0]
+        if saddles:
+            i = min(saddles, key=lambda k: solves[k].energy)
+            other = next((s_ for j, s_ in enumerate(solves) if j != i), None)
+            solves.append(escape_class(scene, (x, y), solves[i], other, scaling=scaling, deadline=deadline))
+            record(solves[-1])
     # the lowest-energy certified branch, else the lowest-energy one
     order = sorted(range(len(solves)), key=lambda i: (not certs[i][0].certified, solves[i].energy))
     best = order[0]
@@ -518,7 +574,7 @@ def solve_wrinkled(
         **info,
     }
     for s_ in solves:
-        tag = "even" if s_.parity_y == 1 else "odd"
+        tag = {1: "even", -1: "odd", 0: "free"}[s_.parity_y]
         diagnostics.update({f"{k}_y_{tag}": v for k, v in s_.info.items()})
         diagnostics[f"energy_y_{tag}"] = s_.energy
         diagnostics[f"iterations_y_{tag}"] = float(s_.result.iterations)

@@ -15,7 +15,8 @@ from solvers.fem.linalg import SPDSolver
 from solvers.fem.newton import minimize
 from solvers.fem.plate import graded_nodes
 
-SPACES = {"full": None, "y-even": state_parities(1, 1), "y-odd": state_parities(1, -1)}
+SPACES = {"full": None, "y-even": state_parities(1, 1), "y-odd": state_parities(1, -1),
+          "half": state_parities(1, None)}
 
 
 def small_problem(space: str, loading: str, B: float = 1e-5) -> FvKProblem:
