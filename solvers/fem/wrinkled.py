@@ -16,6 +16,10 @@ state is certified in the **full space** (no symmetry): the full-sheet Hessian w
 is factorized, and a Cholesky factor exists iff it has no negative (or zero) eigenvalue; otherwise the
 negative eigenvalues are counted by Sylvester inertia of a SuperLU LDLᵀ (``fem.eigen.inertia``).
 ``meta.converged`` is True only when the reduced Newton converged and that certificate holds.
+When every symmetric branch is a saddle (found on ci 0 of the ci default scene: both y-parities have one
+negative eigenvalue, a near-free shift of the pattern across the width), the lowest one is left by a
+minimization in the half space (ζ even in x, no parity in y, ``escape_class``), which is certified the
+same way and listed as a third branch.
 
 Starts (``Scene.start``):
   * ``"threshold"``: the threshold mode of the class (the largest ε-eigenvalue μ of −G v = μ A v about
