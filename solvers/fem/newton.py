@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, Callable, Protocol
 
 import numpy as np
 import scipy.sparse as sp
@@ -85,6 +85,7 @@ def minimize(
     max_iterations: int = MAX_ITERATIONS,
     deadline: float | None = None,
     solver: SPDSolver | None = None,
+    relax: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> MinimizeResult:
     """Local minimizer of ``problem.enthalpy`` from q0 by shifted Newton in the unknowns p = q / scale.
 
@@ -102,11 +103,17 @@ def minimize(
         ``time.perf_counter()`` after which no new iteration starts (reported as not converged).
     solver : SPDSolver, optional
         Reused to keep CHOLMOD's symbolic analysis.
+    relax : callable q ↦ q, optional
+        Exact minimization over a subset of the unknowns in which U is quadratic (for FvK: the in-plane
+        field at fixed ζ), applied to the start, to every trial point of the line search and so to
+        every iterate: the Newton step then acts on the reduced energy min_u U (nonlinear elimination).
     """
     solver = solver or SPDSolver()
     s = np.asarray(scale, float)
     S = sp.diags(s)
     q = np.array(q0, float)
+    rx = relax if relax is not None else (lambda v: v)
+    q = rx(q)
     U = problem.enthalpy(q)
     mu = 0.0
     history: list[dict[str, float]] = []
@@ -145,11 +152,12 @@ def minimize(
         dq = s * d
         alpha = 1.0
         if mu == 0.0 and dec2 <= FULL_STEP_DECREMENT * energy_scale:
-            q = q + dq
+            q = rx(q + dq)
             U = problem.enthalpy(q)
         else:
             while True:
-                U_new = problem.enthalpy(q + alpha * dq)
+                q_new = rx(q + alpha * dq)
+                U_new = problem.enthalpy(q_new)
                 if U_new <= U - ARMIJO * alpha * dec2 or alpha < 1e-10:
                     break
                 alpha *= 0.5
@@ -161,11 +169,12 @@ def minimize(
                 # quadratic over a Newton step (as x⁴, whose Newton step reaches only 1/3 of the way),
                 # so longer steps along d are tried while they lower U.
                 for trial in EXPANSION:
-                    U_try = problem.enthalpy(q + trial * dq)
+                    q_try = rx(q + trial * dq)
+                    U_try = problem.enthalpy(q_try)
                     if U_try >= U_new:
                         break
-                    alpha, U_new = trial, U_try
-            q = q + alpha * dq
+                    alpha, U_new, q_new = trial, U_try, q_try
+            q = q_new
             U = U_new
         history.append({"U": U, "decrement": decrement, "mu": mu, "alpha": alpha})
         if alpha >= 1.0:
