@@ -23,6 +23,8 @@ import platform
 import resource
 import time
 
+import numpy as np
+
 from solvers.api import Resolution, Scene
 
 
@@ -46,11 +48,19 @@ def _run(solver: str, scene: Scene, res: Resolution) -> dict:
     row = {"solver": solver, "state": scene.state, "level": res.level, "n_triangles_budget": res.n_triangles(scene.L),
            "wall_s": wall, "cpu_s": cpu, "converged": bool(sol.meta.converged), "residual": sol.meta.residual,
            "iterations": sol.meta.iterations, "energy": sol.energy, "message": sol.meta.message[:160]}
+    if sol.energy is None:  # a failed solve (timed out, no result): nothing else to read
+        return row
     if scene.state == "planar":
         row["delta_mid"] = d.get("delta_mid")
     else:
         row.update(phi2_center=d.get("phi2_direct_center"), gain=(sol.reference_planar_energy or 0.0) - (sol.energy or 0.0),
                    folded=bool(sol.meta.extra.get("folded")))
+        if sol.sample_stress is not None:  # σ_min/T̃ on the harness's 321 × 41 grid: all, and |x| ≤ L̃/2 − 1
+            X, Y = np.meshgrid(np.linspace(-scene.L / 2, scene.L / 2, 321), np.linspace(-0.5, 0.5, 41))
+            sxx, syy, sxy = sol.sample_stress(X.ravel(), Y.ravel())
+            smin = (0.5 * (sxx + syy) - np.sqrt(0.25 * (sxx - syy) ** 2 + sxy**2)) / scene.T
+            row["min_principal_over_T"] = float(smin.min())
+            row["min_principal_over_T_inner"] = float(smin[np.abs(X.ravel()) <= scene.L / 2 - 1].min())
     if solver == "se":
         row["se_cpu_s"] = float(sol.meta.extra.get("se_cpu") or d.get("se_cpu") or float("nan"))
         row["se_binary"] = sol.meta.extra.get("se_binary")
@@ -65,8 +75,8 @@ def main() -> None:
     ap.add_argument("--out", default="benchmarks/RESULTS_se.json")
     a = ap.parse_args()
     print(f"# bench_se  {time.strftime('%Y-%m-%d %H:%M:%S')}  {platform.node()}  {platform.processor()}")
-    print("| state | level | triangles (full) | solver | converged | wall s | CPU s | U | Δ̃(0) or Φ²(0) | gain |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| state | level | triangles (full) | solver | converged | wall s | CPU s | U | Δ̃(0) or Φ²(0) | gain | σ_min/T̃ (all; inner) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     rows = []
     for state in a.states:
         for lv in a.levels:
@@ -75,8 +85,12 @@ def main() -> None:
                 r = _run(s, scene, Resolution("ci", lv))
                 rows.append(r)
                 key = r.get("delta_mid") if state == "planar" else r.get("phi2_center")
+                nan = float("nan")
+                v = {k: (nan if r.get(k) is None else r[k]) for k in ("energy", "gain", "min_principal_over_T",
+                                                                      "min_principal_over_T_inner")}
                 print(f"| {state} | ci {lv:+d} | {r['n_triangles_budget']} | {s} | {r['converged']} | {r['wall_s']:.2f} | "
-                      f"{r['cpu_s']:.2f} | {r['energy']:.12e} | {key:.9e} | {r.get('gain', float('nan')):.4e} |",
+                      f"{r['cpu_s']:.2f} | {v['energy']:.12e} | {nan if key is None else key:.9e} | {v['gain']:.4e} | "
+                      f"{v['min_principal_over_T']:.2e}; {v['min_principal_over_T_inner']:.2e} | {r['message'][:60]}",
                       flush=True)
     with open(a.out, "a") as f:
         for r in rows:
