@@ -34,7 +34,7 @@ import numpy as np
 
 from solvers.se.mesh import TOL
 
-__all__ = ["SheetModel", "write_datafile", "edge_table"]
+__all__ = ["SheetModel", "edge_table", "write_datafile"]
 
 C_GRIP, C_CLAMPY, C_ZERO, C_MIRX, C_MIRY = 1, 2, 3, 4, 5
 

@@ -12,8 +12,8 @@ r"""From the vertex positions SE returns to the harness's fields and to an indep
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["displacement_gradient", "green_lagrange", "pk2", "facet_energy", "nodal_gradient", "confinement_density"]
+__all__ = ["confinement_density", "displacement_gradient", "facet_energy", "green_lagrange", "nodal_gradient", "pk2"]
 
 
 def displacement_gradient(X: np.ndarray, triangles: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -14,8 +14,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Locator", "grid_counts", "mirror_quarter", "quarter_mesh", "full_mesh", "signed_areas",
-           "vertex_average"]
+__all__ = [
+    "Locator",
+    "full_mesh",
+    "grid_counts",
+    "mirror_quarter",
+    "quarter_mesh",
+    "signed_areas",
+    "vertex_average",
+]
 
 #: Coordinate tolerance (units of W) for vertices on a clamp or a mirror line.
 TOL = 1e-9
@@ -34,8 +41,8 @@ def grid_counts(Lx: float, Ly: float, n_triangles: int) -> tuple[int, int]:
     Triangle area √3h²/4, rows √3h/2 apart, 2nx + 1 triangles per strip: ny (2nx + 1) ≈ n_triangles.
     """
     h = math.sqrt(4.0 * Lx * Ly / (math.sqrt(3.0) * max(int(n_triangles), 2)))
-    ny = max(1, int(round(Ly / (0.5 * math.sqrt(3.0) * h))))
-    nx = max(1, int(round((n_triangles / ny - 1.0) / 2.0)))
+    ny = max(1, round(Ly / (0.5 * math.sqrt(3.0) * h)))
+    nx = max(1, round((n_triangles / ny - 1.0) / 2.0))
     return nx, ny
 
 
@@ -85,7 +92,7 @@ def mirror_quarter(points: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarra
 
 def quarter_mesh(L: float, n_triangles_full: int) -> tuple[np.ndarray, np.ndarray]:
     """The quarter [0, L̃/2] × [0, ½] with a quarter of the full-sheet budget."""
-    return _rectangle(0.5 * L, 0.5, max(2, int(round(n_triangles_full / 4))))
+    return _rectangle(0.5 * L, 0.5, max(2, round(n_triangles_full / 4)))
 
 
 def full_mesh(L: float, n_triangles_full: int) -> tuple[np.ndarray, np.ndarray]:

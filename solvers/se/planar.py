@@ -30,7 +30,7 @@ from solvers.se.mesh import full_mesh, quarter_mesh
 from solvers.se.runner import grip_pdelta, require_evolver, run_evolver
 from solvers.se.scripts import PRELUDE, dump_vertices, newton_loop, result_line
 
-__all__ = ["planar_model", "solve_planar", "solve"]
+__all__ = ["planar_model", "solve", "solve_planar"]
 
 
 def planar_model(scene: Scene, resolution: Resolution, quarter: bool = True,

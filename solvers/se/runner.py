@@ -18,7 +18,7 @@ import numpy as np
 
 from solvers.api import NotSupported
 
-__all__ = ["EVOLVER", "EVOLVER_LD", "evolver_path", "require_evolver", "grip_pdelta", "EvolverRun", "run_evolver"]
+__all__ = ["EVOLVER", "EVOLVER_LD", "EvolverRun", "evolver_path", "grip_pdelta", "require_evolver", "run_evolver"]
 
 #: Name of the Surface Evolver binary looked up on PATH (Debian package ``evolver-nox``).
 EVOLVER = "evolver"
@@ -100,7 +100,7 @@ def run_evolver(datafile: str, script: str, n_vertices: int, timeout: float,
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         timed_out = False
         try:
-            proc = subprocess.run([exe, "-x", "-i", "-f", cmd, fe], capture_output=True, text=True,
+            proc = subprocess.run([exe, "-x", "-i", "-f", cmd, fe], capture_output=True, text=True, check=False,
                                   timeout=timeout, cwd=tmp, env=env, stdin=subprocess.DEVNULL)
             out, rc = proc.stdout + proc.stderr, proc.returncode
         except subprocess.TimeoutExpired as e:

@@ -9,7 +9,7 @@ variables have longer names.
 
 from __future__ import annotations
 
-__all__ = ["FORM_FACTORS", "PRELUDE", "newton_loop", "dump_vertices", "result_line"]
+__all__ = ["FORM_FACTORS", "PRELUDE", "dump_vertices", "newton_loop", "result_line"]
 
 #: The form factors {s11, s12, s22} of every facet, computed by SE from the reference coordinates xref, yref
 #: of its vertices in SE's own order (facet vertex k = tail of its k-th edge).  NOTE: SE reads the

@@ -49,7 +49,7 @@ from solvers.se.planar import solve_planar
 from solvers.se.runner import EvolverRun, grip_pdelta, require_evolver, run_evolver
 from solvers.se.scripts import PRELUDE, dump_vertices
 
-__all__ = ["SLAB", "expand", "minimize_script", "probe_script", "solve_tension_field", "solve"]
+__all__ = ["SLAB", "expand", "minimize_script", "probe_script", "solve", "solve_tension_field"]
 
 #: Slab width (units of W) of the x-averages of Φ²(x) and Δ̃(x) (as dmesh).
 SLAB = 0.1
@@ -178,7 +178,7 @@ def solve_tension_field(scene: Scene, resolution: Resolution, *, amplitude: floa
     uq[np.abs(Xq[:, 0] - 0.5 * scene.L) < TOL, 2] = 0.0
     if coarse is not None:
         uq = prolong(Xq, uq, coarse, scene.L)
-    left = lambda: max(time_limit - (time.perf_counter() - t0), 5.0)  # noqa: E731
+    left = lambda: max(time_limit - (time.perf_counter() - t0), 5.0)
     phases: list[dict] = []
 
     mq = _model(Xq, tq, uq, scene, quarter=True)
@@ -223,7 +223,7 @@ def solve_tension_field(scene: Scene, resolution: Resolution, *, amplitude: floa
     top = np.flatnonzero((np.abs(Xf[:, 1] - 0.5) < TOL) & (np.abs(Xf[:, 0]) <= 0.5 * SLAB))
     bot = np.flatnonzero((np.abs(Xf[:, 1] + 0.5) < TOL) & (np.abs(Xf[:, 0]) <= 0.5 * SLAB))
     delta_center = float(uf[bot, 1].mean() - uf[top, 1].mean())
-    nb = max(1, int(round(scene.L / SLAB)))
+    nb = max(1, round(scene.L / SLAB))
     xs = np.linspace(-0.5 * scene.L, 0.5 * scene.L, nb + 1)
     xs = 0.5 * (xs[1:] + xs[:-1])
     phi2 = np.array([_slab_average(Xf, tf, f.area, w_arc, float(x)) for x in xs])

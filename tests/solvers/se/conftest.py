@@ -11,7 +11,7 @@ def pytest_configure(config):
     config.addinivalue_line("markers", "needs_no_evolver: an se test that runs without the evolver binary")
 
 
-def pytest_collection_modifyitems(config, items):  # noqa: ARG001 — pytest hook signature
+def pytest_collection_modifyitems(config, items):
     if evolver_path() is not None:
         return
     skip = pytest.mark.skip(reason="evolver not on PATH (apt-get install evolver-nox)")

@@ -91,7 +91,7 @@ def test_energy_is_invariant_under_a_rigid_rotation() -> None:
 
 
 def test_expand_mirrors_with_the_parities_of_the_symmetric_subspace() -> None:
-    Xq, tq = quarter_mesh(8.0, 680)
+    Xq, _ = quarter_mesh(8.0, 680)
     Xf, _ = full_mesh(8.0, 680)
     uq = np.column_stack([Xq[:, 0] * 2.0, Xq[:, 1] * 3.0, 1.0 + Xq[:, 0] ** 2 + Xq[:, 1] ** 2])
     uf = expand(Xq, uq, Xf)

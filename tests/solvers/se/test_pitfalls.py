@@ -102,8 +102,7 @@ def test_form_factors_from_the_datafile_prestrain_the_sheet_at_1e_16() -> None:
 @pytest.mark.needs_no_evolver
 def test_without_evolver_every_state_raises_not_supported(monkeypatch) -> None:
     monkeypatch.setenv("PATH", "/nonexistent")
-    import solvers.se as se
-    from solvers import StateDispatchSolver
+    from solvers import StateDispatchSolver, se
 
     solver = StateDispatchSolver("se", "solvers.se", se.STATE_MODULES, se.SMALL_STRAIN, se.LADDER_SHIFT)
     for state in solver.states:
