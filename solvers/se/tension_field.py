@@ -27,6 +27,12 @@ it (measured: 40 ``hessian_seek`` at ci −1 end at a residual 5e-4, 2·10⁻⁶
 NOTE: this state runs the double-precision build: its gradient tolerance (rtol = 1e-8, as dmesh) is above
 the double build's grip floor (≈ 1e-9), and SE's ``saddle`` costs ≈ 4× more in the long-double build.
 
+Cost (benchmarks/RESULTS_se.md, 2 shared cores): ci −1 1.7 s, ci 0 10 s, ci +1 90 s wall (1.0, 6.6, 62 s
+CPU; continuation chain included), 2.5–4× dmesh; ci +2 did not finish inside the 900 s ``time_limit``
+(reported ``converged=False``, "timed out").  On ci −1 … +1 SE reaches the same fold state as dmesh
+(U to 13 digits, Φ²(0) to 7e-7).  From a random start instead of continuation ci +1 does not converge in
+400 rounds.
+
 Reported fields as dmesh's tension field: second Piola–Kirchhoff stress per facet (vertex averaged),
 displacements, ``confinement(x)`` = Φ²(x) of Eq. (P1) measured from the folds (transverse arclength minus
 its planar projection, slab |x − x₀| ≤ 0.05 W), ``reference_planar_energy`` = SE's planar U on the same
