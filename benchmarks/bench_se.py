@@ -1,11 +1,11 @@
 """Benchmark (not a timed test): Surface Evolver (solver ``se``) beside dmesh on the same scenes and meshes.
 
-For each state and each level of the ``ci`` ladder it solves the scene with SE (solvers.se) and then with
+For each state and each level of the ``ci`` ladder it solves the scene with SE (solvers.evolver) and then with
 dmesh (solvers.dmesh), one after the other (never concurrently), and records wall and CPU time, the
 convergence flag, U, and the state's key observable (Δ̃ at x = 0 for planar, Φ²(0) and the fold gain
 U_plane − U for the tension field).  CPU time is given because the machine is shared: SE's is the
 ``evolver`` child's user + system time, dmesh's the Python process time.  Both solvers use the same
-near-equilateral mesh (tests/solvers/se/test_planar.py::test_mesh_is_the_dmesh_mesh).
+near-equilateral mesh (tests/solvers/evolver/test_planar.py::test_mesh_is_the_dmesh_mesh).
 
 Run (minutes on 2 shared cores; one heavy job at a time):
 
@@ -35,8 +35,8 @@ def _children_cpu() -> float:
 
 def _run(solver: str, scene: Scene, res: Resolution) -> dict:
     if solver == "se":
-        from solvers.se.planar import solve_planar as planar
-        from solvers.se.tension_field import solve_tension_field as tf
+        from solvers.evolver.planar import solve_planar as planar
+        from solvers.evolver.tension_field import solve_tension_field as tf
     else:
         from solvers.dmesh.planar import solve_planar as planar
         from solvers.dmesh.tension_field import solve_tension_field as tf

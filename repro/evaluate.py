@@ -104,6 +104,9 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None
     if solver not in c.solvers:
         res.reason = "claim not defined for this solver"
         return _done(res)
+    if get_solver(solver).unavailable:
+        res.reason = f"solver not available here: {get_solver(solver).unavailable}"
+        return _done(res)
     missing = [s for s in c.needs if s not in get_solver(solver).states]
     if missing:
         res.reason = f"not runnable yet: needs {', '.join(missing)}"

@@ -218,7 +218,8 @@ def select_extremes(solvers: tuple[str, ...] = SOLVER_NAMES, only: str | None = 
     """(extreme, solver) pairs whose name ``<solver>-<extreme id>`` matches the -k expression ``only``."""
     from repro.kexpr import matches
 
-    return [(ex, s) for ex in EXTREMES for s in solvers if not only or matches(only, f"{s}-{ex.id}")]
+    return [(ex, s) for ex in EXTREMES for s in solvers
+            if ex.scene.state in get_solver(s).states and (not only or matches(only, f"{s}-{ex.id}"))]
 
 
 def run_extremes(tier: str = "ci", solvers: tuple[str, ...] = SOLVER_NAMES, timeout: float | None = 120.0,

@@ -1,6 +1,7 @@
 """Two independent solvers behind one interface (``solvers.api``).
 
-``get_solver("fem")`` and ``get_solver("dmesh")`` return objects with ``solve(scene, resolution)``.
+``get_solver(name)`` for each of ``SOLVER_NAMES`` returns an object with ``solve(scene, resolution)``;
+``unavailable`` says why a solver cannot run here ("" if it can: e.g. the external ``evolver``).
 Each solver is a package whose states are modules: ``solvers/<name>/<state>.py`` defines
 ``solve(scene, resolution) -> Solution``; adding a state is adding such a module and naming it in the
 package's ``STATE_MODULES``.  The two solvers never import each other.
@@ -15,20 +16,22 @@ from solvers.api import NotSupported, Resolution, Scene, Solution
 
 __all__ = ["SOLVER_NAMES", "get_solver", "StateDispatchSolver"]
 
-SOLVER_NAMES = ("fem", "dmesh")
+SOLVER_NAMES = ("fem", "dmesh", "evolver")
 
 
 class StateDispatchSolver:
     """Dispatch ``solve`` to ``<package>.<STATE_MODULES[state]>.solve``; record wall time."""
 
     def __init__(self, name: str, package: str, state_modules: dict[str, str], small_strain: bool = True,
-                 ladder_shift: dict[str, int] | None = None) -> None:
+                 ladder_shift: dict[str, int] | None = None, unavailable: str = "") -> None:
         self.name = name
         self.small_strain = small_strain
         self.ladder_shift = dict(ladder_shift or {})
+        self.unavailable = unavailable
         self._package = package
-        self._state_modules = dict(state_modules)
-        self.states = tuple(state_modules)
+        # a solver that cannot run here (an external binary missing, or not opted in) implements nothing
+        self._state_modules = {} if unavailable else dict(state_modules)
+        self.states = tuple(self._state_modules)
 
     def solve(self, scene: Scene, resolution: Resolution) -> Solution:
         if scene.state not in self._state_modules:
@@ -49,5 +52,6 @@ def get_solver(name: str) -> StateDispatchSolver:
     if name not in SOLVER_NAMES:
         raise ValueError(f"solver must be one of {SOLVER_NAMES}, got {name!r}")
     pkg = importlib.import_module(f"solvers.{name}")
+    unavailable = pkg.unavailable() if hasattr(pkg, "unavailable") else ""
     return StateDispatchSolver(name, f"solvers.{name}", pkg.STATE_MODULES, getattr(pkg, "SMALL_STRAIN", True),
-                               getattr(pkg, "LADDER_SHIFT", None))
+                               getattr(pkg, "LADDER_SHIFT", None), unavailable)

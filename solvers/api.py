@@ -358,5 +358,6 @@ class Solver(Protocol):
     states: tuple[str, ...]
     small_strain: bool
     ladder_shift: Mapping[str, int]
+    unavailable: str
 
     def solve(self, scene: Scene, resolution: Resolution) -> Solution: ...

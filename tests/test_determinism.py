@@ -12,6 +12,8 @@ from solvers.api import Resolution, Scene
 @pytest.mark.parametrize("state", ["planar", "buckling", "tension_field"])
 def test_same_inputs_same_numbers(solver, state):
     s = get_solver(solver)
+    if state not in s.states:
+        pytest.skip(f"{solver} does not run {state} here: {s.unavailable or 'not implemented'}")
     scene, res = Scene(state=state, seed=3), Resolution("ci", -2)
     runs = []
     for _ in range(2):

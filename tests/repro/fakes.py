@@ -21,6 +21,7 @@ class FakeSolver:
     states = ("planar",)
     small_strain = True
     ladder_shift: dict[str, int] = {}
+    unavailable = ""
 
     def __init__(self, fail_T=None, unconverged_T=None, delay=0.0, marker_dir=None):
         self.fail_T, self.unconverged_T, self.delay, self.marker_dir = fail_T, unconverged_T, delay, marker_dir

@@ -1,10 +1,10 @@
 r"""From the vertex positions SE returns to the harness's fields and to an independent equilibrium check.
 
-* Stress: the second Piola–Kirchhoff stress S (Eq. S2 of :mod:`solvers.se.kinematics`) of each flat
+* Stress: the second Piola–Kirchhoff stress S (Eq. S2 of :mod:`solvers.evolver.kinematics`) of each flat
   facet, area-averaged to the vertices and interpolated linearly (as dmesh reports it); on a quarter mesh
   the fields are mirrored: u_x odd in x, u_y odd in y, σ_xy odd in both, the rest even.
 * Residual: the gradient of U over the unknowns that SE moved (free vertex components and the grip),
-  computed here from Eq. S1 (:func:`solvers.se.kinematics.nodal_gradient`), not from SE's own forces:
+  computed here from Eq. S1 (:func:`solvers.evolver.kinematics.nodal_gradient`), not from SE's own forces:
       r = (∂E/∂u over free dofs,  Σ_clamps gsgn ∂E/∂x − T̃ · (clamp width) · n_clamps),              (R1)
   ‖r‖₂ relative to the total clamp force T̃ · width · n_clamps.  ``realized_tension`` is the clamp
   reaction per unit reference width (nominal stress), averaged over the clamps in the mesh.
@@ -17,9 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solvers.se.datafile import SheetModel
-from solvers.se.kinematics import displacement_gradient, green_lagrange, nodal_gradient, pk2
-from solvers.se.mesh import TOL, Locator, vertex_average
+from solvers.evolver.datafile import SheetModel
+from solvers.evolver.kinematics import displacement_gradient, green_lagrange, nodal_gradient, pk2
+from solvers.evolver.mesh import TOL, Locator, vertex_average
 
 __all__ = ["Fields", "fields", "free_mask", "residual"]
 

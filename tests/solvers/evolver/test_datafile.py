@@ -10,11 +10,11 @@ import re
 import numpy as np
 import pytest
 
-from solvers.se.datafile import SheetModel, edge_table, write_datafile
-from solvers.se.fields import free_mask
-from solvers.se.kinematics import displacement_gradient, facet_energy, green_lagrange, nodal_gradient
-from solvers.se.mesh import full_mesh, quarter_mesh
-from solvers.se.tension_field import expand
+from solvers.evolver.datafile import SheetModel, edge_table, write_datafile
+from solvers.evolver.fields import free_mask
+from solvers.evolver.kinematics import displacement_gradient, facet_energy, green_lagrange, nodal_gradient
+from solvers.evolver.mesh import full_mesh, quarter_mesh
+from solvers.evolver.tension_field import expand
 
 pytestmark = pytest.mark.needs_no_evolver
 

@@ -1,4 +1,4 @@
-"""Tension-field (ε = 0) state through Surface Evolver (solvers.se.tension_field).
+"""Tension-field (ε = 0) state through Surface Evolver (solvers.evolver.tension_field).
 
 Checks before comparison: the solve leaves the flat saddle (folds, U below the planar U on the same mesh),
 it is certified in the full space (recomputed gradient; SE's inertia count of the full Hessian), the
@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from solvers.api import Resolution, Scene
-from solvers.se.planar import solve_planar
-from solvers.se.tension_field import solve_tension_field
+from solvers.evolver.planar import solve_planar
+from solvers.evolver.tension_field import solve_tension_field
 
 CI = Resolution("ci", 0)
 SCENE = Scene(state="tension_field")

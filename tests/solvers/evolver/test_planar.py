@@ -1,4 +1,4 @@
-"""Planar state through Surface Evolver (solvers.se.planar), verified before any comparison.
+"""Planar state through Surface Evolver (solvers.evolver.planar), verified before any comparison.
 
 Known answers: the sliding-clamp strip is the uniform Green–Lagrange uniaxial state (repro.extremes'
 ``uniaxial_contraction``, the harness's formula); the quarter reproduces the mirrored full sheet; the
@@ -15,8 +15,8 @@ import pytest
 
 from repro.extremes import uniaxial_contraction
 from solvers.api import Resolution, Scene
-from solvers.se.mesh import quarter_mesh
-from solvers.se.planar import solve, solve_planar
+from solvers.evolver.mesh import quarter_mesh
+from solvers.evolver.planar import solve, solve_planar
 
 NU = 0.4
 COARSE = Resolution("ci", -2)

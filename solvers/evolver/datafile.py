@@ -5,12 +5,12 @@ What the file declares (Xin & Davidovitch, Part II, Sec. II, Eqs. 1–3; W = 1, 
 * vertices at their start positions 𝐱 = 𝐗 + 𝐮₀, with the reference coordinates in the extra attributes
   ``xref``, ``yref``; edges; facets as oriented edge loops (so facet vertex k is the tail of its k-th edge,
   the reference triangle's k-th vertex), each with ``tension 0`` (NOTE: SE gives every facet a surface
-  tension 1, i.e. an area energy, unless told otherwise — checked in tests/solvers/se), the extra attribute
+  tension 1, i.e. an area energy, unless told otherwise — checked in tests/solvers/evolver), the extra attribute
   ``poisson_ratio`` ν and ``form_factors`` {s11, s12, s22} = the dot products of the *reference* edges
   X₁−X₀, X₂−X₀ (so a perturbed start is not mistaken for the unstrained shape; every script recomputes
-  them in SE's own precision from xref, yref: :data:`solvers.se.scripts.FORM_FACTORS`);
+  them in SE's own precision from xref, yref: :data:`solvers.evolver.scripts.FORM_FACTORS`);
 * the energy ``quantity stretch energy method linear_elastic global`` (Green–Lagrange / Saint-Venant–
-  Kirchhoff, Eq. S1 of :mod:`solvers.se.kinematics`; its modulus is Y = 1);
+  Kirchhoff, Eq. S1 of :mod:`solvers.evolver.kinematics`; its modulus is Y = 1);
 * the clamps x = ±L̃/2: level-set constraint 1, x = xref + gsgn·grip, one shared grip displacement for all
   vertices of a clamp (gsgn = +1 right, −1 left), so each clamp moves as a rigid grip along x;
   constraint 2, y = yref (u_y = 0, ``clamp="clamped"``); constraint 3, z = 0 (ζ = 0 on the clamps, and on
@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solvers.se.mesh import TOL
+from solvers.evolver.mesh import TOL
 
 __all__ = ["SheetModel", "edge_table", "write_datafile"]
 

@@ -16,7 +16,7 @@ __all__ = ["FORM_FACTORS", "PRELUDE", "dump_vertices", "newton_loop", "result_li
 #: datafile's numbers as doubles, so form factors written there carry ≈ 1e-16 relative rounding against
 #: the Gram matrix of the (exact, double) reference coordinates: a prestrain of 1e-16 that left the
 #: sliding strip at T̃ = 1e-6 with a gradient of 1.25e-9 of the clamp force; computed here in SE's
-#: precision from the same coordinates it is 2.5e-12 (tests/solvers/se/test_pitfalls.py).
+#: precision from the same coordinates it is 2.5e-12 (tests/solvers/evolver/test_pitfalls.py).
 FORM_FACTORS = (
     "foreach facet ff do { "
     "set ff.form_factors[1] (ff.vertex[2].xref - ff.vertex[1].xref)^2 + (ff.vertex[2].yref - ff.vertex[1].yref)^2; "

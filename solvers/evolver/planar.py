@@ -1,11 +1,11 @@
 r"""Planar (ζ = 0) state of the stretched ribbon, solved by Surface Evolver.
 
 Model (Xin & Davidovitch, Part II, Sec. II, Eqs. 1–3; Part I): minimize SE's ``linear_elastic`` energy
-(Green–Lagrange strain, Saint-Venant–Kirchhoff, Eq. S1 of :mod:`solvers.se.kinematics`) over in-plane
+(Green–Lagrange strain, Saint-Venant–Kirchhoff, Eq. S1 of :mod:`solvers.evolver.kinematics`) over in-plane
 vertex positions with every vertex on z = 0; load control: rigid grips x = ±(L̃/2 + a), a an SE
-``optimizing_parameter``, enthalpy U = E − 2TW a (:mod:`solvers.se.datafile`, Eq. D1).
+``optimizing_parameter``, enthalpy U = E − 2TW a (:mod:`solvers.evolver.datafile`, Eq. D1).
 
-The planar state is mirror symmetric in x and y, and so are the mesh (:func:`solvers.se.mesh.quarter_mesh`,
+The planar state is mirror symmetric in x and y, and so are the mesh (:func:`solvers.evolver.mesh.quarter_mesh`,
 the same near-equilateral mesh dmesh uses), the clamps and the load, so the quarter [0, L̃/2] × [0, ½] with
 u_x = 0 on x = 0 and u_y = 0 on y = 0 is exact (the full-sheet energy is 4× the quarter's); a test solves
 the full sheet and compares.
@@ -14,7 +14,7 @@ SE run: ``hessian_normal off``; Newton (``hessian``) from the flat reference sta
 of a step is ≤ 1e-12 |U|.  ``converged`` also needs SE's largest projected vertex force (``v_force``, which
 SE computes at the *start* of a step: checked, it lags one step) to be ≤ √rtol times the clamp force
 before the last step, and the gradient recomputed here from the returned vertices (Eq. R1 of
-:mod:`solvers.se.fields`, which includes the grip) to be ≤ ``rtol`` times the clamp force.
+:mod:`solvers.evolver.fields`, which includes the grip) to be ≤ ``rtol`` times the clamp force.
 """
 
 from __future__ import annotations
@@ -24,11 +24,11 @@ import time
 import numpy as np
 
 from solvers.api import Resolution, Scene, Solution, SolveMeta
-from solvers.se.datafile import SheetModel, write_datafile
-from solvers.se.fields import fields, residual
-from solvers.se.mesh import full_mesh, quarter_mesh
-from solvers.se.runner import grip_pdelta, require_evolver, run_evolver
-from solvers.se.scripts import PRELUDE, dump_vertices, newton_loop, result_line
+from solvers.evolver.datafile import SheetModel, write_datafile
+from solvers.evolver.fields import fields, residual
+from solvers.evolver.mesh import full_mesh, quarter_mesh
+from solvers.evolver.runner import grip_pdelta, require_evolver, run_evolver
+from solvers.evolver.scripts import PRELUDE, dump_vertices, newton_loop, result_line
 
 __all__ = ["planar_model", "solve", "solve_planar"]
 
@@ -49,7 +49,7 @@ def solve_planar(scene: Scene, resolution: Resolution, *, quarter: bool = True, 
     require_evolver()
     t0 = time.perf_counter()
     if scene.state != "planar":
-        raise ValueError(f"solvers.se.planar solves state 'planar', got {scene.state!r}")
+        raise ValueError(f"solvers.evolver.planar solves state 'planar', got {scene.state!r}")
     m = planar_model(scene, resolution, quarter, mesh)
     script = PRELUDE + newton_loop(max_iter, 1e-12) + result_line() + dump_vertices() + "quit\n"
     run = run_evolver(write_datafile(m), script, m.X.shape[0], timeout)
@@ -64,7 +64,7 @@ def planar_solution(scene: Scene, resolution: Resolution, m: SheetModel, run, rt
     res_line = run.last("RESULT")
     if run.displacements is None or res_line is None:
         why = "timed out" if run.timed_out else f"evolver exited {run.returncode} without a result"
-        meta = SolveMeta("se", False, n_iter, float("nan"), 0, time.perf_counter() - t0, why,
+        meta = SolveMeta("evolver", False, n_iter, float("nan"), 0, time.perf_counter() - t0, why,
                          {"se_wall": run.wall_time, "stdout_tail": run.stdout_tail[-1500:]})
         return Solution(scene=scene, resolution=resolution, meta=meta)
     X = m.X
@@ -86,7 +86,7 @@ def planar_solution(scene: Scene, resolution: Resolution, m: SheetModel, run, rt
     delta_mid = float(-2.0 * f.sample_displacement(np.array([0.0]), np.array([0.5]))[1, 0])
     n_dofs = int(2 * X.shape[0] + (m.loading == "load"))
     meta = SolveMeta(
-        solver="se", converged=converged, iterations=n_iter, residual=rel_res, n_dofs=n_dofs,
+        solver="evolver", converged=converged, iterations=n_iter, residual=rel_res, n_dofs=n_dofs,
         wall_time=time.perf_counter() - t0, message=msg,
         extra={"domain": "quarter" if m.quarter else "full", "n_triangles_mesh": int(m.triangles.shape[0]),
                "n_triangles_full_equivalent": int(copies * m.triangles.shape[0]),

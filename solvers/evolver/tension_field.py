@@ -1,7 +1,7 @@
 r"""Tension-field (ε = 0) state of the stretched ribbon, solved by Surface Evolver as the paper did.
 
 Model (Xin & Davidovitch, Part II, Sec. II.B–C, IV, App. A): SE's ``linear_elastic`` energy of the 3D sheet
-(u_x, u_y, ζ), **no bending energy**, clamps as in :mod:`solvers.se.datafile` (ζ = 0 there), started from a
+(u_x, u_y, ζ), **no bending energy**, clamps as in :mod:`solvers.evolver.datafile` (ζ = 0 there), started from a
 randomly perturbed planar state; compression is relaxed by mesh-scale folds, the macroscale fields
 converge (Sec. IV).
 
@@ -9,7 +9,7 @@ Symmetry (as dmesh): the mesh, clamps and load are invariant under x → −x an
 of U on the mirror-symmetric subspace (u_x odd in x, u_y odd in y, ζ even in both) is a critical point of
 the full U (principle of symmetric criticality, Palais 1979).  SE minimizes on the quarter [0, L̃/2] × [0, ½]
 (mirror constraints x = 0, y = 0; U = 4 U_quarter), then the expanded state is checked on the **full**
-sheet by a second SE run: the recomputed gradient (Eq. R1 of :mod:`solvers.se.fields`) and SE's
+sheet by a second SE run: the recomputed gradient (Eq. R1 of :mod:`solvers.evolver.fields`) and SE's
 ``eigenprobe`` inertia count of the full Hessian (Sylvester: no eigenvalue below −κ).  If the symmetric
 state is unstable there, SE goes on minimizing on the full sheet from it.  So the quarter is exact for the
 critical point and the certificate is full-space.
@@ -47,13 +47,13 @@ import time
 import numpy as np
 
 from solvers.api import MinimumCertificate, Resolution, Scene, Solution, SolveMeta
-from solvers.se.datafile import SheetModel, write_datafile
-from solvers.se.fields import fields, residual
-from solvers.se.kinematics import confinement_density
-from solvers.se.mesh import TOL, mirror_quarter, quarter_mesh
-from solvers.se.planar import solve_planar
-from solvers.se.runner import EvolverRun, grip_pdelta, require_evolver, run_evolver
-from solvers.se.scripts import PRELUDE, dump_vertices
+from solvers.evolver.datafile import SheetModel, write_datafile
+from solvers.evolver.fields import fields, residual
+from solvers.evolver.kinematics import confinement_density
+from solvers.evolver.mesh import TOL, mirror_quarter, quarter_mesh
+from solvers.evolver.planar import solve_planar
+from solvers.evolver.runner import EvolverRun, grip_pdelta, require_evolver, run_evolver
+from solvers.evolver.scripts import PRELUDE, dump_vertices
 
 __all__ = ["SLAB", "expand", "minimize_script", "probe_script", "solve", "solve_tension_field"]
 
@@ -79,7 +79,7 @@ def prolong(Xq: np.ndarray, uq: np.ndarray, coarse: Solution, L: float) -> np.nd
     mesh's row-alternating zigzag, (dy/dy_c)|ζ_c|(−1)^j on vertex row j, which keeps Φ² ≈ 2ζ²/dy².
     NOTE: only the start uses that observation of the converged folds (row-alternating under a smooth
     envelope, as dmesh found); SE's minimization and the full-space check decide the state."""
-    from solvers.se.mesh import Locator
+    from solvers.evolver.mesh import Locator
 
     u = uq.copy()
     Xc = coarse.points
@@ -160,7 +160,7 @@ def solve_tension_field(scene: Scene, resolution: Resolution, *, amplitude: floa
     require_evolver(PRECISION)
     t0 = time.perf_counter()
     if scene.state != "tension_field":
-        raise ValueError(f"solvers.se.tension_field solves state 'tension_field', got {scene.state!r}")
+        raise ValueError(f"solvers.evolver.tension_field solves state 'tension_field', got {scene.state!r}")
     if start not in ("continuation", "random"):
         raise ValueError(f"start must be 'continuation' or 'random', got {start!r}")
     coarse: Solution | None = None
@@ -239,7 +239,7 @@ def solve_tension_field(scene: Scene, resolution: Resolution, *, amplitude: floa
                               note=f"SE eigenprobe on the full sheet: {n_below} eigenvalues < −κ = {-kappa:.3e}, "
                                    f"{n_neg} < 0 (Euclidean metric, κ_E = κ m̄)")
     meta = SolveMeta(
-        solver="se", converged=converged, iterations=int(sum(len(p["iters"]) for p in phases)),
+        solver="evolver", converged=converged, iterations=int(sum(len(p["iters"]) for p in phases)),
         residual=rel_res, n_dofs=int(3 * Xf.shape[0] + (scene.loading == "load")),
         wall_time=time.perf_counter() - t0, message=msg,
         extra={"domain": "full", "symmetry": "quarter", "full_continuation": continued,
@@ -281,7 +281,7 @@ def _phase(name: str, run: EvolverRun) -> dict:
 def _failed(scene: Scene, resolution: Resolution, run: EvolverRun, phases: list[dict], t0: float,
             U_plane: float) -> Solution:
     why = "timed out" if run.timed_out else f"evolver exited {run.returncode} without a result"
-    meta = SolveMeta("se", False, int(sum(len(p["iters"]) for p in phases)), math.nan, 0,
+    meta = SolveMeta("evolver", False, int(sum(len(p["iters"]) for p in phases)), math.nan, 0,
                      time.perf_counter() - t0, f"not converged: {why}",
                      {"phases": [{k: v for k, v in p.items() if k != "iters"} for p in phases],
                       "stdout_tail": run.stdout_tail[-1500:]})

@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 
 from solvers.api import NotSupported, Resolution, Scene
-from solvers.se.datafile import SheetModel, write_datafile
-from solvers.se.fields import free_mask
-from solvers.se.kinematics import displacement_gradient, facet_energy, green_lagrange, nodal_gradient
-from solvers.se.mesh import full_mesh
-from solvers.se.planar import planar_model, solve_planar
-from solvers.se.runner import run_evolver
-from solvers.se.scripts import PRELUDE, dump_vertices, newton_loop, result_line
+from solvers.evolver.datafile import SheetModel, write_datafile
+from solvers.evolver.fields import free_mask
+from solvers.evolver.kinematics import displacement_gradient, facet_energy, green_lagrange, nodal_gradient
+from solvers.evolver.mesh import full_mesh
+from solvers.evolver.planar import planar_model, solve_planar
+from solvers.evolver.runner import run_evolver
+from solvers.evolver.scripts import PRELUDE, dump_vertices, newton_loop, result_line
 
 NU = 0.4
 
@@ -89,7 +89,7 @@ def test_form_factors_from_the_datafile_prestrain_the_sheet_at_1e_16() -> None:
     """SE reads datafile numbers as doubles: form factors written there differ from the Gram matrix of the
     reference coordinates by ≈ 1e-16 relative, a prestrain that a T̃ = 1e-6 strip feels at 1e-9 of its
     clamp force; recomputed in SE (scripts.FORM_FACTORS) it is gone."""
-    from solvers.se.fields import residual
+    from solvers.evolver.fields import residual
 
     m = planar_model(Scene(state="planar", T=1e-6, loading="displacement", clamp="sliding"), Resolution("ci", -2))
     body = newton_loop(30, 1e-12) + dump_vertices() + "quit\n"
@@ -102,10 +102,25 @@ def test_form_factors_from_the_datafile_prestrain_the_sheet_at_1e_16() -> None:
 @pytest.mark.needs_no_evolver
 def test_without_evolver_every_state_raises_not_supported(monkeypatch) -> None:
     monkeypatch.setenv("PATH", "/nonexistent")
-    from solvers import StateDispatchSolver, se
+    from solvers import StateDispatchSolver, evolver, get_solver
 
-    solver = StateDispatchSolver("se", "solvers.se", se.STATE_MODULES, se.SMALL_STRAIN, se.LADDER_SHIFT)
+    solver = StateDispatchSolver("evolver", "solvers.evolver", evolver.STATE_MODULES, evolver.SMALL_STRAIN,
+                                 evolver.LADDER_SHIFT)
     for state in solver.states:
         eps = 0.0 if state != "wrinkled" else 0.01
         with pytest.raises(NotSupported, match="evolver not on PATH"):
             solver.solve(Scene(state=state, eps=eps), Resolution("ci", -2))
+    # through the registry the harness sees an unavailable solver with no states: its claims are skipped
+    reg = get_solver("evolver")
+    assert reg.states == () and "not on PATH" in reg.unavailable
+
+
+def test_evolver_is_opt_in(monkeypatch) -> None:
+    from solvers import evolver, get_solver
+
+    if evolver.unavailable().startswith("Surface Evolver not on PATH"):
+        pytest.skip("evolver not on PATH")
+    monkeypatch.delenv(evolver.OPT_IN, raising=False)
+    assert get_solver("evolver").states == () and "opt-in" in get_solver("evolver").unavailable
+    monkeypatch.setenv(evolver.OPT_IN, "1")
+    assert get_solver("evolver").states == ("planar", "tension_field")

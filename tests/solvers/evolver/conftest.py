@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from solvers.se.runner import evolver_path
+from solvers.evolver.runner import evolver_path
 
 
 def pytest_configure(config):
@@ -16,5 +16,5 @@ def pytest_collection_modifyitems(config, items):
         return
     skip = pytest.mark.skip(reason="evolver not on PATH (apt-get install evolver-nox)")
     for item in items:
-        if "tests/solvers/se/" in str(item.fspath) and "needs_no_evolver" not in item.keywords:
+        if "tests/solvers/evolver/" in str(item.fspath) and "needs_no_evolver" not in item.keywords:
             item.add_marker(skip)

@@ -1,11 +1,11 @@
 """Surface Evolver (Brakke; the paper's own tool) as a third, external solver.  States: ``STATE_MODULES``.
 
-The harness writes each scene as an SE datafile (:mod:`solvers.se.datafile`), drives the ``evolver``
-binary (Debian ``evolver-nox``, SE 2.70) with a command script (:mod:`solvers.se.scripts`,
-:mod:`solvers.se.runner`) and reads the vertices back into a ``Solution`` (:mod:`solvers.se.fields`).
+The harness writes each scene as an SE datafile (:mod:`solvers.evolver.datafile`), drives the ``evolver``
+binary (Debian ``evolver-nox``, SE 2.70) with a command script (:mod:`solvers.evolver.scripts`,
+:mod:`solvers.evolver.runner`) and reads the vertices back into a ``Solution`` (:mod:`solvers.evolver.fields`).
 Without the binary on PATH every state raises ``api.NotSupported("evolver not on PATH")``.
 
-SE 2.70 pitfalls, checked (tests/solvers/se/test_pitfalls.py):
+SE 2.70 pitfalls, checked (tests/solvers/evolver/test_pitfalls.py):
   * ``hessian_normal`` is ON by default: Hessian moves only along the surface normal, so a flat sheet cannot
     move in-plane (ci −2 planar: U = −9.7e-6 instead of −3.93e-4, and SE's projected forces read 0).
     Every script turns it off.
@@ -20,12 +20,12 @@ SE 2.70 pitfalls, checked (tests/solvers/se/test_pitfalls.py):
   * SE differentiates the energy with respect to an ``optimizing_parameter`` (the load-control grip) by
     central differences (error erratic in the step): the double build leaves ≈ 4e-10 … 1.6e-9 of the clamp
     force; the long-double build (``evolver-nox-ld``, same package, used for planar) ≤ 3.5e-10 on ci −2…+1
-    down to T̃ = 1e-6, but 1.4e-9 at ci +2, T̃ = 1e-6 (reported not converged; solvers/se/runner.py).
+    down to T̃ = 1e-6, but 1.4e-9 at ci +2, T̃ = 1e-6 (reported not converged; solvers/evolver/runner.py).
   * stopping Newton on ΔU alone leaves the grip unconverged (U is flat in it): the loop also tests Δgrip.
   * SE reads the datafile's numbers as doubles: form factors written there prestrain each facet by
     ≈ 1e-16 (1.25e-9 of the clamp force at T̃ = 1e-6); every script recomputes them in SE from xref, yref.
   * SE's state is the vertex position and ``v_force`` lags one step: convergence is confirmed by the
-    gradient recomputed from the returned displacements (solvers/se/fields.py, Eq. R1).
+    gradient recomputed from the returned displacements (solvers/evolver/fields.py, Eq. R1).
   * the flat sheet under tension is a saddle; ``hessian``/``hessian_seek`` stall near it, ``saddle`` leaves it.
 
 ``wrinkled`` (ε > 0) is not implemented: it needs SE's bending quantity and, at the ladder the harness
@@ -41,3 +41,21 @@ SMALL_STRAIN = False
 #: Same mesh as dmesh, so the same folding limit: the zero-bending sheet cannot fold on ci −2 and folds only
 #: partly on ci −1 (measured for se: benchmarks/RESULTS_se.md), so the tension field runs on ci 0, +1, +2.
 LADDER_SHIFT: dict[str, int] = {"tension_field": 2}
+
+
+#: Opt-in switch: a tension-field solve on ci +2 runs past 15 min (benchmarks/RESULTS_se.md), so the
+#: paper's own tool is used only when asked for, beside an ``evolver`` binary on the PATH.
+OPT_IN = "RIBBON_REPRO_EVOLVER"
+
+
+def unavailable() -> str:
+    """Why this solver cannot run here ("" if it can): the binary, and the opt-in ``RIBBON_REPRO_EVOLVER=1``."""
+    import os
+
+    from solvers.evolver.runner import evolver_path
+
+    if evolver_path("long") is None or evolver_path("double") is None:
+        return "Surface Evolver not on PATH (apt-get install evolver-nox)"
+    if os.environ.get(OPT_IN) != "1":
+        return f"Surface Evolver is opt-in (set {OPT_IN}=1): its tension field costs ≳ 15 min per ci +2 solve"
+    return ""
