@@ -78,7 +78,8 @@ WRINKLED = Scene(state="wrinkled", eps=0.0037 * EPS_C_PAPER)
 #: far-from-threshold exponents are then tested where they need not hold yet (README, "Tiers").
 WRINKLE_EPS_PAPER = (9.3e-4, 0.002, 0.0037, 0.0075, 0.015)
 WRINKLE_EPS_CI = (0.1, 0.2, 0.4)
-#: ε/ε_c of the wrinkled T̃ and L̃ sweeps on ``ci`` (the paper's 0.0037 elsewhere).
+#: ε/ε_c of the wrinkled T̃ and L̃ sweeps on ``ci`` (the paper's 0.0037 elsewhere); on ``ci`` these
+#: sweeps have three points each (a fem ci 0 solve costs 1–3 min: benchmarks/RESULTS_wrinkled_fem.md).
 WRINKLE_EPS_CI_FIXED = 0.2
 _WRINKLED_CI = (("ci", WRINKLED.replace(eps=WRINKLE_EPS_CI_FIXED * EPS_C_PAPER)),)
 
@@ -94,7 +95,8 @@ SCENE_SETS: dict[str, SceneSet] = _sets(
     SceneSet("tft_T_sweep", TFT, "T", (0.0025, 0.01, 0.04)),
     SceneSet("wrinkle_eps_sweep", WRINKLED, "eps", tuple(f * EPS_C_PAPER for f in WRINKLE_EPS_PAPER),
              tier_values=(("ci", tuple(f * EPS_C_PAPER for f in WRINKLE_EPS_CI)),)),
-    SceneSet("wrinkle_T_sweep", WRINKLED, "T", (0.005, 0.01, 0.02, 0.04), tier_bases=_WRINKLED_CI),
+    SceneSet("wrinkle_T_sweep", WRINKLED, "T", (0.005, 0.01, 0.02, 0.04), tier_bases=_WRINKLED_CI,
+             tier_values=(("ci", (0.005, 0.01, 0.02)),)),
     SceneSet("wrinkle_L_sweep", WRINKLED, "L", (4.0, 8.0, 16.0, 32.0), tier_bases=_WRINKLED_CI,
              tier_values=(("ci", (4.0, 8.0, 16.0)),)),
 )

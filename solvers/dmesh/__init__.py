@@ -19,5 +19,9 @@ SMALL_STRAIN = False
 #: ci 0, +1).  So the ladder is ci 0, +1, +2, and even its top is flagged under-resolved below
 #: ε/ε_c ≈ 0.25 (λ ∝ ε^¼).  NOTE: cost per solve (both parities, certified, continued level by level):
 #: ≈ 35–60 s on ci 0, 190–380 s on ci +1, ≈ 590 s on ci +2 (benchmarks/RESULTS_wrinkled_dmesh.md §2, §5,
-#: a loaded 2-core machine): this shift is what the resolution needs, not what the ci time budget affords.
-LADDER_SHIFT = {"buckling": 1, "tension_field": 2, "wrinkled": 2}
+#: a loaded 2-core machine): the shift the resolution would need (+2) is not what a tier's time budget
+#: affords, and even +2 leaves the ci sweeps (ε/ε_c ≤ 0.4) at or below ≈ 20 rows — so the wrinkled state
+#: runs the tier's own ladder (no shift) and its claims are reported under-resolved (INCONCLUSIVE, never
+#: PASS) wherever the finest level has fewer than ROWS_NEEDED rows; on ``standard``/``paper`` level 0 is
+#: ≈ ci +1.5 / ci +3.
+LADDER_SHIFT = {"buckling": 1, "tension_field": 2}
