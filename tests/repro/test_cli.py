@@ -268,7 +268,9 @@ def test_module_entry_point_errors_are_one_line(tmp_path):
 def test_signal_during_a_real_run(tmp_path, sig, code, word):
     """Ctrl-C (SIGINT to the process group) or SIGTERM after the first finished solve: one line, no
     traceback, the exit code says which, and the finished rows are kept."""
-    proc = subprocess.Popen([sys.executable, "-m", "repro", "run", "-k", "fem and plane_poisson", "--tier", "ci",
+    # NOTE: a selection whose solves take ≳ 10 s after the first one finishes (buckling after its planar
+    # twins), so that on a loaded machine the signal cannot arrive after the run has already ended
+    proc = subprocess.Popen([sys.executable, "-m", "repro", "run", "-k", "fem and threshold_eps_c", "--tier", "ci",
                              "--results", str(tmp_path)], cwd=ROOT, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     assert proc.stderr is not None
