@@ -186,6 +186,9 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None
     res.level_values = vals
     d = V.decide(kind, value, res.uncertainty, c.paper_value, c.tolerance)
     res.verdict, res.reason = d.verdict, d.reason
+    outside = dict(SCENE_SETS[c.scenes].outside_domain).get(tier)
+    if outside and res.verdict in (V.PASS, V.FAIL):
+        res.verdict, res.reason = V.INCONCLUSIVE, f"indicative only, would be {d.verdict} ({d.reason}): {outside}"
     shown = ", ".join(f"{v:.6g}" for v in vals)
     order_text = f"observed order {order:.2f}" if res.order_measured else "observed order not measurable (GCI without an order)"
     if coarse_unresolved:

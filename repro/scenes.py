@@ -32,6 +32,10 @@ class SceneSet:
     values: tuple[float, ...] = ()
     tier_values: tuple[tuple[str, tuple[float, ...]], ...] = ()
     tier_bases: tuple[tuple[str, Scene], ...] = ()
+    #: (tier, why) where this set's scenes lie outside the domain of the laws measured on it (the
+    #: wrinkled sweeps of ``ci``, near threshold, for laws of 0 < ε ≪ ε_c): a PASS or FAIL there is
+    #: only indicative and the verdict is INCONCLUSIVE (``repro.evaluate``).
+    outside_domain: tuple[tuple[str, str], ...] = ()
 
     def base_for(self, tier: str | None = None) -> Scene:
         return dict(self.tier_bases).get(tier, self.base)
@@ -81,6 +85,9 @@ WRINKLE_EPS_CI = (0.1, 0.2, 0.4)
 #: ε/ε_c of the wrinkled T̃ and L̃ sweeps on ``ci`` (the paper's 0.0037 elsewhere); on ``ci`` these
 #: sweeps have three points each (a fem ci 0 solve costs 1–3 min: benchmarks/RESULTS_wrinkled_fem.md).
 WRINKLE_EPS_CI_FIXED = 0.2
+_NEAR_THRESHOLD = (("ci", f"the ci tier's wrinkled scenes (ε/ε_c = {min(WRINKLE_EPS_CI):g}–{max(WRINKLE_EPS_CI):g}) "
+                           "lie outside the far-from-threshold domain 0 < ε ≪ ε_c of the wrinkled state's laws; "
+                           "the paper's range runs on the standard and paper tiers"),)
 _WRINKLED_CI = (("ci", WRINKLED.replace(eps=WRINKLE_EPS_CI_FIXED * EPS_C_PAPER)),)
 
 SCENE_SETS: dict[str, SceneSet] = _sets(
@@ -94,9 +101,9 @@ SCENE_SETS: dict[str, SceneSet] = _sets(
     # three loads over 1.2 decades: a TFT solve of the 3D mesh costs tens of seconds each (dmesh)
     SceneSet("tft_T_sweep", TFT, "T", (0.0025, 0.01, 0.04)),
     SceneSet("wrinkle_eps_sweep", WRINKLED, "eps", tuple(f * EPS_C_PAPER for f in WRINKLE_EPS_PAPER),
-             tier_values=(("ci", tuple(f * EPS_C_PAPER for f in WRINKLE_EPS_CI)),)),
+             tier_values=(("ci", tuple(f * EPS_C_PAPER for f in WRINKLE_EPS_CI)),), outside_domain=_NEAR_THRESHOLD),
     SceneSet("wrinkle_T_sweep", WRINKLED, "T", (0.005, 0.01, 0.02, 0.04), tier_bases=_WRINKLED_CI,
-             tier_values=(("ci", (0.005, 0.01, 0.02)),)),
+             tier_values=(("ci", (0.005, 0.01, 0.02)),), outside_domain=_NEAR_THRESHOLD),
     SceneSet("wrinkle_L_sweep", WRINKLED, "L", (4.0, 8.0, 16.0, 32.0), tier_bases=_WRINKLED_CI,
-             tier_values=(("ci", (4.0, 8.0, 16.0)),)),
+             tier_values=(("ci", (4.0, 8.0, 16.0)),), outside_domain=_NEAR_THRESHOLD),
 )

@@ -12,7 +12,10 @@ follows, where ``tol`` is the claim's tolerance:
   (fewer than 3 points, less than half a decade), the uncertainty is not finite, or — wrinkled state —
   the finest level does not resolve the wavelength (2λ/h below the rows the solver's own convergence
   test needs for 1 %: "under-resolved"); under-resolved coarser levels are outside the asymptotic range,
-  so the discretization error is then safety·|f_finest − f_next| with no order measured;
+  so the discretization error is then safety·|f_finest − f_next| with no order measured; and when the
+  tier's scenes lie outside the claim's domain (``SceneSet.outside_domain``: the ci tier's wrinkled
+  sweeps sit near threshold, the laws are for ε ≪ ε_c), where a PASS or FAIL would only be indicative
+  (the reason says which it would be);
 * SKIPPED if the solver does not implement a state the claim needs ("not runnable yet: needs …") —
   "could not check" is never a pass;
 * after both solvers ran: if their values differ by more than 2·sqrt(u₁² + u₂²) + 1e-7·max|value| (the

@@ -60,3 +60,16 @@ def test_scene_sets_expand_to_valid_scenes():
         assert len(s.scenes()) == (len(s.values) or 1)
         for tier in ("ci", "standard", "paper"):
             assert len(s.scenes(tier)) == (len(s.values_for(tier)) or 1)
+
+
+def test_near_threshold_ci_sweeps_are_marked_outside_the_domain():
+    """The ci tier's wrinkled sweeps (ε/ε_c ≥ 0.1) are outside 0 < ε ≪ ε_c: marked, so a PASS/FAIL there is
+    INCONCLUSIVE; the paper's range (standard, paper) is not marked."""
+    for c in CLAIMS:
+        ss = SCENE_SETS[c.scenes]
+        marked = dict(ss.outside_domain)
+        if ss.state == "wrinkled":
+            assert "ci" in marked and "standard" not in marked and "paper" not in marked, c.id
+            assert max(s.eps for s in ss.scenes("ci")) > 0.05e-6 and max(s.eps for s in ss.scenes("standard")) < 0.05e-6
+        else:
+            assert not marked, c.id
