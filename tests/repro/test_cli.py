@@ -268,9 +268,9 @@ def test_module_entry_point_errors_are_one_line(tmp_path):
 def test_signal_during_a_real_run(tmp_path, sig, code, word):
     """Ctrl-C (SIGINT to the process group) or SIGTERM after the first finished solve: one line, no
     traceback, the exit code says which, and the finished rows are kept."""
-    # NOTE: a selection whose solves take ≳ 10 s after the first one finishes (buckling after its planar
-    # twins), so that on a loaded machine the signal cannot arrive after the run has already ended
-    proc = subprocess.Popen([sys.executable, "-m", "repro", "run", "-k", "fem and threshold_eps_c", "--tier", "ci",
+    # NOTE: nine short planar solves (a T̃ sweep on three levels): the signal arrives after the first one,
+    # while the others still run, and each returns to Python within a second even on a loaded machine
+    proc = subprocess.Popen([sys.executable, "-m", "repro", "run", "-k", "fem and plane_linear_in_load", "--tier", "ci",
                              "--results", str(tmp_path)], cwd=ROOT, stderr=subprocess.PIPE, text=True,
                             start_new_session=True)
     assert proc.stderr is not None
@@ -286,6 +286,6 @@ def test_signal_during_a_real_run(tmp_path, sig, code, word):
     else:
         proc.send_signal(sig)
     rest = proc.stderr.read()
-    assert proc.wait(30) == code, "".join(lines) + rest
+    assert proc.wait(60) == code, "".join(lines) + rest
     assert "Traceback" not in rest and rest.strip().splitlines()[-1] == f"{word}; finished rows are kept, rerun to resume"
     assert len(Store(tmp_path / "ci").observations()) >= 1
