@@ -263,6 +263,12 @@ def test_module_entry_point_errors_are_one_line(tmp_path):
     assert p.returncode == 3 and len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
 
 
+def _sigint_default() -> None:
+    """The child as a terminal starts it: SIGINT at its default (a shell's background job, e.g. CI run
+    with ``&``, inherits SIGINT ignored, and Python then installs no KeyboardInterrupt handler)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize("sig, code, word", [(signal.SIGINT, cli.EXIT_INTERRUPTED, "interrupted"),
                                               (signal.SIGTERM, cli.EXIT_TERMINATED, "terminated")])
 def test_signal_during_a_real_run(tmp_path, sig, code, word):
@@ -272,7 +278,7 @@ def test_signal_during_a_real_run(tmp_path, sig, code, word):
     # while the others still run, and each returns to Python within a second even on a loaded machine
     proc = subprocess.Popen([sys.executable, "-m", "repro", "run", "-k", "fem and plane_linear_in_load", "--tier", "ci",
                              "--results", str(tmp_path)], cwd=ROOT, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_sigint_default)
     assert proc.stderr is not None
     deadline = time.time() + 90
     lines = []
