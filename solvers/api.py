@@ -208,19 +208,32 @@ class Resolution:
     ``level`` is the refinement level: level 0 is the tier's base density, each level up halves the mesh
     size (×4 triangles).  ``n_triangles(L)`` is the triangle budget over the whole sheet; each solver maps
     it onto its own mesh (it may grade the mesh towards the clamped corners with the same budget).
+    ``triangles`` fixes the budget instead (off the tier grid: a benchmark's or a solver's own mesh);
+    ``Resolution.budget(n)`` makes one.
     """
 
     tier: str = "ci"
     level: int = 0
+    triangles: int | None = None
 
     def __post_init__(self) -> None:
         if self.tier not in TIERS:
             raise SceneError(f"tier must be one of {tuple(TIERS)}, got {self.tier!r}")
         if not isinstance(self.level, (int, np.integer)) or not -6 <= int(self.level) <= 4:
             raise SceneError(f"level must be an integer in [-6, 4], got {self.level!r}")
+        if self.triangles is not None and (not isinstance(self.triangles, (int, np.integer))
+                                           or not 8 <= int(self.triangles) <= 10**8):
+            raise SceneError(f"triangles must be an integer in [8, 1e8] or None, got {self.triangles!r}")
+
+    @classmethod
+    def budget(cls, n_triangles: int, tier: str = "ci") -> "Resolution":
+        """A resolution of exactly ``n_triangles`` on the whole sheet, whatever L̃."""
+        return cls(tier, 0, int(n_triangles))
 
     def n_triangles(self, L: float) -> int:
-        """Triangle budget on the full L̃ × 1 sheet: 6.95e5·(L̃/8)·tier_fraction·4^level."""
+        """Triangle budget on the full L̃ × 1 sheet: 6.95e5·(L̃/8)·tier_fraction·4^level (or ``triangles``)."""
+        if self.triangles is not None:
+            return int(self.triangles)
         return max(8, int(round(PAPER_TRIANGLES_AT_L8 * (L / 8.0) * TIERS[self.tier] * 4.0**self.level)))
 
     def h(self, L: float) -> float:
@@ -229,7 +242,7 @@ class Resolution:
         return math.sqrt(4.0 * area / math.sqrt(3.0))
 
     def key(self) -> str:
-        return f"{self.tier}{self.level:+d}"
+        return f"{self.tier}{self.level:+d}" if self.triangles is None else f"n{int(self.triangles)}"
 
 
 @dataclass

@@ -51,3 +51,16 @@ def test_fuzz_scene(L, nu, T, eps, state):
 def test_paper_tier_density():
     assert Resolution("paper").n_triangles(8.0) == 695_000
     assert Resolution("paper").n_triangles(16.0) == 1_390_000
+
+
+@pytest.mark.parametrize("n", [0, 7, 2.5, 10**9])
+def test_bad_triangle_budget(n):
+    with pytest.raises(SceneError, match="triangles"):
+        Resolution("ci", 0, n)
+
+
+def test_triangle_budget_is_a_resolution():
+    """A budget off the tier grid is a Resolution with its own key (not a look-alike object)."""
+    r = Resolution.budget(12_345)
+    assert r.n_triangles(4.0) == r.n_triangles(32.0) == 12_345
+    assert r.key() == "n12345" and r.key() != Resolution("ci", 0).key()
