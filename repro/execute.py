@@ -27,7 +27,9 @@ import numpy as np
 
 from repro.observables import TAUT_THRESHOLD, observe
 from repro.plan import Job, planar_twin
-from repro.results import ResultsCorrupt, Store, code_version
+from repro.archive import pack_solution
+from repro.results import ResultsCorrupt, Store
+from repro.versions import code_version, solver_version
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import Solution
 
@@ -35,7 +37,7 @@ if TYPE_CHECKING:
     from repro.executors import Executor
 
 __all__ = ["SCENE_COLUMNS", "UNDER_RESOLVED", "ZONE_SLACK", "ZONE_WRINKLED", "ZONE_TAUT", "results_dir",
-           "versions", "solve_and_observe", "solution_fields", "job_error_row", "run_jobs"]
+           "versions", "solve_and_observe", "observe_solution", "solution_fields", "job_error_row", "run_jobs"]
 
 SCENE_COLUMNS = ("state", "L", "nu", "T", "eps", "loading", "clamp", "n_modes", "seed", "start")
 
@@ -112,18 +114,35 @@ def solution_fields(sol: Solution) -> dict[str, np.ndarray]:
     return out if len(out) > 2 else {}
 
 
-def solve_and_observe(job: Job, planar_profile: dict | None = None, fields: dict | None = None
-                      ) -> tuple[dict[str, Any], dict]:
+def solve_and_observe(job: Job, planar_profile: dict | None = None, fields: dict | None = None,
+                      packed: list[bytes] | None = None) -> tuple[dict[str, Any], dict]:
     """Solve one job and compute its observables; failures become a row with status 'error'.
 
     ``fields``: a dict to fill with ``solution_fields`` of the solution (left empty for a failed solve,
-    a solution without a mesh, or one whose fields cannot be sampled); the row and profiles do not
-    depend on it.
+    a solution without a mesh, or one whose fields cannot be sampled); ``packed``: a list to receive the
+    solution packed for the store (``repro.archive.pack_solution``; nothing for a failed solve).  The row
+    and profiles do not depend on either.
     """
-    row = _job_columns(job)
     t0 = time.perf_counter()
     try:
         sol = get_solver(job.solver).solve(job.scene, job.resolution)
+    except Exception as exc:  # noqa: BLE001 — any failure of one scene must not stop the sweep
+        return _error_row(job, exc, time.perf_counter() - t0), {}
+    if packed is not None:
+        try:
+            packed.append(pack_solution(sol))
+        except Exception:  # noqa: BLE001 — a solution that cannot be stored is observed all the same
+            pass
+    return observe_solution(job, sol, planar_profile, fields)
+
+
+def observe_solution(job: Job, sol: Solution, planar_profile: dict | None = None, fields: dict | None = None
+                     ) -> tuple[dict[str, Any], dict]:
+    """The observation row and profiles of ``job`` from its solution (just solved, or read back from the
+    store); an error of the observables becomes a row with status 'error'."""
+    row = _job_columns(job)
+    t0 = time.perf_counter()
+    try:
         m = sol.meta
         row.update(converged=bool(m.converged), iterations=int(m.iterations), residual=float(m.residual),
                    n_dofs=int(m.n_dofs), wall_time=float(m.wall_time), message=str(m.message))
@@ -139,11 +158,13 @@ def solve_and_observe(job: Job, planar_profile: dict | None = None, fields: dict
         if fields is not None:
             _capture_fields(sol, fields)
         return row, prof
-    except Exception as exc:  # noqa: BLE001 — any failure of one scene must not stop the sweep
-        tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
-        row.update(status="error", converged=False, iterations=0, residual=math.nan, n_dofs=0,
-                   wall_time=time.perf_counter() - t0, message=tb[:500])
-        return row, {}
+    except Exception as exc:  # noqa: BLE001 — a failing observable must not stop the sweep
+        return _error_row(job, exc, float(getattr(sol.meta, "wall_time", 0.0)) + time.perf_counter() - t0), {}
+
+
+def _error_row(job: Job, exc: BaseException, wall_time: float) -> dict[str, Any]:
+    tb = traceback.format_exception_only(type(exc), exc)[-1].strip()
+    return job_error_row(job, tb, wall_time)
 
 
 def _capture_fields(sol: Solution, fields: dict) -> None:
@@ -161,11 +182,13 @@ class _Progress:
     def __init__(self, total: int, quiet: bool = False) -> None:
         self.total, self.done, self.t0, self.quiet = total, 0, time.perf_counter(), quiet
 
-    def __call__(self, job: Job, row: dict, cached: bool = False) -> None:
+    def __call__(self, job: Job, row: dict, cached: bool = False, reobserved: bool = False) -> None:
         self.done += 1
         if self.quiet:
             return
         what = "cached" if cached else f"{row.get('wall_time', 0):6.2f} s {row.get('status')}"
+        if reobserved:
+            what = f"re-observed (stored solution of {row.get('wall_time', 0):.2f} s) {row.get('status')}"
         if row.get("status") == "ok" and not row.get("converged"):
             what += " NOT CONVERGED"
         print(f"[{self.done:3d}/{self.total}] {time.perf_counter() - self.t0:7.1f} s  {job.label()}  {what}",
@@ -174,14 +197,18 @@ class _Progress:
 
 def run_jobs(store: Store, jobs: list[Job], n_workers: int = 1, quiet: bool = False,
              version: dict[str, str] | None = None, executor: Executor | None = None) -> None:
-    """Solve every job not already in ``store``; store each as soon as it finishes.
+    """Observe every job not already in ``store``; store each as soon as it finishes.
 
-    ``executor`` runs the solves (``repro.executors``: ``LocalExecutor(n_workers)`` by default, or a
-    ``DaskExecutor``); whichever it is, rows, profiles and fields are stored here, by this process.
+    A job whose solution is stored under its solver's current code (``Store.solution``: only the
+    observables changed since) is observed here from that solution, without solving; the others are
+    solved by ``executor`` (``repro.executors``: ``LocalExecutor(n_workers)`` by default, or a
+    ``DaskExecutor``).  Whichever it is, rows, profiles, fields and solutions are stored here, by this
+    process.
     """
     from repro.executors import LocalExecutor
 
     version = version or versions({j.solver for j in jobs})
+    solved_by = {s: solver_version(s) for s in {j.solver for j in jobs}}
     executor = executor if executor is not None else LocalExecutor(n_workers)
     progress = _Progress(len(jobs), quiet)
     todo = []
@@ -205,15 +232,32 @@ def run_jobs(store: Store, jobs: list[Job], n_workers: int = 1, quiet: bool = Fa
             finish(twin, *solve_and_observe(twin, None, twin_fields), twin_fields)
             return store.profiles(key) or None
 
-    def finish(job: Job, row: dict, prof: dict, fields: dict | None = None) -> None:
+    def finish(job: Job, row: dict, prof: dict, fields: dict | None = None, packed: bytes | None = None,
+               reobserved: bool = False) -> None:
         row["key"], row["code_version"] = job.key(version[job.solver]), version[job.solver]
+        row["solve_key"] = job.solve_key(solved_by[job.solver])
+        if packed:  # what the solve produced, before anything observed from it
+            store.put_solution(row["solve_key"], packed)
         if fields:  # before the row, as the profiles: a stored row has its field (if its solution had one)
             store.put_field(row["key"], fields)
         store.put(row, prof)
-        progress(job, row)
+        progress(job, row, reobserved=reobserved)
+
+    def reobserve(batch: list[Job]) -> list[Job]:
+        """Observe the jobs of ``batch`` that have a stored solution; return the others (to solve)."""
+        rest = []
+        for job in batch:
+            sol = store.solution(job.solve_key(solved_by[job.solver]))
+            if sol is None:
+                rest.append(job)
+                continue
+            fields: dict = {}
+            row, prof = observe_solution(job, sol, planar_profile(job), fields)
+            finish(job, row, prof, fields, reobserved=True)
+        return rest
 
     # planar twins first so that buckling jobs find their profiles
     first = [j for j in todo if j.scene.state != "buckling"]
     second = [j for j in todo if j.scene.state == "buckling"]
     for batch in (first, second):
-        executor.run_batch(batch, planar_profile, finish)
+        executor.run_batch(reobserve(batch), planar_profile, finish)

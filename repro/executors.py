@@ -3,9 +3,9 @@
 ``repro.execute.run_jobs`` plans the batches (planar twins before their buckling jobs), skips the rows
 already stored and stores each finished row; an executor only solves.  Its one method,
 ``run_batch(batch, planar_profile, finish)``, solves every job of ``batch`` and calls
-``finish(job, row, profiles, fields)`` in the submitting process as each one completes, so a row is in
-the store as soon as its solve has finished, whatever becomes of the others.  Workers return
-``(row, profiles, fields)`` and never write the store: the store's lock and atomic merge stay in one
+``finish(job, row, profiles, fields, packed)`` in the submitting process as each one completes, so a
+row is in the store as soon as its solve has finished, whatever becomes of the others.  Workers return
+``(row, profiles, fields, packed solution)`` and never write the store: the store's lock and atomic merge stay in one
 process per sweep, and a worker on another machine needs no access to the results folder.
 
 - ``LocalExecutor(n_workers)``: serial for one worker, else a ``ProcessPoolExecutor`` of spawned
@@ -42,8 +42,8 @@ __all__ = ["EXECUTORS", "ExecutorError", "MissingExtra", "Executor", "LocalExecu
 #: Names accepted by ``--executor``.
 EXECUTORS = ("local", "dask")
 
-#: ``finish(job, row, profiles, fields)``: store one finished job (called in the submitting process).
-Finish = Callable[["Job", dict, dict, dict], None]
+#: ``finish(job, row, profiles, fields, packed)``: store one finished job (in the submitting process).
+Finish = Callable[["Job", dict, dict, dict, "bytes | None"], None]
 #: ``planar_profile(job)``: the stored profiles of a buckling job's planar twin (None for other states).
 PlanarProfile = Callable[["Job"], "dict | None"]
 
@@ -64,16 +64,19 @@ class Executor(Protocol):
     def close(self) -> None: ...
 
 
-def solve_job(job: Job, planar_profile: dict | None) -> tuple[dict, dict, dict]:
-    """Solve one job where it runs (a worker): ``(row, profiles, fields)``, as ``solve_and_observe``."""
+def solve_job(job: Job, planar_profile: dict | None) -> tuple[dict, dict, dict, bytes | None]:
+    """Solve one job where it runs (a worker): ``(row, profiles, fields, packed solution or None)``, as
+    ``solve_and_observe``."""
     from repro import execute  # through the module, so that a test's monkeypatch of it is seen
 
     fields: dict = {}
-    row, prof = execute.solve_and_observe(job, planar_profile, fields)
-    return row, prof, fields
+    packed: list[bytes] = []
+    row, prof = execute.solve_and_observe(job, planar_profile, fields, packed)
+    return row, prof, fields, (packed[0] if packed else None)
 
 
-def _solve_job_versioned(job: Job, planar_profile: dict | None) -> tuple[dict, dict, dict, str]:
+def _solve_job_versioned(job: Job, planar_profile: dict | None
+                         ) -> tuple[dict, dict, dict, bytes | None, str]:
     """``solve_job`` plus the code version of the job's solver on this worker (checked by the submitter)."""
     from repro import execute
 
@@ -198,17 +201,17 @@ class DaskExecutor:
                 pass
 
     def _outcome(self, job: Job, fut: Any, distributed: Any, code_version: Callable[[str], str],
-                 job_error_row: Callable[[Job, str], dict]) -> tuple[dict, dict, dict]:
-        """``(row, profiles, fields)`` of a finished future; a job that killed its workers becomes an
+                 job_error_row: Callable[[Job, str], dict]) -> tuple[dict, dict, dict, bytes | None]:
+        """``(row, profiles, fields, packed solution)`` of a finished future; a job that killed its workers becomes an
         error row; a lost cluster or a worker that cannot run our code raises ``ExecutorError``."""
         try:
-            row, prof, fields, worker_version = fut.result()
+            row, prof, fields, packed, worker_version = fut.result()
         except distributed.KilledWorker as exc:
             # the job killed every worker it was given: a crash of the solve itself (memory, a segfault
             # in native code), recorded like any other failed solve so that the sweep goes on
             n = 1 + int(_config("distributed.scheduler.allowed-failures", 3))
             return job_error_row(job, f"KilledWorker: {n} Dask workers died running this scene (out of "
-                                      f"memory? a crash in native code?): {exc}"), {}, {}
+                                      f"memory? a crash in native code?): {exc}"), {}, {}, None
         except (distributed.client.FuturesCancelledError, OSError) as exc:
             raise ExecutorError(f"lost the Dask cluster ({type(exc).__name__}: {exc}); finished rows are "
                                 f"kept, rerun to resume") from None
@@ -220,7 +223,7 @@ class DaskExecutor:
         if worker_version != expected:
             raise ExecutorError(f"a Dask worker runs {job.solver} code version {worker_version}, this process "
                                 f"{expected}: install the same checkout on the workers (finished rows are kept)")
-        return row, prof, fields
+        return row, prof, fields, packed
 
     def close(self) -> None:
         """Close the client (and shut down the LocalCluster) this executor started."""

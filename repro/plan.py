@@ -33,7 +33,12 @@ class Job:
     resolution: Resolution
 
     def key(self, version: str) -> str:
+        """Key of the job's observation row (``version``: ``repro.versions.code_version``)."""
         return row_key(self.solver, self.scene.key(), self.resolution.key(), version)
+
+    def solve_key(self, solver_version: str) -> str:
+        """Key of the job's stored solution (``version``: ``repro.versions.solver_version``)."""
+        return row_key(self.solver, self.scene.key(), self.resolution.key(), f"s{solver_version}")
 
     def label(self) -> str:
         sc = self.scene

@@ -2,7 +2,8 @@
 
 Layout of a results folder (one per tier, ``results/<tier>``): ``observations.csv``, ``claims.csv``,
 ``work_precision.csv``, ``extremes.csv``, ``profiles/<row key>.npz``, ``fields/<row key>.npz`` (each
-solution's fields on its own mesh, ``put_field``) and ``.lock``.
+solution's fields on its own mesh, ``put_field``), ``solutions/<solve key>.sol`` (what each solve
+produced, ``put_solution``; ``repro.archive``) and ``.lock``.
 
 Guarantees (what each one rests on):
 
@@ -22,8 +23,9 @@ Guarantees (what each one rests on):
   (observations always; claims, work–precision and extremes once their writers add it) and
   ``check_provenance`` lists, in words, every row whose tier or code version is not the current one.
 
-Observation rows are keyed by solver, scene, resolution and code version, so a rerun reuses finished
-rows and an interrupted sweep resumes where it stopped.
+Observation rows are keyed by solver, scene, resolution and code version (``repro.versions``), so a
+rerun reuses finished rows and an interrupted sweep resumes where it stopped; solutions are keyed by the
+solver's code alone, so a new version of the observables re-observes them without solving.
 """
 
 from __future__ import annotations
@@ -36,7 +38,6 @@ import math
 import os
 import shutil
 import tempfile
-import zipfile
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping
@@ -44,10 +45,13 @@ from typing import Any, Iterable, Iterator, Mapping
 import numpy as np
 import pandas as pd
 
+from repro.archive import (ResultsCorrupt, ResultsError, atomic_write_bytes, read_arrays, read_solution,
+                           unlink_quietly, write_arrays, write_solution)
+from repro.versions import code_version
+
 __all__ = ["ResultsError", "ResultsCorrupt", "TierMismatch", "ResultsFolderError", "Store", "code_version",
            "atomic_write_bytes", "row_key", "TIERS", "CLAIM_KEYS", "EXTREME_KEYS", "WORK_PRECISION_KEYS"]
 
-_ROOT = Path(__file__).resolve().parent.parent
 
 #: Tier names (as ``solvers.api.TIERS``; repeated here so that this module imports no solver code).
 TIERS: tuple[str, ...] = ("ci", "standard", "paper")
@@ -58,14 +62,6 @@ WORK_PRECISION_KEYS: tuple[str, ...] = ("solver", "state", "observable", "level"
 _TABLES = ("observations", "claims", "work_precision", "extremes")
 
 
-class ResultsError(RuntimeError):
-    """A results folder or file that cannot be used as it is (the message says which, and what to do)."""
-
-
-class ResultsCorrupt(ResultsError):
-    """A results file does not match its checksum (truncated, or edited by hand)."""
-
-
 class TierMismatch(ResultsError):
     """A row whose tier is not the tier of the results folder it is written to or read from."""
 
@@ -74,69 +70,8 @@ class ResultsFolderError(ResultsError):
     """The results folder is missing, not a folder, or not writable."""
 
 
-def code_version(solver: str | None = None) -> str:
-    """Hash of the sources that determine an observation: the solver's package (all solvers if None),
-    the shared interface, and the observables — so editing one solver keeps the other's rows valid."""
-    h = hashlib.sha1()
-    pkg = _ROOT / "solvers" / solver if solver else _ROOT / "solvers"
-    shared = [_ROOT / "solvers" / "api.py", _ROOT / "solvers" / "__init__.py"] if solver else []
-    # the observables: a package (repro/observables/), or the module it was split from
-    obs = sorted((_ROOT / "repro" / "observables").glob("*.py")) + [
-        p for p in [_ROOT / "repro" / "observables.py"] if p.exists()]
-    files = sorted(set(pkg.rglob("*.py")) | set(shared)) + obs
-    for f in files:
-        h.update(f.relative_to(_ROOT).as_posix().encode())
-        h.update(f.read_bytes())
-    return h.hexdigest()[:10]
-
-
 def row_key(solver: str, scene_key: str, resolution_key: str, version: str) -> str:
     return f"{solver}-{scene_key}-{resolution_key}-{version}"
-
-
-_UMASK: int | None = None
-
-
-def _file_mode() -> int:
-    """0o666 less the process umask: the mode ``open()`` would give (``mkstemp`` gives 0o600)."""
-    global _UMASK
-    if _UMASK is None:
-        _UMASK = os.umask(0o022)
-        os.umask(_UMASK)
-    return 0o666 & ~_UMASK
-
-
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` so that readers see either the old file or the whole new one.
-
-    The file gets the user's usual permissions (not ``mkstemp``'s 0600).  An ``OSError`` carries
-    ``path`` as its filename (a full disk fails in ``write``, whose error names no file).
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            os.fchmod(fh.fileno(), _file_mode())
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except OSError as exc:
-        _unlink_quietly(tmp)
-        if exc.errno is not None and exc.filename is None:
-            raise OSError(exc.errno, exc.strerror, str(path)) from exc
-        raise
-    except BaseException:
-        _unlink_quietly(tmp)
-        raise
-
-
-def _unlink_quietly(path: str) -> None:
-    try:
-        os.unlink(path)
-    except FileNotFoundError:
-        pass
 
 
 _TRAILER = b"# sha256="
@@ -353,9 +288,7 @@ class Store:
         row = self._stamp_row(self.obs_path, row)
         key = row["key"]
         if profiles:
-            buf = io.BytesIO()
-            np.savez_compressed(buf, **{k: np.asarray(v) for k, v in profiles.items()})
-            atomic_write_bytes(self.root / "profiles" / f"{key}.npz", buf.getvalue())
+            write_arrays(self.root / "profiles" / f"{key}.npz", profiles)
         with self._lock():
             self._refresh_index()
             self._index[key] = row
@@ -364,35 +297,30 @@ class Store:
 
     def profiles(self, key: str) -> dict[str, np.ndarray]:
         """The profiles stored with row ``key`` ({} if none); ``ResultsCorrupt`` if the archive is damaged."""
-        path = self.root / "profiles" / f"{key}.npz"
-        if not path.exists():
-            return {}
-        try:
-            with np.load(path) as z:
-                return {k: z[k] for k in z.files}
-        except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
-            raise ResultsCorrupt(f"{path} is damaged ({type(exc).__name__}: {exc}); run "
-                                 f"Store.discard({key!r}) or delete the file and its row to recompute") from exc
+        return read_arrays(self.root / "profiles" / f"{key}.npz",
+                           f"run Store.discard({key!r}) or delete the file and its row to recompute")
 
     def put_field(self, key: str, arrays: Mapping[str, np.ndarray]) -> None:
         """Store the field of observation ``key`` (``fields/<key>.npz``: its mesh and nodal / per-triangle
         arrays, see ``repro.execute.solution_fields``), written atomically; call it before ``put``."""
-        buf = io.BytesIO()
-        np.savez_compressed(buf, **{k: np.asarray(v) for k, v in arrays.items()})
-        atomic_write_bytes(self.root / "fields" / f"{key}.npz", buf.getvalue())
+        write_arrays(self.root / "fields" / f"{key}.npz", arrays)
 
     def field(self, key: str) -> dict[str, np.ndarray]:
         """The field stored with row ``key`` ({} if none: a row stored before fields were kept, a failed
         solve, a solution without a mesh); ``ResultsCorrupt`` if the archive is damaged."""
-        path = self.root / "fields" / f"{key}.npz"
-        if not path.exists():
-            return {}
-        try:
-            with np.load(path) as z:
-                return {k: z[k] for k in z.files}
-        except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
-            raise ResultsCorrupt(f"{path} is damaged ({type(exc).__name__}: {exc}); delete it and its row "
-                                 f"(Store.discard({key!r})) to recompute") from exc
+        return read_arrays(self.root / "fields" / f"{key}.npz",
+                           f"delete it and its row (Store.discard({key!r})) to recompute")
+
+    # -- solutions ----------------------------------------------------------------------------------
+    def put_solution(self, solve_key: str, packed: bytes) -> None:
+        """Keep what a solve produced (``solutions/<solve key>.sol``: ``repro.archive.pack_solution``),
+        keyed by the solver's code only, so that an edit of the observables re-observes it instead of
+        re-solving."""
+        write_solution(self.root / "solutions" / f"{solve_key}.sol", packed)
+
+    def solution(self, solve_key: str) -> Any | None:
+        """The stored solution ``solve_key``, or None (none stored, or damaged: solve again)."""
+        return read_solution(self.root / "solutions" / f"{solve_key}.sol")
 
     def discard(self, key: str) -> None:
         """Forget observation ``key`` (its row and its profiles), e.g. after a damaged profile: the next
@@ -402,7 +330,7 @@ class Store:
             if self._index.pop(key, None) is not None:
                 self._replace(self.obs_path, pd.DataFrame(list(self._index.values())))
                 self._index_digest = self._cache[self.obs_path][0]
-            _unlink_quietly(str(self.root / "profiles" / f"{key}.npz"))
+            unlink_quietly(str(self.root / "profiles" / f"{key}.npz"))
 
     def observations(self, latest: bool = True) -> pd.DataFrame:
         """The observation table; with ``latest``, only the newest row per solver × scene × resolution

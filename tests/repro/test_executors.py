@@ -144,7 +144,7 @@ def test_unreachable_scheduler_is_one_line(tmp_path, monkeypatch, capsys):
 def test_worker_on_other_code_is_refused():
     class Done:
         def result(self):  # type: ignore[no-untyped-def]
-            return {}, {}, {}, "other"
+            return {}, {}, {}, None, "other"
 
     ex = DaskExecutor()
     ex._versions = {}
