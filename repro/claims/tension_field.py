@@ -1,0 +1,132 @@
+"""Claims: Tension-field theory (ε = 0)."""
+
+from __future__ import annotations
+
+from repro.claims.record import Claim, _TFT
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim(
+        id='tft_compression_free',
+        source='§II.B; Eq. 8',
+        statement='The TFT principal stresses are non-negative everywhere.',
+        scenes='tft',
+        observable='min_principal_over_T',
+        fit='greater',
+        paper_value=-0.0005,
+        tolerance=0.0,
+        tolerance_why='compression below a tenth of the planar peak (0.005 T) counts as none',
+        needs=_TFT,
+    ),
+    Claim(
+        id='tft_slaving',
+        source='Eq. 11; Fig. 6A,B',
+        statement=('Φ²_TFT(x) = Δ̃_TFT(x) − ν T̃: the directly measured confinement equals the slaving '
+                   'value.'),
+        scenes='tft',
+        observable='slaving_mismatch',
+        fit='value',
+        paper_value=0.0,
+        tolerance=0.05,
+        tolerance_why="the paper's Fig. 6A,B curves coincide to the eye, i.e. within a few per cent",
+        needs=_TFT,
+    ),
+    Claim(
+        id='tft_contraction_exceeds_poisson',
+        source='§II.C; §IV',
+        statement='The TFT sheet contracts more than the Poisson value: Δ̃_TFT(0) > ν T̃.',
+        scenes='tft',
+        observable='delta_center_over_nuT',
+        fit='greater',
+        paper_value=1.0,
+        tolerance=0.0,
+        tolerance_why='a strict inequality; decided by the uncertainty interval alone',
+        needs=_TFT,
+    ),
+    Claim(
+        id='tft_contraction_exponent',
+        source='§IV; Fig. 6D; §VI.B',
+        statement='Δ̃_TFT(0) ∝ T̃^(4/5) (paper: exponent 0.8).',
+        scenes='tft_T_sweep',
+        observable='delta_center',
+        fit='power_law',
+        paper_value=0.8,
+        tolerance=0.05,
+        tolerance_why='the paper gives the exponent to one decimal (0.8)',
+        needs=_TFT,
+        refuted=('the small-strain relaxed sheet (fem) is positively homogeneous, σ ∝ T̃ and u ∝ T̃, so its'
+                 ' exponent is exactly 1; a sub-linear exponent can only come from the geometric '
+                 'nonlinearity of the 3D Green–Lagrange sheet (dmesh: 0.85, 0.81, 0.79 on ci 0, +1, +2 — '
+                 'falling through 4/5 under refinement, not converged)'),
+        refuted_by=('fem',),
+    ),
+    Claim(
+        id='tft_energy_below_plane',
+        source='Eq. 7; Fig. 5; §VI.A',
+        statement='U_TFT < U_plane, by a small fraction: (U_plane − U_TFT)/|U_plane| > 0.',
+        scenes='tft',
+        observable='energy_gain_fraction',
+        fit='greater',
+        paper_value=0.0,
+        tolerance=0.0,
+        tolerance_why='a strict inequality; the fraction itself is reported',
+        needs=_TFT,
+        note=("U_plane is the planar (Hookean) state on the tension-field solve's own mesh, which each "
+              'solver returns: w_relaxed ≤ w_Hooke on one admissible set is then a theorem of the discrete '
+              "problem, and the two energies' discretization errors largely cancel in the difference"),
+    ),
+    Claim(
+        id='tft_taut_zone_shorter',
+        source='Fig. 4',
+        statement='The TFT taut zone is shorter than the planar one: x*_TFT / x*_plane < 1.',
+        scenes='tft',
+        observable='x_star_mid',
+        fit='less',
+        paper_value=1.0,
+        tolerance=0.0,
+        tolerance_why='a strict inequality',
+        needs=('tension_field', 'planar'),
+        reference='planar',
+        combine='ratio',
+    ),
+    Claim(
+        id='tft_mesh_converged',
+        source='App. A; Fig. 10',
+        statement='Δ̃_TFT(0), U_TFT and x*_TFT vary ≲ 1e-3 between mesh densities ρ₀, 4ρ₀, 16ρ₀.',
+        scenes='tft',
+        observable='',
+        fit='mesh_variation',
+        paper_value=0.0,
+        tolerance=0.001,
+        tolerance_why="the paper's own criterion (App. A)",
+        needs=_TFT,
+        observables=('delta_center', 'U', 'x_star_mid'),
+        refuted=('U_TFT and x*_TFT converge (fem), but Δ̃_TFT(0) drifts by ≈ 9 % (fem, ci −2…0) and ≈ 13 % '
+                 '(dmesh, ci 0…+2) across a 16× range of densities, far above 1e-3'),
+        refuted_by=('fem', 'dmesh'),
+    ),
+    Claim(
+        id='tft_sqrt_foot',
+        source='§II.C; §V.B',
+        statement=('Φ²_TFT grows linearly with the distance from the end of the wrinkled zone (Φ ∝ √).'),
+        scenes='tft',
+        observable='phi2_foot_exponent',
+        fit='value',
+        paper_value=1.0,
+        tolerance=0.2,
+        tolerance_why=('a local exponent over 0.02–0.3 W from the zone end, with ~10 % window sensitivity'),
+        needs=_TFT,
+    ),
+    Claim(
+        id='tft_ktens_log_divergence',
+        source='§II.C; §V.B',
+        statement=("∫Φ′² in K̄_tens (Eq. 16) diverges logarithmically at the zone's end: Φ′² ∝ "
+                   '(distance)⁻¹.'),
+        scenes='tft',
+        observable='phiprime2_exponent',
+        fit='value',
+        paper_value=-1.0,
+        tolerance=0.2,
+        tolerance_why='log divergence ⇔ Φ′² exponent −1; same window as tft_sqrt_foot',
+        needs=_TFT,
+    ),
+)
