@@ -27,7 +27,7 @@ import numpy as np
 
 from solvers.api import Resolution, Scene
 from solvers.dmesh.buckling import (
-    _full_planar_state,
+    planar_prestress_state,
     buckling_operators,
     buckling_spectrum,
     mode_observables,
@@ -79,12 +79,12 @@ def prestress_split(scene: Scene, levels: list[int], fine: int, guess: float) ->
     own(ℓ) − fine(ℓ) is then the planar-prestress error P(ℓ) − P(fine), and fine(ℓ) − own(fine) the
     buckling-operator error B(ℓ) − B(fine).
     """
-    pf, tf, uf, _ = _full_planar_state(scene, Resolution("ci", fine).n_triangles(scene.L))
+    pf, tf, uf, _ = planar_prestress_state(scene, Resolution("ci", fine).n_triangles(scene.L))
     loc = TriangleLocator.build(pf, tf)
     rows = []
     clamps = (-0.5 * scene.L, 0.5 * scene.L)
     for lev in levels:
-        p, t, u, _ = _full_planar_state(scene, Resolution("ci", lev).n_triangles(scene.L))
+        p, t, u, _ = planar_prestress_state(scene, Resolution("ci", lev).n_triangles(scene.L))
         ui = loc.interpolate(uf, p[:, 0], p[:, 1]).T.copy()
         ui[:, 2] = 0.0
         row = {"level": lev, "fine_level": fine}

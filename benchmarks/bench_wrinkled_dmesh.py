@@ -74,7 +74,7 @@ def _recording():
 
 
 def cmd_speed(args: argparse.Namespace) -> None:
-    from solvers.dmesh.tft_minimize import SPDFactor
+    from solvers.dmesh.tension_field.minimize import SPDFactor
 
     sc = Scene.from_thickness(4e-5, state="wrinkled", T=0.01)
     n = 128_000
@@ -126,7 +126,7 @@ def cmd_steps(args: argparse.Namespace) -> None:
     of the Newton matrix, the full-space certificate (4 sectors)."""
     from solvers.dmesh.bending import bending_stencil
     from solvers.dmesh.planar import solve_planar
-    from solvers.dmesh.tft_minimize import SPDFactor, nc_newton_minimize
+    from solvers.dmesh.tension_field.minimize import SPDFactor, nc_newton_minimize
 
     sc = Scene.from_thickness(4e-5, state="wrinkled", T=0.01)
     pq, tq = planar_mesh(sc.L, args.n_triangles, symmetric=True)

@@ -31,7 +31,8 @@ import scipy.sparse as sp
 
 __all__ = [
     "NewtonState",
-    "NewtonResult",
+    "MinimizerResult",
+    "backtrack",
     "newton_minimize",
     "LinearSolver",
     "SuperLUSolver",
@@ -225,20 +226,66 @@ class NewtonState:
 
 
 @dataclass(frozen=True)
-class NewtonResult:
-    """Outcome of :func:`newton_minimize`: final state plus an honest report.
+class MinimizerResult:
+    """Outcome of a minimizer (:func:`newton_minimize`, and the negative-curvature Newton method of
+    :func:`solvers.dmesh.tension_field.minimize.nc_newton_minimize`): final state plus an honest report.
 
-    ``residual`` is ‖g‖₂ / force_scale at the final state; ``history`` holds one dict per step
-    (energy, residual, step length α, linear-solve info, whether the round-off acceptance was used).
+    Attributes
+    ----------
+    q : ndarray, shape (n,)
+        Final unknowns.
+    energy : float
+        U(q).
+    converged : bool
+    iterations : int
+        Steps taken (of every kind).
+    residual : float
+        ‖g‖₂ / force_scale at the final state.
+    message : str
+    history : tuple of dict
+        One dict per step (energy, residual, step length α, and what the method records: linear-solve
+        info and round-off acceptance for Newton; the step kind for the negative-curvature method).
+    timings : dict
+        Wall time (s) per phase.
+    lambda_min : float
+        Last computed λ_min(K, M) of a second-order check (NaN if never computed).
+    n_nc_steps : int
+        Negative-curvature steps taken.
     """
 
-    state: NewtonState
+    q: np.ndarray
+    energy: float
     converged: bool
     iterations: int
     residual: float
     message: str
     history: tuple[dict, ...] = field(default_factory=tuple)
     timings: dict[str, float] = field(default_factory=dict)
+    lambda_min: float = float("nan")
+    n_nc_steps: int = 0
+
+
+def backtrack(
+    energy: Callable[[np.ndarray], float],
+    q: np.ndarray,
+    p: np.ndarray,
+    sufficient: Callable[[float, float], bool],
+    max_backtracks: int,
+    alpha: float = 1.0,
+) -> tuple[float, float, bool]:
+    """Backtracking line search: the first α of alpha, alpha/2, … with U(q + αp) finite and
+    ``sufficient(α, U(q + αp))`` (e.g. Armijo's U(q + αp) ≤ U(q) + c₁ α g·p).
+
+    Returns (α, U(q + αp), accepted); after ``max_backtracks`` failures, (the last α halved, the last U
+    tried, False).
+    """
+    U_try = float("nan")
+    for _ in range(max_backtracks):
+        U_try = float(energy(q + alpha * p))
+        if np.isfinite(U_try) and sufficient(alpha, U_try):
+            return alpha, U_try, True
+        alpha *= 0.5
+    return alpha, U_try, False
 
 
 def newton_minimize(
@@ -254,7 +301,7 @@ def newton_minimize(
     c1: float = 1e-4,
     max_backtracks: int = 30,
     roundoff: float = 1e-13,
-) -> NewtonResult:
+) -> MinimizerResult:
     """Minimize U(q) by damped Newton.
 
     Parameters
@@ -275,7 +322,7 @@ def newton_minimize(
 
     Returns
     -------
-    NewtonResult
+    MinimizerResult
     """
     if not force_scale > 0:
         raise ValueError(f"force_scale must be > 0, got {force_scale!r}")
@@ -310,16 +357,11 @@ def newton_minimize(
             slope = -float(state.grad @ state.grad)
             descent = "steepest"
         t = time.perf_counter()
-        alpha = 1.0
-        accepted = False
+        U0 = state.energy
+        alpha, e_try, accepted = backtrack(energy, state.q, p, lambda a, U: U <= U0 + c1 * a * slope,
+                                           max_backtracks)
+        q_try = state.q + alpha * p
         roundoff_accept = False
-        for _ in range(max_backtracks):
-            q_try = state.q + alpha * p
-            e_try = float(energy(q_try))
-            if np.isfinite(e_try) and e_try <= state.energy + c1 * alpha * slope:
-                accepted = True
-                break
-            alpha *= 0.5
         g_try = None
         if not accepted and descent == "newton" and -slope < roundoff * max(abs(state.energy), 1e-300):
             q_try = state.q + p
@@ -348,8 +390,9 @@ def newton_minimize(
         if state.grad_norm <= tol:
             converged = True
             message = "converged"
-    return NewtonResult(
-        state=state,
+    return MinimizerResult(
+        q=state.q,
+        energy=state.energy,
         converged=converged,
         iterations=state.iteration,
         residual=state.grad_norm / force_scale,

@@ -39,7 +39,7 @@ import scipy.sparse as sp
 from solvers.api import Resolution, Scene, SolveMeta, Solution
 from solvers.dmesh.constraints import clamp_constraints, prolongation
 from solvers.dmesh.mesh import TriangleLocator, mirror_quarter, rectangle_mesh, vertex_average
-from solvers.dmesh.newton import LinearSolver, NewtonResult, make_linear_solver, newton_minimize
+from solvers.dmesh.newton import LinearSolver, MinimizerResult, make_linear_solver, newton_minimize
 from solvers.dmesh.stretching import (
     HessianPattern,
     ReferenceTriangles,
@@ -248,12 +248,12 @@ def solve_planar(
     q0 = _linear_start(problem, solver)
     t_lin = time.perf_counter() - t
     force_scale = scene.T * problem.clamp_width * (1 if symmetric else 2)
-    res: NewtonResult = newton_minimize(
+    res: MinimizerResult = newton_minimize(
         problem.enthalpy, problem.gradient, problem.hessian, q0,
         force_scale=force_scale, rtol=rtol, max_iter=max_iter, linear_solver=solver,
     )
     t = time.perf_counter()
-    q = res.state.q
+    q = res.q
     u = problem.displacement(q)
     S = second_piola_kirchhoff(problem.ref, u, Y_MODULUS, scene.nu)
     S3 = np.column_stack([S[:, 0, 0], S[:, 1, 1], S[:, 0, 1]])
@@ -285,7 +285,7 @@ def solve_planar(
         return out
 
     copies = 4.0 if symmetric else 1.0
-    energy_full = copies * res.state.energy
+    energy_full = copies * res.energy
     realized = problem.reaction_tension(q)
     delta_mid = float(-2.0 * sample_displacement(np.array([0.0]), np.array([0.5]))[1, 0])
     t_post = time.perf_counter() - t

@@ -34,7 +34,7 @@ from solvers.dmesh.bending import (
     restrict_stencil,
 )
 from solvers.dmesh.stretching import ReferenceTriangles, reference_triangles, stretching_energy, stretching_gradient
-from solvers.dmesh.tft_hessian import ReducedAssembler, element_hessians
+from solvers.dmesh.tension_field.hessian import ReducedAssembler, element_hessians
 
 __all__ = ["SheetEnergy", "sheet_energy"]
 
@@ -101,7 +101,7 @@ class SheetEnergy:
         return g
 
     def hessians(self, q: np.ndarray) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
-        """(K_s, K_s⁺, K_b): the exact stretching Hessian (Eq. H1 of :mod:`solvers.dmesh.tft_hessian`), its
+        """(K_s, K_s⁺, K_b): the exact stretching Hessian (Eq. H1 of :mod:`solvers.dmesh.tension_field.hessian`), its
         tension-field (compression-clamped, PSD) part (H2), and the bending Hessian, all in the unknowns."""
         u = self.displacement(q)
         m = self.multiplicity

@@ -35,7 +35,7 @@ The planar state on the same mesh (:mod:`solvers.dmesh.planar`) plus ζ₀:
 
 A mode or sine seed is scaled along its own ray to the minimum of U (doubling from 10⁻³ h), then
 noise of 10⁻³ of that amplitude is added.  The minimizer is the negative-curvature Newton method of
-:mod:`solvers.dmesh.tft_minimize` with the exact Hessian K = K_s + K_b (``hessian="exact"``; μ-regularized
+:mod:`solvers.dmesh.tension_field.minimize` with the exact Hessian K = K_s + K_b (``hessian="exact"``; μ-regularized
 where indefinite) and negative-curvature steps, so a saddle is never accepted by the gradient alone.
 
 Certificate
@@ -44,7 +44,7 @@ Certificate
 full constrained Hessian has no negative eigenvalue, counted by inertia in each of the four mirror sectors
 (exact block diagonalization at a symmetric state): a sparse Cholesky (CHOLMOD if installed, else
 SuperLU without pivoting) succeeds ⇔ the block is positive definite; where it fails the negative pivots of
-an LDLᵀ are counted (:func:`solvers.dmesh.buckling.inertia`).
+an LDLᵀ are counted (:func:`solvers.dmesh.eigen.inertia`).
 
 Resolution
 ----------
@@ -63,14 +63,15 @@ import scipy.sparse as sp
 
 from solvers.api import Branch, MinimumCertificate, Resolution, Scene, Solution, SolveMeta, start_wavenumber
 from solvers.dmesh.bending import bending_gradient, bending_stencil
-from solvers.dmesh.buckling import buckling_spectrum, inertia
+from solvers.dmesh.buckling import buckling_spectrum
+from solvers.dmesh.eigen import inertia
 from solvers.dmesh.mesh import TriangleLocator, mirror_quarter, mirror_quarter_sources, vertex_average
 from solvers.dmesh.planar import planar_mesh, solve_planar
 from solvers.dmesh.sheet_energy import SheetEnergy, sheet_energy
 from solvers.dmesh.stretching import reference_triangles, second_piola_kirchhoff
 from solvers.dmesh.symmetry import expansion_matrix, sector_bases, x_mirror_basis
 from solvers.dmesh.tension_field import TensionFieldProblem, build_quarter_problem, build_tension_field_problem
-from solvers.dmesh.tft_minimize import SPDFactor, nc_newton_minimize, second_order_check
+from solvers.dmesh.tension_field.minimize import SPDFactor, nc_newton_minimize, second_order_check
 
 __all__ = ["ROWS_NEEDED", "WrinkledProblem", "build_wrinkled_problem", "certify", "count_negative", "solve", "solve_wrinkled"]
 
@@ -132,7 +133,7 @@ def count_negative(K: sp.spmatrix) -> tuple[int, bool]:
 
     A supernodal Cholesky that succeeds proves K positive definite (0, reliable).  Otherwise the signs of D
     of an LDLᵀ without pivoting (Sylvester): CHOLMOD's simplicial LDLᵀ if installed, else SuperLU
-    (:func:`solvers.dmesh.buckling.inertia`); reliable if a solve with it has a small residual.
+    (:func:`solvers.dmesh.eigen.inertia`); reliable if a solve with it has a small residual.
     """
     try:
         SPDFactor(strict=True).factor(K)

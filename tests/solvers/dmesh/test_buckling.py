@@ -18,6 +18,7 @@ import pytest
 import scipy.sparse as sp
 
 import solvers.dmesh.buckling as bk
+import solvers.dmesh.eigen as eigen
 from solvers import get_solver
 from solvers.api import Resolution, Scene
 from solvers.dmesh.bending import bending_hessian, bending_stencil
@@ -128,7 +129,7 @@ def test_dense_and_shift_invert_paths_agree(monkeypatch: pytest.MonkeyPatch) -> 
     P, T = _plate(1000)
     ops = bk.uniform_prestress_operators(P, T, (-1.0, -0.3, 0.1), 0.4, clamps=(-1.0, 1.0))
     dense = _top(ops, k=4)
-    monkeypatch.setattr(bk, "DENSE_MAX", 10)
+    monkeypatch.setattr(eigen, "DENSE_MAX", 10)
     for guess in (None, 0.7 * dense.values[0]):  # decade scan, and a guess that is too low
         sparse = _top(ops, k=4, guess=guess)
         assert sparse.certificate["method"].startswith("shift-invert")
@@ -140,7 +141,7 @@ def test_certificate_rejects_a_missed_eigenvalue() -> None:
     P, T = _plate(1000)
     ops = bk.uniform_prestress_operators(P, T, (-1.0, 0.0, 0.0), 0.4, clamps=(-1.0, 1.0))
     full = bk.top_eigenpairs(ops.G, ops.A, 5)
-    ok, cert, msg = bk._certify(ops.G, ops.A, full.values[1:], full.vectors[:, 1:], 3, None, None)
+    ok, cert, msg = eigen.certify_top(ops.G, ops.A, full.values[1:], full.vectors[:, 1:], 3, None, None)
     assert not ok and "inertia" in msg
 
 
@@ -190,7 +191,7 @@ def test_threshold_is_where_the_total_hessian_loses_definiteness(ribbon: tuple) 
     """Assemble ∂²U/∂ζ² = stretching ζζ block (load T) + bending Hessian with B = εT directly and count
     its negative eigenvalues: 0 just above ε_c, ≥ 1 just below (B enters linearly, B_c = ε_c T)."""
     scene, n, ops, eig, _ = ribbon
-    pts, tri, u, _ = bk._full_planar_state(scene, n)
+    pts, tri, u, _ = bk.planar_prestress_state(scene, n)
     ref = reference_triangles(pts, tri)
     st = bending_stencil(pts, tri, (-0.5 * scene.L, 0.5 * scene.L))
     Ks = stretching_hessian(ref, u, 1.0, scene.nu, components=(2,))
@@ -230,6 +231,28 @@ def test_solver_interface_fills_the_spectrum() -> None:
     zc = sp_.sample_mode(0, np.array([-4.0, 4.0]), np.array([0.0, 0.0]))
     np.testing.assert_allclose(zc, 0.0, atol=1e-14)  # ζ = 0 on the clamps
     assert sol.diagnostics["eps_c"] == sp_.values[0]
+
+
+
+@pytest.mark.parametrize("resolution", [Resolution("ci", -1), Resolution.budget(3000)], ids=lambda r: r.key())
+def test_buckling_solution_carries_the_planar_prestress(resolution: Resolution) -> None:
+    """The buckling Solution's planar fields are those of the planar solve at the same resolution (so the
+    harness needs no separate planar solve): σ_yy(x, 0) on the midline, the displacement, U and the
+    realized tension agree exactly (to 1e-12 relative)."""
+    scene = Scene(state="buckling", L=8.0, nu=0.4, T=0.01, n_modes=2)
+    sol = get_solver("dmesh").solve(scene, resolution)
+    planar = get_solver("dmesh").solve(scene.replace(state="planar", eps=0.0), resolution)
+    assert sol.sample_stress is not None and sol.sample_displacement is not None and planar.meta.converged
+    x = np.linspace(-0.5 * scene.L, 0.5 * scene.L, 801)
+    y = np.zeros_like(x)
+    syy, syy_planar = sol.sample_stress(x, y)[1], planar.sample_stress(x, y)[1]
+    assert np.max(np.abs(syy - syy_planar)) <= 1e-12 * np.max(np.abs(syy_planar))
+    assert np.min(syy) < 0 < np.max(syy)  # the compressed zones near the clamps, tension in between
+    xx, yy = np.meshgrid(np.linspace(-4.0, 4.0, 41), np.linspace(-0.5, 0.5, 11))
+    np.testing.assert_allclose(sol.sample_displacement(xx.ravel(), yy.ravel()),
+                               planar.sample_displacement(xx.ravel(), yy.ravel()), rtol=1e-12, atol=1e-15)
+    assert sol.energy == pytest.approx(planar.energy, rel=1e-12)
+    assert sol.realized_tension == pytest.approx(planar.realized_tension, rel=1e-12)
 
 
 @pytest.mark.slow

@@ -62,7 +62,7 @@ def test_newton_on_quadratic_converges_in_one_step_with_decreasing_energy() -> N
     )
     assert res.converged and res.iterations == 1
     assert res.history[0]["energy"] < 0.0  # U(0) = 0
-    assert np.allclose(A @ res.state.q, b, rtol=0, atol=1e-10)
+    assert np.allclose(A @ res.q, b, rtol=0, atol=1e-10)
 
 
 def test_newton_energy_decreases_every_step_on_nonconvex_rosenbrock() -> None:
@@ -92,7 +92,7 @@ def test_newton_energy_decreases_every_step_on_nonconvex_rosenbrock() -> None:
     plain = [not h["roundoff_accept"] for h in res.history]
     assert all(e[k + 1] < e[k] for k in range(len(e) - 1) if plain[k])
     assert res.converged
-    assert np.allclose(res.state.q, 1.0, atol=1e-8)
+    assert np.allclose(res.q, 1.0, atol=1e-8)
 
 
 def test_newton_reports_non_convergence_honestly() -> None:

@@ -27,8 +27,8 @@ from solvers.dmesh.tension_field import (
     sector_bases,
     solve_tension_field,
 )
-from solvers.dmesh.tft_hessian import negative_stress_part, tension_field_hessian
-from solvers.dmesh.tft_minimize import nc_newton_minimize
+from solvers.dmesh.tension_field.hessian import negative_stress_part, tension_field_hessian
+from solvers.dmesh.tension_field.minimize import nc_newton_minimize
 
 NU = 0.4
 FOLDING = Resolution("ci", -1)  # ≈ 2.7k triangles, h ≈ 0.08: fine enough for the planar saddle to be unstable

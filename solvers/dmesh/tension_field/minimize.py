@@ -5,7 +5,7 @@ g Sg with S_yy < 0) and nearly singular at the folded minimum (mesh-scale folds 
 cost).  Method (Nocedal & Wright, *Numerical Optimization*, §3.4 "Newton's method with Hessian
 modification" and §4.5/§6 negative-curvature directions; Moré & Sorensen, Math. Prog. Study 1984):
 
-* **Newton step** with the PSD tension-field Hessian K⁺ (:mod:`solvers.dmesh.tft_hessian`, Eq. H2) and a
+* **Newton step** with the PSD tension-field Hessian K⁺ (:mod:`solvers.dmesh.tension_field.hessian`, Eq. H2) and a
   Levenberg–Marquardt regularization,
 
       (K⁺ + μ D) p = −g,      D = diag(K⁺),                                                 (M1)
@@ -38,14 +38,15 @@ wall time are bounded; the result says honestly which criterion failed.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["NCNewtonResult", "SPDFactor", "lowest_eigenpair", "nc_newton_minimize", "second_order_check"]
+from solvers.dmesh.newton import MinimizerResult, backtrack
+
+__all__ = ["SPDFactor", "lowest_eigenpair", "nc_newton_minimize", "second_order_check"]
 
 
 class SPDFactor:
@@ -155,26 +156,6 @@ def second_order_check(
     return lowest_eigenpair(K, mass, solve, rng)
 
 
-@dataclass(frozen=True)
-class NCNewtonResult:
-    """Outcome of :func:`nc_newton_minimize`.
-
-    ``residual`` = ‖g‖₂ / force_scale; ``lambda_min`` the last computed λ_min(K, M) (NaN if never
-    computed); ``history`` one dict per step with kind "newton" or "negative_curvature".
-    """
-
-    q: np.ndarray
-    energy: float
-    converged: bool
-    iterations: int
-    residual: float
-    lambda_min: float
-    n_nc_steps: int
-    message: str
-    history: tuple[dict, ...] = field(default_factory=tuple)
-    timings: dict[str, float] = field(default_factory=dict)
-
-
 def nc_newton_minimize(
     energy: Callable[[np.ndarray], float],
     gradient: Callable[[np.ndarray], np.ndarray],
@@ -196,7 +177,7 @@ def nc_newton_minimize(
     seed: int = 0,
     stall_steps: int = 8,
     strict_spd: bool = False,
-) -> NCNewtonResult:
+) -> MinimizerResult:
     """Minimize U by modified Newton (M1) with negative-curvature steps; see the module docstring.
 
     Parameters
@@ -276,13 +257,9 @@ def nc_newton_minimize(
             p = -solve(g)
             slope = float(g @ p)
             t = time.perf_counter()
-            alpha, accepted = 1.0, False
-            for _ in range(max_backtracks):
-                U_try = float(energy(q + alpha * p))
-                if np.isfinite(U_try) and U_try <= U + c1 * alpha * slope:
-                    accepted = True
-                    break
-                alpha *= 0.5
+            U0 = U
+            alpha, U_try, accepted = backtrack(energy, q, p, lambda a, Ut: Ut <= U0 + c1 * a * slope,
+                                               max_backtracks)
             timings["energy_grad"] += time.perf_counter() - t
             if accepted and slope < 0.0:
                 q = q + alpha * p
@@ -332,13 +309,10 @@ def nc_newton_minimize(
             gd = -gd
         alpha = nc_length / float(np.max(np.abs(d)))
         t = time.perf_counter()
-        accepted = False
-        for _ in range(max_backtracks):
-            U_try = float(energy(q + alpha * d))
-            if np.isfinite(U_try) and U_try <= U + c1 * (alpha * gd + 0.5 * alpha * alpha * lam):
-                accepted = True
-                break
-            alpha *= 0.5
+        U0 = U
+        # curvilinear sufficient decrease along the negative-curvature direction
+        alpha, U_try, accepted = backtrack(
+            energy, q, d, lambda a, Ut: Ut <= U0 + c1 * (a * gd + 0.5 * a * a * lam), max_backtracks, alpha)
         if accepted:  # expand while the decrease keeps improving (the flat saddle is far from the folds)
             for _ in range(20):
                 U_big = float(energy(q + 2.0 * alpha * d))
@@ -359,7 +333,7 @@ def nc_newton_minimize(
         history.append({"kind": "negative_curvature", "energy": U, "residual": float(np.linalg.norm(g)) / force_scale,
                         "alpha": alpha, "lambda": lam, "eig_residual": info["residual"]})
     timings["total"] = time.perf_counter() - t0
-    return NCNewtonResult(
+    return MinimizerResult(
         q=q, energy=U, converged=converged, iterations=it, residual=float(np.linalg.norm(g)) / force_scale,
-        lambda_min=lam_min, n_nc_steps=n_nc, message=message, history=tuple(history), timings=timings,
+        message=message, history=tuple(history), timings=timings, lambda_min=lam_min, n_nc_steps=n_nc,
     )
