@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from repro.observables import N_S, TAUT_THRESHOLD, _first_crossing, _sigma2_mid, observe
+from repro.observables import N_S, TAUT_THRESHOLD, first_crossing, sigma2_mid, observe
 from solvers import get_solver
 from solvers.api import Resolution, Scene
 
@@ -38,8 +38,8 @@ def main() -> None:
         wall = time.perf_counter() - t0
         o, _ = observe(sol)
         s = np.linspace(0.0, sc.L / 2, N_S)
-        v = _sigma2_mid(sol, s)
-        xs = [_first_crossing(lambda t: _sigma2_mid(sol, t), s, v, th) for th in THETAS]
+        v = sigma2_mid(sol, s)
+        xs = [first_crossing(lambda t: sigma2_mid(sol, t), s, v, th) for th in THETAS]
         gain = (o["U_plane"] - o["U"]) / abs(o["U_plane"])
         print(f"| {name} | {T:g} | {lev:+d} | {res.n_triangles(sc.L)} | {sol.meta.converged} | {wall:.1f} | "
               + " | ".join(f"{x:.4f}" for x in xs)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from repro.observables.buckling import COMPRESSED_ZONE_FRACTION, buckling_observables
-from repro.observables.inplane import (N_S, PEAK_WINDOW, TAUT_THRESHOLD, _first_crossing, _sigma2_mid,
+from repro.observables.inplane import (N_S, PEAK_WINDOW, TAUT_THRESHOLD, first_crossing, sigma2_mid,
                                        inplane_observables, solver_diagnostics)
 from repro.observables.registry import OBSERVABLE_NAMES, OBSERVABLES, PROFILES, Observable
 from repro.observables.wrinkled import wrinkled_observables
@@ -18,7 +18,7 @@ from solvers.api import Solution
 
 __all__ = ["observe", "inplane_observables", "buckling_observables", "wrinkled_observables",
            "solver_diagnostics", "OBSERVABLES", "OBSERVABLE_NAMES", "PROFILES", "Observable", "N_S",
-           "TAUT_THRESHOLD", "PEAK_WINDOW", "COMPRESSED_ZONE_FRACTION", "_first_crossing", "_sigma2_mid"]
+           "TAUT_THRESHOLD", "PEAK_WINDOW", "COMPRESSED_ZONE_FRACTION", "first_crossing", "sigma2_mid"]
 
 
 def observe(sol: Solution, planar_profile: dict[str, np.ndarray] | None = None

@@ -48,7 +48,7 @@ def _syy_avg(sol: Solution, s: np.ndarray) -> np.ndarray:
     return syy @ _GW / sol.scene.T
 
 
-def _sigma2_mid(sol: Solution, s: np.ndarray) -> np.ndarray:
+def sigma2_mid(sol: Solution, s: np.ndarray) -> np.ndarray:
     """Smaller principal stress on the midline, divided by T."""
     L = sol.scene.L
     s = np.atleast_1d(np.asarray(s, dtype=float))
@@ -56,7 +56,7 @@ def _sigma2_mid(sol: Solution, s: np.ndarray) -> np.ndarray:
     return (0.5 * (sxx + syy) - np.sqrt(0.25 * (sxx - syy) ** 2 + sxy**2)) / sol.scene.T
 
 
-def _first_crossing(f: Callable[[np.ndarray], np.ndarray], s: np.ndarray, values: np.ndarray,
+def first_crossing(f: Callable[[np.ndarray], np.ndarray], s: np.ndarray, values: np.ndarray,
                     level: float = 0.0) -> float:
     """First s where f goes from above ``level`` to at-or-below it, refined by Brent's method."""
     g = values - level
@@ -113,11 +113,11 @@ def _stress_profile_observables(sol: Solution, s: np.ndarray, tag: str, f: Calla
     vals = f(s)
     prof[f"sigma_yy_{tag}"] = vals
     if sol.scene.state == "tension_field":
-        sig2 = _sigma2_mid(sol, s)
+        sig2 = sigma2_mid(sol, s)
         prof["sigma_2_mid"] = sig2
-        x_star = _first_crossing(lambda t: _sigma2_mid(sol, t), s, sig2, TAUT_THRESHOLD) if tag == "mid" else math.nan
+        x_star = first_crossing(lambda t: sigma2_mid(sol, t), s, sig2, TAUT_THRESHOLD) if tag == "mid" else math.nan
     else:
-        x_star = _first_crossing(f, s, vals)
+        x_star = first_crossing(f, s, vals)
     x_max, vmin = _argmin_refined(f, s, vals)
     out[f"x_star_{tag}"] = x_star
     out[f"x_max_{tag}"] = x_max
