@@ -41,11 +41,12 @@ def needs_twin(c: Claim, solver: str) -> bool:
 
 def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = SOLVER_NAMES,
                    n_workers: int = 1, quiet: bool = False, version: dict[str, str] | None = None,
-                   executor: Executor | None = None) -> list[ClaimResult]:
+                   executor: Executor | None = None, solved: bool = False) -> list[ClaimResult]:
     """Solve what claim ``c`` needs for the ``solvers`` asked for (and their small-strain twins), then
     judge it, with the cross-solver check against every other solver whose rows are already stored.
 
-    Only the solvers asked for are solved.  Where a capable solver was not asked for and has no stored
+    Only the solvers asked for are solved (none with ``solved``: the caller, ``run``, has run every
+    job of the selection in one batch already).  Where a capable solver was not asked for and has no stored
     rows, the agreement is not checked, and the result says so.  ``executor`` runs the solves
     (``repro.executors``; default: local, ``n_workers`` processes).
     """
@@ -54,7 +55,7 @@ def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = S
     results, twins, absent = [], {}, []
     for s in SOLVER_NAMES:
         capable = s in c.solvers and set(c.needs) <= set(get_solver(s).states)
-        if capable and s in wanted:
+        if capable and s in wanted and not solved:
             run_jobs(store, jobs_for([c], [s], tier), n_workers, quiet, ver, executor)
         r = evaluate(c, s, store, tier, ver[s])
         if s not in wanted and isinstance(r.reason, str) and r.reason.startswith("no stored observation"):
@@ -62,7 +63,7 @@ def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = S
             continue
         results.append(r)
         if capable and needs_twin(c, s):
-            if s in wanted:
+            if s in wanted and not solved:
                 run_jobs(store, jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR), n_workers, quiet, ver,
                          executor)
             twin = evaluate(c, s, store, tier, ver[s], SMALL_STRAIN_FACTOR)
@@ -102,7 +103,7 @@ def run(expr: str | None = None, tier: str = "ci", solvers: Iterable[str] = SOLV
     run_jobs(store, planned_jobs(claims, wanted, tier), n_workers, quiet, ver, executor)
     results: list[ClaimResult] = []
     for c in claims:
-        rs = evaluate_claim(c, store, tier, wanted[c.id], n_workers, quiet, ver, executor)
+        rs = evaluate_claim(c, store, tier, wanted[c.id], n_workers, quiet, ver, executor, solved=True)
         store.write_claims(pd.DataFrame([r.record() for r in rs]))  # each claim as soon as it is judged
         results += rs
     return pd.DataFrame([r.record() for r in results])
