@@ -18,6 +18,7 @@ import numpy as np
 
 from solvers.api import Resolution, Scene
 from solvers.fem import wrinkled as w
+from solvers.fem import wrinkled_field as wf
 
 
 def main() -> None:
@@ -30,10 +31,10 @@ def main() -> None:
     print("total", f"{time.perf_counter() - t0:.1f}s", cs.info)
     rows = []
     for lev, r in zip(levels, trace):
-        field = w.WrinkledField(r["x"], r["y"], r["raw"], scene.nu)
+        field = wf.WrinkledField(r["x"], r["y"], r["raw"], scene.nu)
         y = np.linspace(-0.5, 0.5, 20001)
         z = field.derivative("zeta", 0 * y, y)
-        lam, n_half = w.wrinkle_count(y, z)
+        lam, n_half = wf.wrinkle_count(y, z)
         A = float(np.abs(z).max())
         h = float(np.diff(r["y"])[len(r["y"]) // 2])
         gain = r["planar_energy"] - r["energy"]

@@ -7,6 +7,7 @@ certified in the full space.
 import time, numpy as np
 from solvers.api import Scene, Resolution
 from solvers.fem import wrinkled as w
+from solvers.fem import wrinkled_field as wf
 sc=Scene(state="wrinkled", eps=6e-8, start="default")
 m=w.wrinkle_nodes(8, Resolution("ci",-1))
 t=time.time()
@@ -16,4 +17,4 @@ for cs in (odd, even):
     c,_=w.certify_full_space(sc,*m,cs.raw,cs.result,"x"); print(cs.label, c.n_negative, c.certified)
 t=time.time(); e=w.escape_class(sc, m, odd, even); print("escape", time.time()-t, e.result.message, e.result.iterations, e.energy)
 c,_=w.certify_full_space(sc,*m,e.raw,e.result,"half"); print(c)
-f=w.WrinkledField(*m, e.raw, .4); print(w.wrinkle_count(*f.center_profile()))
+f=wf.WrinkledField(*m, e.raw, .4); print(wf.wrinkle_count(*f.center_profile()))

@@ -5,9 +5,9 @@ STATE_MODULES: dict[str, str] = {"planar": "planar", "buckling": "buckling", "te
 
 #: NOTE: no ladder shift for ``wrinkled`` (measured, benchmarks/RESULTS_wrinkled_fem.md): the state
 #: needs ``wrinkled.ROWS_NEEDED`` = 10.8 rows per period (5.4 per λ = |y⁺ − y⁻|), which ci 0 (104 rows)
-#: gives for λ ≳ 0.052 (the t/W = 4e-5 scene) and ci −1 only for λ ≳ 0.10; the shift that would resolve the whole ci ladder (+2)
-#: costs ≳ 20 min per scene on this machine.  Under-resolved levels are reported through
-#: ``Solution.rows_needed``/``h_across`` instead (the harness's under-resolved ⇒ INCONCLUSIVE rule).
+#: gives for λ ≳ 0.052 (the t/W = 4e-5 scene) and ci −1 only for λ ≳ 0.10; the shift that would resolve
+#: the whole ci ladder (+2) costs ≳ 20 min per scene on this machine.  Under-resolved levels are reported
+#: through ``Solution.rows_needed``/``h_across`` instead (the harness's under-resolved ⇒ INCONCLUSIVE rule).
 
 #: Small-strain (linear kinematics) plane-stress and plate models throughout.
 SMALL_STRAIN = True

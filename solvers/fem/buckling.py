@@ -11,9 +11,10 @@ a = Kirchhoff bending form (with the Poisson term), g = ∫ s_ij ∂_iζ ∂_jζ
     ε_c = max μ,   −G v = μ A v   (``solvers.fem.eigen``; certified by Sylvester inertia counts).
 
 Discretization: BFS (bicubic Hermite, H²-conforming) on a tensor mesh graded towards the clamps and
-uniform across the width (``plate_nodes``; the threshold mode is a mid-width bulk mode).  The problem commutes with the mirrors x ↦ −x and y ↦ −y (the planar stress has s_xx, s_yy
-even in x and y, s_xy odd in both), so the space splits exactly into four parity classes (px, py) that
-are solved separately; the union of their spectra is the full-domain spectrum (tested).
+uniform across the width (``plate_nodes``; the threshold mode is a mid-width bulk mode).  The problem
+commutes with the mirrors x ↦ −x and y ↦ −y (the planar stress has s_xx, s_yy even in x and y, s_xy
+odd in both), so the space splits exactly into four parity classes (px, py) that are solved separately;
+the union of their spectra is the full-domain spectrum (tested).
 NOTE: the sampled planar stress is symmetrized over the four mirror images before use; the relative
 size of the antisymmetric part that this removes is reported as ``certificate["prestress_asymmetry"]``.
 
@@ -42,7 +43,7 @@ import scipy.sparse as sp
 
 from solvers.api import Resolution, Scene, Solution, SolveMeta, Spectrum
 from solvers.fem.eigen import EigenResult, smallest_positive_reciprocal
-from solvers.fem.mesh import BAND_SHARE, CLAMP_BAND, GRADING_X, GRADING_Y, Y_SHARE, plate_nodes
+from solvers.fem.mesh import CLAMP_BAND, plate_nodes
 from solvers.fem.plate import FORMS, PrestressField, TensorPlate
 
 __all__ = [

@@ -143,7 +143,8 @@ class FvKProblem:
         ux_par = par.get("ux", (-1, 1))
         has_grip_mode = ux_par[0] in (-1, None) and ux_par[1] in (1, None)
         self.has_grip = has_grip_mode and self.loading == "load"
-        self.grip_offset = 0.5 * self.T * self.L if (self.loading == "displacement" and has_grip_mode) else 0.0
+        displaced = self.loading == "displacement" and has_grip_mode
+        self.grip_offset = 0.5 * self.T * self.L if displaced else 0.0
         grip_d = {(dx, dy): np.kron(Ex[dx] @ gx, Ey[dy] @ one_y) for dx, dy in ((1, 0), (0, 1))}
         self._grip_d = grip_d
 
@@ -412,9 +413,9 @@ class ElementAssembler:
         indptr = np.concatenate([[0], np.cumsum(np.bincount(urow, minlength=p.n))])
         self.pattern = (ucol.astype(np.int32), indptr.astype(np.int64))
         # flat positions of the kept entries in the block layout (3, 3, n_el, 16, 16) of ``hessian``
-        e, I, J = np.nonzero(keep)
+        e, i_row, j_col = np.nonzero(keep)
         n_el = keep.shape[0]
-        flat = (((I // 16) * 3 + J // 16) * n_el + e) * 256 + (I % 16) * 16 + (J % 16)
+        flat = (((i_row // 16) * 3 + j_col // 16) * n_el + e) * 256 + (i_row % 16) * 16 + (j_col % 16)
         self.gather = flat[order]
         self.sign_sorted = self.sign[order]
         self.problem = p

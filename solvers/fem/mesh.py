@@ -20,6 +20,15 @@ The number of cells in each direction is set from the triangle budget ``Resoluti
 The *quarter* domain [0, L̃/2] × [0, 1/2] is used with symmetry conditions; the *full* mesh is the exact
 mirror image of the quarter mesh in both axes (diagonals mirrored too), so a full-domain solve on it is
 the mirror-symmetric extension of the quarter solve up to round-off (tested).
+
+Three meshers share ``tensor_triangles``: ``ribbon_mesh`` (planar state, power-law ``Grading``),
+``tension_field_mesh`` (tension-field state: a density-ratio grading towards the clamps *and* the free
+edges, and its own cell counts and triangle order) and ``plate_nodes`` (node lines of the BFS plate,
+buckling and wrinkled states).
+NOTE: ``tension_field_mesh`` is not a ``Grading`` of ``ribbon_mesh``: its spacing law, cell counts and
+triangle numbering (all triangles below the diagonals first) differ, and the numbering fixes skfem's
+DOF numbering and so the bits of every tension-field number; it is kept as it was measured
+(benchmarks/RESULTS_tension_field_fem.md).
 """
 
 from __future__ import annotations
@@ -40,6 +49,8 @@ __all__ = [
     "GradedRectangle",
     "graded_nodes",
     "ribbon_mesh",
+    "density_graded_nodes",
+    "tension_field_mesh",
     "tensor_triangles",
     "full_sheet_arrays",
     "plate_nodes",
@@ -221,11 +232,15 @@ def _mirrored_grid(xs_q: np.ndarray, ys_q: np.ndarray) -> tuple[np.ndarray, np.n
     return xs, ys, np.outer(cx, cy) > 0.0
 
 
-def tensor_triangles(xs: np.ndarray, ys: np.ndarray, diag_up: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def tensor_triangles(
+    xs: np.ndarray, ys: np.ndarray, diag_up: np.ndarray, *, blocked: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
     """Vertices (2, (n_x+1)(n_y+1)) and triangles (3, 2 n_x n_y) of the split tensor grid.
 
     Node (i, j) is i (n_y + 1) + j; cell (i, j) = k = i n_y + j holds triangle 2k below its diagonal and
-    2k + 1 above it (the convention of ``GradedRectangle.locate``).
+    2k + 1 above it (the convention of ``GradedRectangle.locate``); ``blocked=True``: triangle k below
+    and n_x n_y + k above it instead (the convention of ``tension_field_mesh`` and
+    ``sampling.StructuredFinder``).
     """
     nx, ny = xs.size - 1, ys.size - 1
     X, Y = np.meshgrid(xs, ys, indexing="ij")
@@ -237,7 +252,10 @@ def tensor_triangles(xs: np.ndarray, ys: np.ndarray, diag_up: np.ndarray) -> tup
     lower = np.where(up, np.array([sw, se, ne]), np.array([sw, se, nw]))
     upper = np.where(up, np.array([sw, ne, nw]), np.array([se, ne, nw]))
     t = np.empty((3, 2 * sw.size), dtype=np.int64)
-    t[:, 0::2], t[:, 1::2] = lower, upper
+    if blocked:
+        t[:, :sw.size], t[:, sw.size:] = lower, upper
+    else:
+        t[:, 0::2], t[:, 1::2] = lower, upper
     return p, t
 
 
@@ -295,6 +313,48 @@ def ribbon_mesh(
     # NOTE: MeshTri sorts the vertex indices inside each column (sort_t) but keeps the column order,
     # which is all ``locate`` relies on.
     return GradedRectangle(L=float(L), quarter=quarter, xs=xs, ys=ys, diag_up=diag_up, mesh=MeshTri(p, t))
+
+
+# ------------------------------------------------------------------------------------------------
+# Tension-field mesh: graded by a density ratio towards the clamps and the free edges
+# ------------------------------------------------------------------------------------------------
+def density_graded_nodes(n: int, half: float, ratio: float, width: float) -> np.ndarray:
+    """n + 1 nodes on [−half, half], symmetric, denser by ``ratio`` within ~``width`` of both ends.
+
+    Node spacing ∝ 1/ρ(s), ρ(s) = 1 + (ratio − 1) exp(−(half − |s|)/width) (inverse CDF of ρ).
+    ``n`` must be even so that s = 0 is a node.
+    """
+    s = np.linspace(0.0, half, 4001)
+    rho = 1.0 + (ratio - 1.0) * np.exp(-(half - s) / width)
+    cdf = np.concatenate([[0.0], np.cumsum(0.5 * (rho[1:] + rho[:-1]) * np.diff(s))])
+    levels = np.linspace(0.0, cdf[-1], n // 2 + 1)
+    right = np.interp(levels, cdf, s)
+    right[0], right[-1] = 0.0, half
+    return np.concatenate([-right[:0:-1], right])
+
+
+def tension_field_mesh(L: float, resolution: Resolution, *, grading: tuple[float, float] = (4.0, 2.0),
+                       quarter: bool = False) -> MeshTri:
+    """Structured triangulation of [−L̃/2, L̃/2] × [−½, ½] with ≈ ``resolution.n_triangles(L)`` triangles.
+
+    Graded towards the clamps (x-spacing ``grading[0]`` times finer within ≈ 0.4 W of them) and the
+    free edges (y-spacing ``grading[1]`` times finer within ≈ 0.15 W); diagonals are flipped by
+    quadrant so that the mesh is invariant under x → −x and y → −y.  ``quarter=True``: only the
+    quadrant [0, L̃/2] × [0, ½] of that same mesh (node for node, a quarter of the triangles).
+    Triangles are numbered ``blocked`` (``tensor_triangles``).
+    """
+    N = resolution.n_triangles(L)
+    nx = max(2, 2 * round(math.sqrt(N * L / 2.0) / 2.0))
+    ny = max(2, 2 * round(N / (2.0 * nx) / 2.0))
+    xs = density_graded_nodes(nx, L / 2.0, grading[0], 0.4)
+    ys = density_graded_nodes(ny, 0.5, grading[1], 0.15)
+    if quarter:
+        xs, ys = xs[nx // 2:], ys[ny // 2:]
+    cx = 0.5 * (xs[:-1] + xs[1:])
+    cy = 0.5 * (ys[:-1] + ys[1:])
+    # SW–NE diagonals in quadrants I and III, NW–SE in II and IV
+    p, t = tensor_triangles(xs, ys, np.outer(cx, cy) > 0.0, blocked=True)
+    return MeshTri(p, t)
 
 
 # ------------------------------------------------------------------------------------------------

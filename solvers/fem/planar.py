@@ -41,6 +41,7 @@ from skfem.helpers import ddot, eye, sym_grad, trace
 
 from solvers.api import Resolution, Scene, SceneError, Solution, SolveMeta
 from solvers.fem.mesh import DEFAULT_GRADING, GradedRectangle, Grading, full_sheet_arrays, ribbon_mesh
+from solvers.fem.ribbon import grip_prolongation
 
 __all__ = [
     "LINEAR_SOLVERS",
@@ -122,7 +123,8 @@ def lagrange_shape(degree: int, lam: np.ndarray) -> np.ndarray:
     if degree == 3:
         edge = []
         for a, b in _EDGES:
-            edge += [4.5 * lam[a] * lam[b] * (3.0 * lam[a] - 1.0), 4.5 * lam[a] * lam[b] * (3.0 * lam[b] - 1.0)]
+            ab = 4.5 * lam[a] * lam[b]
+            edge += [ab * (3.0 * lam[a] - 1.0), ab * (3.0 * lam[b] - 1.0)]
         vertex = 0.5 * lam * (3.0 * lam - 1.0) * (3.0 * lam - 2.0)
         return np.vstack([vertex, *edge, 27.0 * lam[0] * lam[1] * lam[2]])
     raise ValueError(f"degree must be 1, 2 or 3, got {degree}")
@@ -337,15 +339,12 @@ def solve_planar(
 
     g = np.zeros(N)
     free = np.setdiff1d(np.arange(N), np.union1d(fixed_dofs, clamp_dofs))
-    cols = [sp.csr_matrix((np.ones(free.size), (free, np.arange(free.size))), shape=(N, free.size))]
     if scene.loading == "displacement":
         g[clamp_dofs] = clamp_sign * T * L / 2.0
+        P = grip_prolongation(N, free)
     else:
         # Rigid grip: one unknown a with u_x = ±a on the clamps; its column is ±1 on every clamp u_x unknown.
-        grip = np.zeros(N)
-        grip[clamp_dofs] = clamp_sign
-        cols.append(sp.csr_matrix(grip[:, np.newaxis]))
-    P = sp.hstack(cols).tocsr()
+        P = grip_prolongation(N, free, clamp_dofs, clamp_sign)
     A = (P.T @ K @ P).tocsr()
     b = P.T @ (-(K @ g))
     if scene.loading == "load":

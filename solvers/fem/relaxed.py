@@ -27,7 +27,7 @@ of the largest eigenvalue).  On a regime boundary the one-sided Hessian of the r
 picks is returned: an element of the B-subdifferential (Clarke generalized Hessian), which is what a
 semismooth Newton method needs.  In the wrinkled regime D has no stiffness along n₂⊗n₂ and in the
 slack regime D = 0: the tangent is rank deficient there; a regularization, if any, is the caller's
-business (``solvers.fem.tension_field`` adds it to the Newton matrix only, never to the energy).
+business (``solvers.fem.newton.semismooth_newton`` adds it to the Newton matrix only, never to the energy).
 
 Smoothed density (a numerical device for continuation, not a physical model).  With
 a = (1+ν) e₁ and s = e₂ + ν e₁ the relaxed density is exactly
@@ -55,6 +55,7 @@ __all__ = [
     "WRINKLED",
     "TAUT",
     "REGIME_NAMES",
+    "engineering_strain",
     "principal_strains",
     "classify",
     "hooke_energy",
@@ -73,6 +74,14 @@ __all__ = [
 #: Regime codes (used in zone maps).
 SLACK, WRINKLED, TAUT = 0, 1, 2
 REGIME_NAMES = {SLACK: "slack", WRINKLED: "wrinkled", TAUT: "taut"}
+
+
+def engineering_strain(grad: np.ndarray) -> np.ndarray:
+    """Engineering strain γ = (ε_xx, ε_yy, γ_xy), shape (3, ...), of a displacement gradient.
+
+    ``grad`` has shape (2, 2, ...) with grad[i, j] = ∂u_i/∂x_j.
+    """
+    return np.stack([grad[0, 0], grad[1, 1], grad[0, 1] + grad[1, 0]])
 
 
 def principal_strains(gamma: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -162,7 +171,7 @@ def tangent(gamma: np.ndarray, nu: float, Y: float = 1.0, blend: float = 0.0) ->
     θ = (1 + (e₂ + ν e₁)/(κ e₁))/2.  On the boundary itself this is an element of the Clarke
     generalized Hessian (the convex hull of the two one-sided Hessians); inside the band it is an
     approximation used only to stop semismooth Newton from chattering between the two regimes
-    (``solvers.fem.tension_field`` drives κ → 0 before declaring convergence).  κ = 0: exact.
+    (``solvers.fem.newton.semismooth_newton`` drives κ → 0 before declaring convergence).  κ = 0: exact.
     """
     e1, e2, c, s = principal_strains(gamma)
     reg = classify(gamma, nu)

@@ -31,6 +31,7 @@ Starts (``Scene.start``):
   Every seed is scaled to max|ζ₀| = A₀ = λ₀ √(ν T̃)/(2π) (the amplitude–wavelength slaving scale of
   Sec. II.B with Φ² ~ ν T̃, λ₀ = 1/k or 0.2 W); then the in-plane field is relaxed for it and its
   amplitude optimized along the seed (``relaxed_start``: exact, U is a quadratic in c² there).
+  The starts are built in ``wrinkled_starts``; the fields are sampled by ``wrinkled_field``.
 
 Unknown scaling: the Newton systems are solved in p = q / s with s = 1/√diag(H_ref) (``SCALINGS``:
 "jacobi"), H_ref the linear in-plane stiffness plus, for ζ, B·A + T̃·(tension-scale geometric
@@ -51,13 +52,14 @@ import numpy as np
 import scipy.sparse as sp
 
 from solvers.api import Branch, MinimumCertificate, NotSupported, Resolution, Scene, Solution, SolveMeta
-from solvers.api import start_wavenumber
-from solvers.fem.eigen import inertia, smallest_positive_reciprocal
-from solvers.fem.fvk import FIELDS, FvKProblem, state_parities
+from solvers.fem.eigen import inertia
+from solvers.fem.fvk import FvKProblem, state_parities
 from solvers.fem.linalg import SPDSolver, condition_estimate
 from solvers.fem.mesh import plate_nodes, tensor_triangles
 from solvers.fem.newton import MinimizeResult, minimize
 from solvers.fem.plate import HermiteSpace1D
+from solvers.fem.wrinkled_field import WrinkledField, prolong, wrinkle_count
+from solvers.fem.wrinkled_starts import planar_state, relaxed_start, seed_zeta, threshold_mode
 
 __all__ = [
     "Y_PARITIES",
@@ -65,7 +67,7 @@ __all__ = [
     "WRINKLE_Y_SHARE",
     "ROWS_NEEDED",
     "wrinkle_nodes",
-    "WrinkledField",
+    "energy_scale",
     "ClassSolve",
     "solve_class",
     "certify_full_space",
@@ -90,8 +92,6 @@ WRINKLE_Y_SHARE = 2.0
 ROWS_NEEDED = 10.8
 #: Relative Newton decrement at which the full-space certificate accepts the gradient as small.
 CERTIFICATE_RTOL = 1e-7
-#: Relative size of the seeded noise added to the threshold mode (start "threshold").
-THRESHOLD_NOISE = 0.1
 #: Nonlinear elimination of the in-plane field in the Newton iteration (``in_plane_relaxation``).
 #: NOTE: off.  Measured at t/W = 4e-5, ci −1, start "default": 200 (not converged) and 192 Newton
 #: iterations with it, 96 and 107 without; the shifted steps are made for the coupled system.
@@ -121,77 +121,6 @@ def wrinkle_nodes(L: float, resolution: Resolution) -> tuple[np.ndarray, np.ndar
 def energy_scale(scene: Scene) -> float:
     """T̃² L̃: the planar enthalpy's magnitude (−½ T̃² L̃ for a uniform strip), the unit of convergence."""
     return scene.T**2 * scene.L
-
-
-# ------------------------------------------------------------------------------------------- fields
-@dataclass(frozen=True)
-class WrinkledField:
-    """u_x, u_y, ζ and the membrane stress N on the full sheet from full Hermite coefficients.
-
-    ``raw[f]`` has shape (2 (n_x + 1), 2 (n_y + 1)) (``FvKProblem.raw``).
-    """
-
-    x_nodes: np.ndarray
-    y_nodes: np.ndarray
-    raw: dict[str, np.ndarray]
-    nu: float
-
-    def _spaces(self) -> tuple[HermiteSpace1D, HermiteSpace1D]:
-        return HermiteSpace1D(self.x_nodes), HermiteSpace1D(self.y_nodes)
-
-    def derivative(self, f: str, x: np.ndarray, y: np.ndarray, dx: int = 0, dy: int = 0) -> np.ndarray:
-        """∂ₓ^dx ∂_y^dy of field f at scattered points, shape (n,)."""
-        sx, sy = self._spaces()
-        x = np.asarray(x, float).ravel()
-        y = np.asarray(y, float).ravel()
-        Bx = sx.evaluate(x, dx)
-        By = sy.evaluate(y, dy)
-        return np.asarray(By.multiply(Bx @ self.raw[f]).sum(axis=1)).ravel()
-
-    def displacement(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """(3, n): u_x, u_y, ζ (units of W)."""
-        return np.stack([self.derivative(f, x, y) for f in FIELDS])
-
-    def stress(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """(3, n): N_xx, N_yy, N_xy = C : ε with the FvK strain (units of Y)."""
-        d = {(f, a, b): self.derivative(f, x, y, a, b) for f in FIELDS for a, b in ((1, 0), (0, 1))}
-        zx, zy = d["zeta", 1, 0], d["zeta", 0, 1]
-        exx = d["ux", 1, 0] + 0.5 * zx**2
-        eyy = d["uy", 0, 1] + 0.5 * zy**2
-        gxy = d["ux", 0, 1] + d["uy", 1, 0] + zx * zy
-        k = 1.0 / (1.0 - self.nu**2)
-        return np.stack([k * (exx + self.nu * eyy), k * (eyy + self.nu * exx), 0.5 * k * (1 - self.nu) * gxy])
-
-    def center_profile(self, n: int = 4001) -> tuple[np.ndarray, np.ndarray]:
-        """ζ(0, y) on n points across the width."""
-        y = np.linspace(-0.5, 0.5, n)
-        return y, self.derivative("zeta", np.zeros_like(y), y)
-
-
-def wrinkle_count(y: np.ndarray, z: np.ndarray) -> tuple[float, int]:
-    """(λ, half-waves) of a profile ζ(0, y), sampled on the increasing grid y.
-
-    λ = |y⁺ − y⁻|, the zero crossings bracketing the crest nearest y = 0 (Part II, Sec. V; the rule of
-    ``repro/observables/wrinkled.py``, one rule for both parities: for a y-odd profile ζ(0, 0) = 0 and
-    the crest is beside the centre), a half period; half-waves: the sign changes between the lobes with
-    |ζ| above 1 % of its maximum, plus one.  NaN, 0 for a flat profile.
-    """
-    a = np.abs(z)
-    amp = float(a.max()) if a.size else 0.0
-    if amp <= 1e-12:
-        return math.nan, 0
-    s = np.sign(z)
-    idx = np.nonzero(s[:-1] * s[1:] < 0)[0]
-    zc = y[idx] - z[idx] * (y[idx + 1] - y[idx]) / (z[idx + 1] - z[idx])
-    exact = np.nonzero(s[1:-1] == 0)[0] + 1  # a sample exactly at a zero (y = 0 of a y-odd profile)
-    zc = np.sort(np.concatenate([zc, y[exact[s[exact - 1] * s[exact + 1] < 0]]]))
-    inner = np.nonzero((a[1:-1] >= a[:-2]) & (a[1:-1] >= a[2:]) & (a[1:-1] >= 0.25 * amp))[0] + 1
-    crest = y[inner[np.argmin(np.abs(y[inner]))]] if inner.size else y[int(np.argmax(a))]
-    below, above = zc[zc < crest], zc[zc > crest]
-    lam = float(above.min() - below.max()) if below.size and above.size else math.nan
-    sig = s[a > 0.01 * amp]
-    n_half = int(np.count_nonzero(sig[1:] != sig[:-1]) + 1) if sig.size else 0
-    return lam, n_half
 
 
 # --------------------------------------------------------------------------------------- the solves
@@ -224,14 +153,6 @@ def _scale(problem: FvKProblem, scaling: str, perturbation_seed: int | None) -> 
     return s
 
 
-def planar_state(problem: FvKProblem, solver: SPDSolver) -> np.ndarray:
-    """Minimizer with ζ = 0: the linear plane-stress problem on this mesh."""
-    q = np.zeros(problem.n)
-    su = slice(0, problem.slices["zeta"].start)
-    H = problem.hessian(q)[su, su]
-    g = problem.gradient(q)[su]
-    q[su] = -solver.solve(H, g)
-    return q
 
 
 def in_plane_relaxation(problem: FvKProblem, solver: SPDSolver) -> Callable[[np.ndarray], np.ndarray]:
@@ -252,130 +173,6 @@ def in_plane_relaxation(problem: FvKProblem, solver: SPDSolver) -> Callable[[np.
 
     return relax
 
-
-def relaxed_start(problem: FvKProblem, q_plane: np.ndarray, cz: np.ndarray, solver: SPDSolver) -> np.ndarray:
-    """Start (u, c ζ₀): the in-plane field relaxed for the seed and the seed's amplitude optimized.
-
-    For fixed ζ the enthalpy is quadratic in u with the constant elastic stiffness K_uu, and the FvK
-    strain of c ζ₀ is c² times that of ζ₀, so the relaxed in-plane field is u(c) = u_plane + c² δu with
-    δu = −K_uu⁻¹ ∇_u U(u_plane, ζ₀), and U(c) = U₀ + a c² + b c⁴ exactly.  Two evaluations give a, b;
-    c² = −a/(2b) when the seed direction is unstable (a < 0), else the seed is kept as given (c = 1).
-    """
-    su = slice(0, problem.slices["zeta"].start)
-    sz = problem.slices["zeta"]
-    q1 = q_plane.copy()
-    q1[sz] = cz
-    du = -solver.solve(problem.hessian(q_plane)[su, su], problem.gradient(q1)[su])
-
-    def state(t: float) -> np.ndarray:
-        q = q_plane.copy()
-        q[su] += t * du
-        q[sz] = math.sqrt(t) * cz
-        return q
-
-    U0 = problem.enthalpy(q_plane)
-    U1, U2 = problem.enthalpy(state(1.0)) - U0, problem.enthalpy(state(2.0)) - U0
-    b = 0.5 * (U2 - 2.0 * U1)
-    a = U1 - b
-    t = -a / (2.0 * b) if (a < 0.0 and b > 0.0) else 1.0
-    return state(t)
-
-
-def threshold_mode(problem: FvKProblem, q_planar: np.ndarray) -> tuple[float, np.ndarray | None]:
-    """ε_c of the class (largest μ of −G v = μ A v, G = geometric stiffness per unit T) and its mode."""
-    sz = problem.slices["zeta"]
-    Hz = problem.hessian(q_planar)[sz, sz]
-    G = (Hz - problem.B * problem.A) / problem.T
-    res = smallest_positive_reciprocal(problem.A, sp.csr_matrix(G), 1)
-    if res.mu.size == 0:
-        return math.nan, None
-    return float(res.mu[0]), res.vectors[:, 0]
-
-
-def _bump_raw(nodes: np.ndarray, L: float) -> np.ndarray:
-    """Hermite coefficients (value, slope) of b(x) = cos²(πx/L̃): b = b′ = 0 at the clamps."""
-    c = np.zeros(2 * nodes.size)
-    c[0::2] = np.cos(np.pi * nodes / L) ** 2
-    c[1::2] = -(np.pi / L) * np.sin(2 * np.pi * nodes / L)
-    return c
-
-
-def _wave_raw(nodes: np.ndarray, k: float, phase: float) -> np.ndarray:
-    c = np.zeros(2 * nodes.size)
-    c[0::2] = np.cos(2 * np.pi * k * nodes + phase)
-    c[1::2] = -2 * np.pi * k * np.sin(2 * np.pi * k * nodes + phase)
-    return c
-
-
-def seed_zeta(problem: FvKProblem, start: str, parity_y: int, seed: int,
-              mode: np.ndarray | None) -> tuple[np.ndarray, str]:
-    """Coefficients of the start ζ₀ in the class of ``problem`` and the branch label."""
-    x, y = problem.x_nodes, problem.y_nodes
-    L = problem.L
-    rng = np.random.default_rng(seed)
-    bump = _bump_raw(x, L)
-    k = start_wavenumber(start)
-    lam0 = 0.2
-
-    def random_raw() -> np.ndarray:
-        C = np.zeros((2 * x.size, 2 * y.size))
-        for m in range(1, 21):
-            C += rng.standard_normal() / m * np.outer(bump, _wave_raw(y, m, rng.uniform(0, 2 * np.pi)))
-        return C
-
-    if k is not None:
-        lam0 = 1.0 / k
-        phase = 0.0 if parity_y == 1 else -np.pi / 2  # cos (y-even) or sin (y-odd)
-        C = np.outer(bump, _wave_raw(y, k, phase))
-        cz = _project_zeta(problem, C)
-        label = f"sine k={k}"
-    elif start == "random":
-        cz = _project_zeta(problem, random_raw())
-        label = f"random seed {seed}"
-    elif start in ("default", "threshold"):
-        if mode is None:  # no instability in this class: start from noise (it decays if stable)
-            cz = _project_zeta(problem, random_raw())
-        else:
-            cz = np.array(mode, float)
-            if start == "threshold":
-                noise = _project_zeta(problem, random_raw())
-                cz = cz / _max_abs(problem, cz) + THRESHOLD_NOISE * noise / _max_abs(problem, noise)
-        label = "threshold mode" if start == "default" else f"threshold mode + noise seed {seed}"
-    else:
-        raise ValueError(f"unknown start {start!r}")
-    amp = _max_abs(problem, cz)
-    A0 = lam0 * math.sqrt(problem.nu * problem.T) / (2 * np.pi)
-    return cz * (A0 / amp if amp > 0 else 0.0), label
-
-
-def _project_zeta(problem: FvKProblem, C: np.ndarray) -> np.ndarray:
-    zeros = np.zeros_like(C)
-    return problem.from_raw({"ux": zeros, "uy": zeros, "zeta": C})[problem.slices["zeta"]]
-
-
-def _max_abs(problem: FvKProblem, cz: np.ndarray) -> float:
-    q = np.zeros(problem.n)
-    q[problem.slices["zeta"]] = cz
-    Z = problem.raw(q)["zeta"]
-    return float(np.abs(Z[0::2, 0::2]).max())  # nodal values
-
-
-def prolong(raw: dict[str, np.ndarray], coarse: tuple[np.ndarray, np.ndarray],
-            fine: tuple[np.ndarray, np.ndarray]) -> dict[str, np.ndarray]:
-    """Hermite coefficients on the fine mesh lines of the coarse fields: their values, ∂ₓ, ∂_y and ∂ₓ∂_y
-    at the fine nodes (exact where the coarse field is cubic across a fine cell, interpolation else)."""
-    cx, cy = HermiteSpace1D(coarse[0]), HermiteSpace1D(coarse[1])
-    fx, fy = fine
-    Ex = [cx.evaluate(fx, d) for d in (0, 1)]
-    Ey = [cy.evaluate(fy, d) for d in (0, 1)]
-    out = {}
-    for f, C in raw.items():
-        F = np.zeros((2 * fx.size, 2 * fy.size))
-        for a in (0, 1):
-            for b in (0, 1):
-                F[a::2, b::2] = np.asarray(Ex[a] @ (Ey[b] @ C.T).T)
-        out[f] = F
-    return out
 
 
 def sequence_levels(resolution: Resolution) -> list[Resolution]:
@@ -422,13 +219,13 @@ def solve_class(
             q0 = problem.from_raw(prolong(raw, meshes[m - 1], (x_nodes, y_nodes)))
         s = _scale(problem, scaling, scale_perturbation_seed)
         relax = in_plane_relaxation(problem, level_solver) if IN_PLANE_RELAXATION else None
-        res = minimize(problem, q0, s, energy_scale=energy_scale(scene), deadline=deadline, solver=level_solver,
-                       relax=relax)
+        res = minimize(problem, q0, s, energy_scale=energy_scale(scene), deadline=deadline,
+                       solver=level_solver, relax=relax)
         info[f"iterations_mesh_{m}"] = float(res.iterations)
         raw = problem.raw(res.q)
         if trace is not None:
-            trace.append({"x": x_nodes, "y": y_nodes, "raw": raw, "energy": res.energy, "planar_energy": U_plane,
-                          "result": res})
+            trace.append({"x": x_nodes, "y": y_nodes, "raw": raw, "energy": res.energy,
+                          "planar_energy": U_plane, "result": res})
         if m == 0:
             eps_c0 = eps_c
         if not res.converged and m < len(meshes) - 1 and "time budget" in res.message:

@@ -198,7 +198,8 @@ def test_planar_state_is_linear_in_T(loading: str, T: float) -> None:
         sol.sample_displacement(x, y) / T, ref.sample_displacement(x, y) / T0, rtol=0, atol=1e-10
     )
     np.testing.assert_allclose(sol.energy / T**2, ref.energy / T0**2, rtol=1e-10)
-    np.testing.assert_allclose(sol.diagnostics["Delta_center"] / T, ref.diagnostics["Delta_center"] / T0, rtol=1e-10)
+    np.testing.assert_allclose(sol.diagnostics["Delta_center"] / T, ref.diagnostics["Delta_center"] / T0,
+                               rtol=1e-10)
     np.testing.assert_allclose(sol.realized_tension / T, ref.realized_tension / T0, rtol=1e-10)
 
 

@@ -154,9 +154,11 @@ def test_smoothed_finite_differences(nu: float, g: list[float], lh: float) -> No
     for k in range(3):
         dg = np.zeros(3)
         dg[k] = step
-        dw = (relaxed.smoothed_energy(gam + dg, nu, h) - relaxed.smoothed_energy(gam - dg, nu, h)) / (2 * step)
+        dw = (relaxed.smoothed_energy(gam + dg, nu, h)
+              - relaxed.smoothed_energy(gam - dg, nu, h)) / (2 * step)
         assert dw == pytest.approx(sig[k], abs=1e-7 * h)
-        ds = (relaxed.smoothed_stress(gam + dg, nu, h) - relaxed.smoothed_stress(gam - dg, nu, h)) / (2 * step)
+        ds = (relaxed.smoothed_stress(gam + dg, nu, h)
+              - relaxed.smoothed_stress(gam - dg, nu, h)) / (2 * step)
         np.testing.assert_allclose(ds, D[:, k], atol=1e-5)
     np.testing.assert_allclose(D, D.T, atol=1e-14)
     assert np.linalg.eigvalsh(D).min() >= -1e-12

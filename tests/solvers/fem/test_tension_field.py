@@ -21,12 +21,17 @@ from skfem import Basis, ElementTriP2, ElementVector, FacetBasis, LinearForm, Me
 from solvers.api import Resolution, Scene
 from solvers.fem import relaxed
 from solvers.fem import tension_field as tf
+from solvers.fem.mesh import tension_field_mesh
+from solvers.fem.newton import ETA_SCHEDULE, SEMISMOOTH_RTOL, SemismoothResult, semismooth_newton
+from solvers.fem.relaxed_problem import RelaxedProblem, hooke_solution
+from solvers.fem.ribbon import relaxed_ribbon_problem
+from solvers.fem.sampling import MirroredEvaluator, PointEvaluator, StructuredFinder
 
 COARSE = Resolution("ci", -3)  # ≈ 170 triangles on L̃ = 8
 CI_COARSE = Resolution("ci", -2)  # ≈ 680 triangles
 
 
-def affine_patch_problem(G: np.ndarray, nu: float) -> tuple[tf.RelaxedProblem, np.ndarray]:
+def affine_patch_problem(G: np.ndarray, nu: float) -> tuple[RelaxedProblem, np.ndarray]:
     """Unit square, u = G x prescribed on the whole boundary, interior free."""
     mesh = MeshTri.init_tensor(np.linspace(0, 1, 5), np.linspace(0, 1, 5))
     basis = Basis(mesh, ElementVector(ElementTriP2()), intorder=4)
@@ -40,7 +45,7 @@ def affine_patch_problem(G: np.ndarray, nu: float) -> tuple[tf.RelaxedProblem, n
     free = np.flatnonzero(~bnd)
     P = sp.coo_matrix((np.ones(free.size), (free, np.arange(free.size))), shape=(basis.N, free.size)).tocsr()
     u0 = np.where(bnd, uex, 0.0)
-    return tf.RelaxedProblem(basis=basis, nu=nu, Y=1.0, P=P, u0=u0, f=np.zeros(free.size)), uex
+    return RelaxedProblem(basis=basis, nu=nu, Y=1.0, P=P, u0=u0, f=np.zeros(free.size)), uex
 
 
 @pytest.mark.parametrize(
@@ -59,7 +64,7 @@ def test_affine_patch(G: np.ndarray, regime: int) -> None:
     assert relaxed.classify(gam, nu) == regime
     # force scale: nodal forces of the affine field in the Hookean material (nonzero in every regime)
     scale = float(np.linalg.norm(pb.with_material("hooke").internal_force(uex)))
-    res = tf.newton(pb, np.zeros(pb.f.size), force_scale=scale)
+    res = semismooth_newton(pb, np.zeros(pb.f.size), force_scale=scale)
     assert res.converged, res.message
     sig = relaxed.stress(pb.strain(pb.full(res.q)), nu)
     expected = np.broadcast_to(relaxed.stress(gam, nu)[:, None, None], sig.shape)
@@ -88,7 +93,7 @@ def test_sliding_minimizers_form_a_family() -> None:
     sc = Scene(state="tension_field", clamp="sliding", L=4.0, T=0.01)
     sol = tf.solve_tension_field(sc, Resolution("ci", -3))
     assert sol.meta.converged
-    pb, info = tf._ribbon_problem(sc, tf.ribbon_mesh(sc.L, Resolution("ci", -3)))
+    pb, info = relaxed_ribbon_problem(sc, tension_field_mesh(sc.L, Resolution("ci", -3)))
     xd, yd = pb.basis.doflocs
     q = pb.PT @ np.where(info["comp"] == 0, *sol.sample_displacement(xd, yd)[:2]) / np.asarray(
         pb.P.multiply(pb.P).sum(axis=0)).ravel()
@@ -99,7 +104,7 @@ def test_sliding_minimizers_form_a_family() -> None:
     assert np.linalg.norm(pb.gradient(q2)) <= 1e-9 * g_scale
     s1, s2 = (relaxed.stress(pb.strain(pb.full(v)), sc.nu) for v in (q, q2))
     np.testing.assert_allclose(s2, s1, atol=1e-12)
-    ev = tf.PointEvaluator(pb.basis)
+    ev = PointEvaluator(pb.basis)
     D1, D2 = ((ev(pb.full(v), np.zeros(2), np.array([-0.5, 0.5]))[0][1] @ [1.0, -1.0]) for v in (q, q2))
     assert D2 - D1 == pytest.approx(c, rel=1e-9)
 
@@ -119,7 +124,7 @@ def test_seeded_initial_guess_gives_same_stress() -> None:
 
 # ------------------------------------------------------------------ Lamé annulus (known TFT solution)
 def lame_annulus(n_r: int, R_in: float = 1.0, R_out: float = 3.0, L_I: float = 2.0, T_in: float = 0.01,
-                 nu: float = 0.4) -> tuple[tf.NewtonResult, float, float, int]:
+                 nu: float = 0.4) -> tuple[SemismoothResult, float, float, int]:
     """Quarter annulus pulled by radial tractions T_in (inner) and T_out (outer), TFT closed form.
 
     Tension field (Davidovitch et al., PNAS 108, 18227 (2011), the Lamé set-up): wrinkled for
@@ -160,8 +165,8 @@ def lame_annulus(n_r: int, R_in: float = 1.0, R_out: float = 3.0, L_I: float = 2
         boundaries_only=True,
     )
     f_full = asm(traction, FacetBasis(mesh, elem, facets=arcs, intorder=6))
-    pb = tf.RelaxedProblem(basis=basis, nu=nu, Y=1.0, P=P, u0=np.zeros(basis.N), f=P.T @ f_full)
-    res = tf.newton(pb, tf._hooke_solution(pb), force_scale=float(np.linalg.norm(f_full)))
+    pb = RelaxedProblem(basis=basis, nu=nu, Y=1.0, P=P, u0=np.zeros(basis.N), f=P.T @ f_full)
+    res = semismooth_newton(pb, hooke_solution(pb), force_scale=float(np.linalg.norm(f_full)))
     sig = relaxed.stress(pb.strain(pb.full(res.q)), nu)
     xq = basis.mapping.F(basis.quadrature[0])
     rq = np.hypot(xq[0], xq[1])
@@ -208,7 +213,7 @@ def ribbon() -> object:
 
 def test_ribbon_converged_and_compression_free(ribbon) -> None:
     m = ribbon.meta
-    assert m.converged and m.residual <= tf.RTOL, m.message
+    assert m.converged and m.residual <= SEMISMOOTH_RTOL, m.message
     assert ribbon.diagnostics["sigma_min_over_T"] >= -1e-12
     # the planar state on the same mesh is compressed (the reason TFT exists, Part I / §III)
     assert ribbon.diagnostics["sigma_min_plane_over_T"] < 0.0
@@ -264,10 +269,10 @@ def test_regularization_does_not_change_macro_observables() -> None:
 
 
 # --------------------------------------------------------------- continuation, cost bound, finder
-def _reduced(sol, scene: Scene, res: Resolution) -> tuple[tf.RelaxedProblem, np.ndarray, dict]:
+def _reduced(sol, scene: Scene, res: Resolution) -> tuple[RelaxedProblem, np.ndarray, dict]:
     """The exact discrete problem of ``sol`` and its reduced iterate, rebuilt from the sampled field."""
     quarter = bool(sol.meta.extra["quarter"])
-    pb, info = tf._ribbon_problem(scene, tf.ribbon_mesh(scene.L, res, quarter=quarter), quarter)
+    pb, info = relaxed_ribbon_problem(scene, tension_field_mesh(scene.L, res, quarter=quarter), quarter)
     xd, yd = pb.basis.doflocs
     u = np.where(info["comp"] == 0, *sol.sample_displacement(xd, yd)[:2])
     q = pb.PT @ (u - pb.u0) / np.asarray(pb.P.multiply(pb.P).sum(axis=0)).ravel()
@@ -286,23 +291,24 @@ def test_meta_residual_is_the_exact_relaxed_residual(ribbon) -> None:
     sc = ribbon.scene
     pb, q, info = _reduced(ribbon, sc, CI_COARSE)
     hooke = pb.with_material("hooke")
-    u_plane = hooke.full(tf._hooke_solution(pb))
+    u_plane = hooke.full(hooke_solution(pb))
     scale = float(np.linalg.norm(hooke.internal_force(u_plane)[info["clamp_dofs"]]))
     # (rebuilding q from the sampled field costs a few 1e-13 of rounding: compare with RTOL, and see
     # test_time_budget_bounds_the_cost for an exact comparison at a large residual)
-    assert np.linalg.norm(pb.gradient(q)) / scale <= tf.RTOL
-    assert ribbon.meta.residual <= tf.RTOL
+    assert np.linalg.norm(pb.gradient(q)) / scale <= SEMISMOOTH_RTOL
+    assert ribbon.meta.residual <= SEMISMOOTH_RTOL
     quarter = info["quarter"]
     assert (4.0 if quarter else 1.0) * pb.enthalpy(q) == pytest.approx(ribbon.energy, rel=1e-12)
-    ev = tf.PointEvaluator(pb.basis, tf.StructuredFinder(pb.basis.mesh))
-    ev = tf.MirroredEvaluator(ev) if quarter else ev
+    ev = PointEvaluator(pb.basis, StructuredFinder(pb.basis.mesh))
+    ev = MirroredEvaluator(ev) if quarter else ev
     x, y = np.linspace(-3.9, 3.9, 9), np.linspace(-0.45, 0.45, 9)
     _, gr = ev(pb.full(q), x, y)
-    np.testing.assert_allclose(ribbon.sample_stress(x, y), relaxed.stress(tf._gamma(gr), sc.nu), atol=1e-12 * sc.T)
+    expected = relaxed.stress(relaxed.engineering_strain(gr), sc.nu)
+    np.testing.assert_allclose(ribbon.sample_stress(x, y), expected, atol=1e-12 * sc.T)
     stages = ribbon.meta.extra["stages"]
-    assert [s["eta"] for s in stages[: len(tf.ETA_SCHEDULE)]] == list(tf.ETA_SCHEDULE)
+    assert [s["eta"] for s in stages[: len(ETA_SCHEDULE)]] == list(ETA_SCHEDULE)
     # the smoothed minimizers approach the exact one: exact residual decreases along the schedule
-    r_exact = [s["residual_exact"] for s in stages[: len(tf.ETA_SCHEDULE)]]
+    r_exact = [s["residual_exact"] for s in stages[: len(ETA_SCHEDULE)]]
     assert r_exact[-1] < 1e-3 * r_exact[0]
 
 
@@ -331,11 +337,11 @@ def test_time_budget_bounds_the_cost() -> None:
     assert not sol.meta.converged
     assert "time budget" in sol.meta.message
     assert sol.meta.iterations == 0
-    assert sol.meta.residual > tf.RTOL
+    assert sol.meta.residual > SEMISMOOTH_RTOL
     # the reported residual is the exact relaxed one of the returned (here: planar) displacement
     pb, q, info = _reduced(sol, sc, CI_COARSE)
     hooke = pb.with_material("hooke")
-    scale = float(np.linalg.norm(hooke.internal_force(hooke.full(tf._hooke_solution(pb)))[info["clamp_dofs"]]))
+    scale = float(np.linalg.norm(hooke.internal_force(hooke.full(hooke_solution(pb)))[info["clamp_dofs"]]))
     assert np.linalg.norm(pb.gradient(q)) / scale == pytest.approx(sol.meta.residual, rel=1e-6)
     assert tf.default_time_budget(10_816) <= tf.TIME_BUDGET_MAX
     assert tf.default_time_budget(2_704) <= 30.0  # the quadrant of ci 0, ≈ 4 s when converged
@@ -350,7 +356,8 @@ def test_quarter_equals_full_sheet() -> None:
     f = tf.solve_tension_field(sc, CI_COARSE, quarter=False)
     assert q.meta.extra["quarter"] and not f.meta.extra["quarter"]
     assert q.meta.converged and f.meta.converged
-    assert q.meta.extra["n_triangles"] == f.meta.extra["n_triangles"] == 4 * q.meta.extra["n_triangles_solved"]
+    n_solved = q.meta.extra["n_triangles_solved"]
+    assert q.meta.extra["n_triangles"] == f.meta.extra["n_triangles"] == 4 * n_solved
     for k in ("x_star", "U", "U_plane", "Delta_0", "Phi2_strain_0", "taut_fraction", "x_star_plane"):
         assert q.diagnostics[k] == pytest.approx(f.diagnostics[k], rel=1e-9), k
     assert q.realized_tension == pytest.approx(f.realized_tension, rel=1e-9)
@@ -362,10 +369,10 @@ def test_quarter_equals_full_sheet() -> None:
 
 
 def test_structured_finder_matches_skfem() -> None:
-    mesh = tf.ribbon_mesh(8.0, CI_COARSE)
+    mesh = tension_field_mesh(8.0, CI_COARSE)
     rng = np.random.default_rng(0)
     x, y = rng.uniform(-4.0, 4.0, 2000), rng.uniform(-0.5, 0.5, 2000)
-    np.testing.assert_array_equal(tf.StructuredFinder(mesh)(x, y), mesh.element_finder()(x, y))
+    np.testing.assert_array_equal(StructuredFinder(mesh)(x, y), mesh.element_finder()(x, y))
 
 
 def test_ribbon_ci_minus1_converges_schedule_independent() -> None:
@@ -375,7 +382,7 @@ def test_ribbon_ci_minus1_converges_schedule_independent() -> None:
     a = tf.solve(sc, res)
     b = tf.solve_tension_field(sc, res, etas=(1e-1, 1e-3, 1e-5, 1e-7))
     for s in (a, b):
-        assert s.meta.converged and s.meta.residual <= tf.RTOL, s.meta.message
+        assert s.meta.converged and s.meta.residual <= SEMISMOOTH_RTOL, s.meta.message
         assert s.diagnostics["sigma_min_over_T"] >= -1e-12
         assert s.energy <= s.diagnostics["U_plane"]
         U = np.array(s.meta.extra["enthalpy_history"])

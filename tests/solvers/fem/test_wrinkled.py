@@ -14,6 +14,8 @@ from solvers.fem.fvk import FvKProblem, state_parities
 from solvers.fem.linalg import SPDSolver
 from solvers.fem.newton import minimize
 from solvers.fem.plate import graded_nodes
+from solvers.fem.wrinkled_field import WrinkledField, wrinkle_count
+from solvers.fem.wrinkled_starts import _bump_raw, _project_zeta, planar_state, relaxed_start
 
 SPACES = {"full": None, "y-even": state_parities(1, 1), "y-odd": state_parities(1, -1),
           "half": state_parities(1, None)}
@@ -60,12 +62,12 @@ def euler_strut(strain: float, *, L: float = 4.0, B: float = 1e-4, nx: int = 16)
     y = graded_nodes(-0.5, 0.5, 2)
     p = FvKProblem(x, y, nu=0.0, T=-strain, B=B, loading="displacement", parities=state_parities(1, 1))
     solver = SPDSolver()
-    q_plane = wr.planar_state(p, solver)
-    cz = wr._project_zeta(p, np.outer(wr._bump_raw(x, L), np.r_[1.0, 0.0, 1.0, 0.0, 1.0, 0.0]))
-    q0 = wr.relaxed_start(p, q_plane, 1e-3 * cz, solver)
+    q_plane = planar_state(p, solver)
+    cz = _project_zeta(p, np.outer(_bump_raw(x, L), np.r_[1.0, 0.0, 1.0, 0.0, 1.0, 0.0]))
+    q0 = relaxed_start(p, q_plane, 1e-3 * cz, solver)
     res = minimize(p, q0, 1.0 / np.sqrt(p.reference_diagonal()), energy_scale=strain**2 * L)
     assert res.converged, res.message
-    field = wr.WrinkledField(x, y, p.raw(res.q), 0.0)
+    field = WrinkledField(x, y, p.raw(res.q), 0.0)
     return float(np.abs(field.derivative("zeta", np.array([0.0]), np.array([0.2]))).max())
 
 
@@ -86,7 +88,7 @@ def test_wrinkle_count_one_rule_for_both_parities() -> None:
         y = np.linspace(-0.5, 0.5, n)
         env = np.exp(-((y / 0.2) ** 2))
         for pattern in (np.cos, np.sin):
-            lam, half_waves = wr.wrinkle_count(y, pattern(2 * np.pi * y / 0.1) * env)
+            lam, half_waves = wrinkle_count(y, pattern(2 * np.pi * y / 0.1) * env)
             assert lam == pytest.approx(0.05, rel=1e-5) and half_waves >= 10
 
 
@@ -126,7 +128,7 @@ def test_certificate_rejects_a_saddle() -> None:
     """Below threshold the planar state is stationary but unstable: the certificate must say so."""
     x, y = MESH[0]
     p = FvKProblem(x, y, nu=0.4, T=0.01, B=SCENE.bending_modulus, parities=state_parities(1, 1))
-    q = wr.planar_state(p, SPDSolver())
+    q = planar_state(p, SPDSolver())
     stationary = minimize(p, q, 1.0 / np.sqrt(p.reference_diagonal()), energy_scale=1e-3, max_iterations=0)
     cert, _ = wr.certify_full_space(SCENE, x, y, p.raw(q), stationary, "test")
     assert cert.n_negative > 0 and not cert.certified
