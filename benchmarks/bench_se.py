@@ -45,7 +45,8 @@ def _run(solver: str, scene: Scene, res: Resolution) -> dict:
     wall = time.perf_counter() - t0
     cpu = (_children_cpu() - c0) + (time.process_time() - p0)
     d = sol.diagnostics
-    row = {"solver": solver, "state": scene.state, "level": res.level, "n_triangles_budget": res.n_triangles(scene.L),
+    row = {"solver": solver, "state": scene.state, "level": res.level,
+           "n_triangles_budget": res.n_triangles(scene.L),
            "wall_s": wall, "cpu_s": cpu, "converged": bool(sol.meta.converged), "residual": sol.meta.residual,
            "iterations": sol.meta.iterations, "energy": sol.energy, "message": sol.meta.message[:160]}
     if sol.energy is None:  # a failed solve (timed out, no result): nothing else to read
@@ -53,7 +54,8 @@ def _run(solver: str, scene: Scene, res: Resolution) -> dict:
     if scene.state == "planar":
         row["delta_mid"] = d.get("delta_mid")
     else:
-        row.update(phi2_center=d.get("phi2_direct_center"), gain=(sol.reference_planar_energy or 0.0) - (sol.energy or 0.0),
+        row.update(phi2_center=d.get("phi2_direct_center"),
+                   gain=(sol.reference_planar_energy or 0.0) - (sol.energy or 0.0),
                    folded=bool(sol.meta.extra.get("folded")))
         if sol.sample_stress is not None:  # σ_min/T̃ on the harness's 321 × 41 grid: all, and |x| ≤ L̃/2 − 1
             X, Y = np.meshgrid(np.linspace(-scene.L / 2, scene.L / 2, 321), np.linspace(-0.5, 0.5, 41))
@@ -75,7 +77,8 @@ def main() -> None:
     ap.add_argument("--out", default="benchmarks/RESULTS_se.json")
     a = ap.parse_args()
     print(f"# bench_se  {time.strftime('%Y-%m-%d %H:%M:%S')}  {platform.node()}  {platform.processor()}")
-    print("| state | level | triangles (full) | solver | converged | wall s | CPU s | U | Δ̃(0) or Φ²(0) | gain | σ_min/T̃ (all; inner) |")
+    print("| state | level | triangles (full) | solver | converged | wall s | CPU s | U | Δ̃(0) or Φ²(0) "
+          "| gain | σ_min/T̃ (all; inner) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     rows = []
     for state in a.states:
@@ -86,11 +89,13 @@ def main() -> None:
                 rows.append(r)
                 key = r.get("delta_mid") if state == "planar" else r.get("phi2_center")
                 nan = float("nan")
-                v = {k: (nan if r.get(k) is None else r[k]) for k in ("energy", "gain", "min_principal_over_T",
-                                                                      "min_principal_over_T_inner")}
-                print(f"| {state} | ci {lv:+d} | {r['n_triangles_budget']} | {s} | {r['converged']} | {r['wall_s']:.2f} | "
-                      f"{r['cpu_s']:.2f} | {v['energy']:.12e} | {nan if key is None else key:.9e} | {v['gain']:.4e} | "
-                      f"{v['min_principal_over_T']:.2e}; {v['min_principal_over_T_inner']:.2e} | {r['message'][:60]}",
+                v = {k: (nan if r.get(k) is None else r[k])
+                     for k in ("energy", "gain", "min_principal_over_T", "min_principal_over_T_inner")}
+                print(f"| {state} | ci {lv:+d} | {r['n_triangles_budget']} | {s} | {r['converged']} | "
+                      f"{r['wall_s']:.2f} | {r['cpu_s']:.2f} | {v['energy']:.12e} | "
+                      f"{nan if key is None else key:.9e} | {v['gain']:.4e} | "
+                      f"{v['min_principal_over_T']:.2e}; {v['min_principal_over_T_inner']:.2e} | "
+                      f"{r['message'][:60]}",
                       flush=True)
     with open(a.out, "a") as f:
         for r in rows:

@@ -27,7 +27,8 @@ RUNS = [("fem", 0.01, lv) for lv in (-1, 0, 1)] + [("dmesh", 0.01, lv) for lv in
 
 
 def main() -> None:
-    print("| solver | T̃ | level | triangles | converged | wall s | " + " | ".join(f"x*(θ={t:g})" for t in THETAS)
+    print("| solver | T̃ | level | triangles | converged | wall s | "
+          + " | ".join(f"x*(θ={t:g})" for t in THETAS)
           + " | gain fraction | U/T̃² | Δ̃(0)/T̃ |")
     print("|" + "---|" * (9 + len(THETAS) - 3 + 3))
     for name, T, lev in RUNS:

@@ -66,7 +66,8 @@ def apply_agreement(results: list[ClaimResult], twins: dict[str, ClaimResult] | 
         def label(r: ClaimResult, c: ClaimResult) -> str:
             return f"{r.solver}{' (T̃ → 0 twin)' if c is not r else ''}"
 
-        text = (f"{'agree' if ok else 'DISAGREE'}: |{label(a, ca)} {ca.value:.4g} − {label(b, cb)} {cb.value:.4g}| "
+        text = (f"{'agree' if ok else 'DISAGREE'}: "
+                f"|{label(a, ca)} {ca.value:.4g} − {label(b, cb)} {cb.value:.4g}| "
                 f"{'≤' if ok else '>'} 2·√(u₁²+u₂²) = {2 * V.combine(ca.uncertainty, cb.uncertainty):.2g}")
         for r in (a, b):
             texts[id(r)].append(text)
@@ -75,7 +76,8 @@ def apply_agreement(results: list[ClaimResult], twins: dict[str, ClaimResult] | 
     for r in ran:
         twin = twins.get(r.solver)
         if twin is not None and math.isfinite(twin.value):
-            r.evidence += (f"; geometric-nonlinearity departure at the claim's T̃: {r.value - twin.value:+.3g} "
+            r.evidence += (f"; geometric-nonlinearity departure at the claim's T̃: "
+                           f"{r.value - twin.value:+.3g} "
                            f"(T̃ → 0 twin {twin.value:.6g} ± {twin.uncertainty:.2g})")
         r.agreement, r.agreement_text = status[id(r)], "; ".join(texts[id(r)])
         if r.agreement == DISAGREE and r.verdict in (V.PASS, V.FAIL):

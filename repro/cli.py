@@ -114,10 +114,12 @@ examples:
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m repro", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = _Parser(prog="python -m repro", description=__doc__,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
     for name in ("list", "run", "report", "extremes", "bench", "all", "export"):
-        q = (sub.add_parser(name, description=_EXPORT_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+        q = (sub.add_parser(name, description=_EXPORT_HELP,
+                            formatter_class=argparse.RawDescriptionHelpFormatter)
              if name == "export" else sub.add_parser(name))
         # report and all take -k/--solver only to refuse them with a message (see _check_selection)
         q.add_argument("-k", dest="exprs", action="append", default=None, metavar="EXPR",
@@ -129,14 +131,16 @@ def _parser() -> argparse.ArgumentParser:
         if name != "list":
             q.add_argument("--tier", default="ci", choices=tuple(TIERS), help="resolution tier (default: ci)")
             q.add_argument("--results", default="results",
-                           help="results folder; the tier's tables are in <results>/<tier>/ (default: ./results)")
+                           help="results folder; the tier's tables are in <results>/<tier>/ "
+                                "(default: ./results)")
         if name in ("run", "all"):
             q.add_argument("--jobs", type=_jobs, default=1,
-                           help="worker processes, ≥ 1 (default 1); with --executor dask: LocalCluster workers")
+                           help="worker processes, ≥ 1 (default 1); "
+                                "with --executor dask: LocalCluster workers")
             q.add_argument("--executor", default="local", choices=("local", "dask"),
-                           help="where the solves run: local (this machine, --jobs processes; default) or dask "
-                                "(extra 'distributed'; a LocalCluster of --jobs workers, or --scheduler), e.g. "
-                                "--executor dask --jobs 4")
+                           help="where the solves run: local (this machine, --jobs processes; default) "
+                                "or dask (extra 'distributed'; a LocalCluster of --jobs workers, "
+                                "or --scheduler), e.g. --executor dask --jobs 4")
             q.add_argument("--scheduler", default=None, metavar="ADDRESS",
                            help="with --executor dask: a running scheduler (tcp://host:8786, or a scheduler "
                                 "file *.json, e.g. from dask-jobqueue on SLURM) instead of a LocalCluster")
@@ -196,7 +200,8 @@ def _open_store(args: argparse.Namespace, write: bool) -> Any:
                                  f"<tier>/ (default ./results)")
     root = base / args.tier
     if not write and not root.is_dir():
-        raise ResultsFolderError(f"no results folder {root}: run `python -m repro run --tier {args.tier}` first, "
+        raise ResultsFolderError(f"no results folder {root}: "
+                                 f"run `python -m repro run --tier {args.tier}` first, "
                                  f"or pass --results the folder that holds {args.tier}/")
     store = Store(root, tier=args.tier)
     if write:
@@ -269,8 +274,8 @@ def _report(args: argparse.Namespace) -> None:
 
     store = _open_store(args, write=False)
     if store.claims().empty and store.observations().empty:
-        raise ResultsFolderError(f"nothing stored in {store.root}: run `python -m repro run --tier {args.tier}` "
-                                 f"first")
+        raise ResultsFolderError(f"nothing stored in {store.root}: "
+                                 f"run `python -m repro run --tier {args.tier}` first")
     for w in store.check_provenance({s: code_version(s) for s in SOLVER_NAMES}):
         print(f"warning: {w}", file=sys.stderr)
     out = Path(args.out or Path("report") / args.tier)
@@ -288,15 +293,15 @@ def _export(args: argparse.Namespace, expr: str | None, solvers: tuple[str, ...]
         stored = select_rows(store)
         names = ", ".join(f"{n} ({c})" for n, c in (stored.apply(row_name, axis=1).value_counts().items()
                                                     if not stored.empty else []))
-        raise UsageError(f"-k {expr!r}{' --level ' + str(args.level) if args.level else ''} selected no stored "
-                         f"row (names: <solver>-<state>; stored: {names or 'none'})")
+        raise UsageError(f"-k {expr!r}{' --level ' + str(args.level) if args.level else ''} "
+                         f"selected no stored row (names: <solver>-<state>; stored: {names or 'none'})")
     out = Path(args.out or Path("fields") / args.tier)
     rep = export_fields(store, out, expr, solvers, args.level, args.format)
     for key, why in rep.missing:
         print(f"missing field: {key}: {why}", file=sys.stderr)
     if not rep.written:
-        raise ResultsFolderError(f"none of the {len(rep.missing)} selected rows has a stored field (see above); "
-                                 f"fields are kept by solves of this version on: rerun them")
+        raise ResultsFolderError(f"none of the {len(rep.missing)} selected rows has a stored field "
+                                 f"(see above); fields are kept by solves of this version on: rerun them")
     print(f"{len(rep.written)} files written to {out} (index: {rep.index})"
           + (f"; {len(rep.missing)} rows without a field (listed above)" if rep.missing else ""))
     return 0

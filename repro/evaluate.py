@@ -157,12 +157,15 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None
         if c.combine == "profile_deviation":
             ref = rows(ref_scenes, level)
             ys = np.array([_profile_deviation(store.profiles(a["key"])[observable],
-                                              store.profiles(b["key"])[observable]) for a, b in _pairs(main, ref)])
+                                              store.profiles(b["key"])[observable])
+                           for a, b in _pairs(main, ref)])
         elif c.combine:
             ref = rows(ref_scenes, level)
             ref_name = c.reference_observable or observable
-            ys = np.array([COMBINES[c.combine](_obs(a, observable), _obs(b, ref_name)) for a, b in _pairs(main, ref)])
-        xs = np.array([_obs(r, c.x or SCENE_SETS[c.scenes].parameter) for r in main]) if c.fit == "power_law" else ys
+            ys = np.array([COMBINES[c.combine](_obs(a, observable), _obs(b, ref_name))
+                           for a, b in _pairs(main, ref)])
+        xs = (np.array([_obs(r, c.x or SCENE_SETS[c.scenes].parameter) for r in main])
+              if c.fit == "power_law" else ys)
         return claim_number(c.fit, xs, ys, u)
 
     def number(observable: str) -> tuple[float, float, float, float, list[float]]:
@@ -188,9 +191,11 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None
     res.verdict, res.reason = d.verdict, d.reason
     outside = dict(SCENE_SETS[c.scenes].outside_domain).get(tier)
     if outside and res.verdict in (V.PASS, V.FAIL):
-        res.verdict, res.reason = V.INCONCLUSIVE, f"indicative only, would be {d.verdict} ({d.reason}): {outside}"
+        res.verdict, res.reason = (V.INCONCLUSIVE,
+                                   f"indicative only, would be {d.verdict} ({d.reason}): {outside}")
     shown = ", ".join(f"{v:.6g}" for v in vals)
-    order_text = f"observed order {order:.2f}" if res.order_measured else "observed order not measurable (GCI without an order)"
+    order_text = (f"observed order {order:.2f}" if res.order_measured
+                  else "observed order not measurable (GCI without an order)")
     if coarse_unresolved:
         order_text += (f"; levels {', '.join(f'{lv:+d}' for lv in coarse_unresolved)} do not resolve λ "
                        "(under-resolved), so the error is |finest − next| without an order")
@@ -222,8 +227,8 @@ def _status_problem(used: list[dict]) -> str | None:
             return f"{r['state']} eps={float(r['eps']):.3g} level {int(r['level']):+d}: {r['message']}"
     for r in used:
         if r.get("status") == "ok" and not bool(r.get("converged")):
-            return (f"not converged ({r['state']} L={r['L']:g} level {r['level']}, {r['iterations']} iterations, "
-                    f"residual {r['residual']:.2g}): {r['message']}")
+            return (f"not converged ({r['state']} L={r['L']:g} level {r['level']}, "
+                    f"{r['iterations']} iterations, residual {r['residual']:.2g}): {r['message']}")
     return None
 
 

@@ -78,7 +78,8 @@ def _meshio() -> Any:
     try:
         import meshio
     except ImportError:
-        raise ExportError('export needs the optional extra "export" (meshio): pip install -e ".[export]"') from None
+        raise ExportError('export needs the optional extra "export" (meshio): '
+                          'pip install -e ".[export]"') from None
     return meshio
 
 
@@ -127,8 +128,9 @@ def _missing_reason(row: pd.Series) -> str:
     return "no field stored: the row was stored before fields were kept, or the solution has no mesh"
 
 
-def export_fields(store: Store, out: Path | str, expr: str | None = None, solvers: Iterable[str] | None = None,
-                  levels: Iterable[int] | None = None, fmt: str = "vtu") -> ExportReport:
+def export_fields(store: Store, out: Path | str, expr: str | None = None,
+                  solvers: Iterable[str] | None = None, levels: Iterable[int] | None = None,
+                  fmt: str = "vtu") -> ExportReport:
     """Write one ``<out>/<row key>.<fmt>`` per selected row that has a stored field, and ``index.csv``."""
     if fmt not in FORMATS:
         raise ExportError(f"--format must be one of {FORMATS}, got {fmt!r}")

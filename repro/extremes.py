@@ -23,7 +23,8 @@ import pandas as pd
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import Resolution, Scene
 
-__all__ = ["Extreme", "EXTREMES", "check_timeout", "exit_with_parent", "run_extreme", "run_extremes", "select_extremes"]
+__all__ = ["Extreme", "EXTREMES", "check_timeout", "exit_with_parent", "run_extreme", "run_extremes",
+           "select_extremes"]
 
 _P = Scene(state="planar")
 _B = Scene(state="buckling")
@@ -68,7 +69,8 @@ def _close(name: str, ref: float, rel: float) -> Callable[[dict], bool]:
 
 EXTREMES: tuple[Extreme, ...] = (
     Extreme("planar_T_tiny", _P.replace(T=1e-6), 0,
-            "T̃ = 1e-6: the linear limit; σ_yy/T as at T̃ = 0.01 for fem (exactly linear), and converged for dmesh",
+            "T̃ = 1e-6: the linear limit; σ_yy/T as at T̃ = 0.01 for fem (exactly linear), "
+            "and converged for dmesh",
             lambda o: math.isfinite(o["peak_compression_mid"]) and o["peak_compression_mid"] > 0),
     Extreme("planar_T_large", _P.replace(T=0.3), 0,
             "T̃ = 0.3: far outside the small-strain regime; fem is unchanged in σ/T, dmesh (Green–Lagrange) "
@@ -88,25 +90,30 @@ EXTREMES: tuple[Extreme, ...] = (
             "L̃ = 32: long sheet; converges, Δ̃(0) within 0.1 % of the uniform strip's (Saint-Venant): νT̃ in "
             "small strain, 1 − √(1 − 2νE_xx) for the Green–Lagrange sheet (``uniaxial_contraction``)",
             _saint_venant),
-    Extreme("planar_very_coarse", _P, -5, "very coarse mesh (~10 triangles): a result or a clear error, no NaN",
+    Extreme("planar_very_coarse", _P, -5,
+            "very coarse mesh (~10 triangles): a result or a clear error, no NaN",
             lambda o: math.isfinite(o["U"])),
     Extreme("planar_fine", _P, 2, "fine mesh (16× the ci tier): converges",
             lambda o: math.isfinite(o["peak_compression_mid"])),
     Extreme("buckling_nu_incompressible", _B.replace(nu=0.499), 0,
             "ν = 0.499: a certified threshold ε_c > 0", lambda o: o["eps_c"] > 0),
     Extreme("buckling_square", _B.replace(L=1.0), 0,
-            "L̃ = 1: short sheet, a certified threshold ε_c > 0 (smaller compressed zone)", lambda o: o["eps_c"] > 0),
+            "L̃ = 1: short sheet, a certified threshold ε_c > 0 (smaller compressed zone)",
+            lambda o: o["eps_c"] > 0),
     Extreme("buckling_long", _B.replace(L=32.0), -1,
             "L̃ = 32 on a coarse mesh: a certified threshold ε_c > 0 (its value is in the claims' ε_c(L̃))",
             lambda o: o["eps_c"] > 0),
     Extreme("buckling_thin", _B.replace(T=1e-6), 0,
-            "T̃ = 1e-6 (t/W ≈ 1e-7 at ε = ε_c): the threshold in ε does not depend on T̃", lambda o: o["eps_c"] > 0),
+            "T̃ = 1e-6 (t/W ≈ 1e-7 at ε = ε_c): the threshold in ε does not depend on T̃",
+            lambda o: o["eps_c"] > 0),
     # NOTE: tension-field extremes run at the bottom of the claim ladder (level −2; with dmesh's LADDER_SHIFT
     # its level 0, where a solve takes seconds at T̃ = 0.01 but ≈ 8× longer at small T̃)
     Extreme("tft_T_tiny", _F.replace(T=1e-6), -2,
-            "T̃ = 1e-6: converges; compression-free (min σ₂/T ≥ −1e-3)", lambda o: o["min_principal_over_T"] >= -1e-3),
+            "T̃ = 1e-6: converges; compression-free (min σ₂/T ≥ −1e-3)",
+            lambda o: o["min_principal_over_T"] >= -1e-3),
     Extreme("tft_T_large", _F.replace(T=0.3), -2,
-            "T̃ = 0.3: converges or fails clearly; compression-free", lambda o: o["min_principal_over_T"] >= -1e-3),
+            "T̃ = 0.3: converges or fails clearly; compression-free",
+            lambda o: o["min_principal_over_T"] >= -1e-3),
     Extreme("tft_nu_zero", _F.replace(nu=0.0), -2,
             "ν = 0: no compression to relax: the TFT state is the planar one (σ_yy ≡ 0, Δ̃ = 0)",
             lambda o: abs(o["peak_compression_mid"]) <= 1e-6 and abs(o["delta_center"]) <= 1e-9),
@@ -115,7 +122,8 @@ EXTREMES: tuple[Extreme, ...] = (
     Extreme("wrinkled_eps_1e-4", Scene(state="wrinkled", eps=1e-4), 0,
             "ε = 1e-4 ≫ ε_c: the planar state is stable; the wrinkled solve must return it (no wrinkles)"),
     Extreme("wrinkled_eps_1e-12", Scene(state="wrinkled", eps=1e-12), 0,
-            "ε = 1e-12: wrinkles below mesh scale; a converged TFT-like state or a clear under-resolution error"),
+            "ε = 1e-12: wrinkles below mesh scale; a converged TFT-like state "
+            "or a clear under-resolution error"),
 )
 
 
@@ -154,7 +162,8 @@ def _solve_in_child(q: Any, solver: str, scene: Scene, res: Resolution, parent: 
 
 def check_timeout(timeout: float | None) -> None:
     """A time limit is > 0 and finite seconds, or None (no limit); anything else is a ValueError."""
-    if timeout is not None and not (isinstance(timeout, (int, float)) and math.isfinite(timeout) and timeout > 0):
+    if timeout is not None and not (isinstance(timeout, (int, float)) and math.isfinite(timeout)
+                                    and timeout > 0):
         raise ValueError(f"timeout must be > 0 seconds (finite) or None for no limit, got {timeout!r}")
 
 
@@ -173,7 +182,8 @@ def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float | Non
     row: dict[str, Any] = {"extreme": ex.id, "solver": solver, "state": ex.scene.state, "level": level,
                            "expectation": ex.expectation}
     if ex.scene.state not in get_solver(solver).states:
-        return {**row, "outcome": "skipped", "detail": f"not runnable yet: needs {ex.scene.state}", "wall_time": 0.0}
+        return {**row, "outcome": "skipped", "detail": f"not runnable yet: needs {ex.scene.state}",
+                "wall_time": 0.0}
     # NOTE: "spawn" by default, not "fork": a child forked after the parent ran a threaded solve (GNU
     # OpenMP, as CHOLMOD uses, is not fork-safe) deadlocks in its first parallel call (measured: a 0.9 s
     # dmesh tension-field scene hung until killed after a dmesh solve in the parent).  A fresh
@@ -196,7 +206,8 @@ def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float | Non
     if killed:
         return {**row, "outcome": "timeout", "detail": f"killed after {timeout:g} s", "wall_time": wall}
     if q.empty():
-        return {**row, "outcome": "error", "detail": f"child exited with code {p.exitcode} (crash or out of memory)",
+        return {**row, "outcome": "error",
+                "detail": f"child exited with code {p.exitcode} (crash or out of memory)",
                 "wall_time": wall}
     status, converged, msg, obs, _ = q.get()
     # what a check may need besides the observables: the scene and the solver's kinematics
@@ -210,11 +221,13 @@ def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float | Non
     try:
         ok = ex.check is None or bool(ex.check(obs))
     except (KeyError, TypeError) as exc:
-        return {**row, "outcome": "wrong", "detail": f"observable missing: {exc}; {summary}", "wall_time": wall}
+        return {**row, "outcome": "wrong", "detail": f"observable missing: {exc}; {summary}",
+                "wall_time": wall}
     return {**row, "outcome": "ok" if ok else "wrong", "detail": summary, "wall_time": wall}
 
 
-def select_extremes(solvers: tuple[str, ...] = SOLVER_NAMES, only: str | None = None) -> list[tuple[Extreme, str]]:
+def select_extremes(solvers: tuple[str, ...] = SOLVER_NAMES,
+                    only: str | None = None) -> list[tuple[Extreme, str]]:
     """(extreme, solver) pairs whose name ``<solver>-<extreme id>`` matches the -k expression ``only``."""
     from repro.kexpr import matches
 

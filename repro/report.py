@@ -45,12 +45,14 @@ def provenance() -> dict[str, str]:
     """Code version, dependency versions, machine."""
     out = {"code version": code_version(), "python": sys.version.split()[0],
            "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count()} cores".strip(),
-           "platform": platform.platform(), "generated": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
+           "platform": platform.platform(),
+           "generated": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
     try:
         import subprocess
 
-        out["git commit"] = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=_ROOT, capture_output=True,
-                                           text=True, timeout=5).stdout.strip() or "unknown"
+        out["git commit"] = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=_ROOT,
+                                           capture_output=True, text=True,
+                                           timeout=5).stdout.strip() or "unknown"
     except (OSError, subprocess.SubprocessError):
         out["git commit"] = "unknown"
     for pkg in ("numpy", "scipy", "scikit-fem", "pandas", "matplotlib", "scikit-sparse"):
@@ -73,7 +75,8 @@ def _fmt(v: float, u: float | None = None) -> str:
 def _claims_table(df: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for c in CLAIMS:
-        row = {"claim": c.id, "source": c.source, "paper": f"{c.fit}: {c.paper_value:.4g} (tol {c.tolerance:.2g})"}
+        row = {"claim": c.id, "source": c.source,
+               "paper": f"{c.fit}: {c.paper_value:.4g} (tol {c.tolerance:.2g})"}
         agree = ""
         for s in SOLVER_NAMES:
             r = df[(df.claim == c.id) & (df.solver == s)]
@@ -94,8 +97,8 @@ def _provenance_warnings(store: Store, warnings: list[str]) -> str:
     of old code must never read as current)."""
     if not warnings:
         return "Every stored row is of this tier and of the current code version.\n"
-    return "**Provenance warnings** (these rows are shown, but were not computed by the current code):\n\n" + \
-        "\n".join(f"- {w}" for w in warnings) + "\n"
+    return ("**Provenance warnings** (these rows are shown, but were not computed by the current code):"
+            "\n\n" + "\n".join(f"- {w}" for w in warnings) + "\n")
 
 
 def _default_wrinkled(tier: str):
@@ -166,7 +169,8 @@ def _md_table(df: pd.DataFrame) -> str:
     cols = list(df.columns)
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for _, r in df.iterrows():
-        lines.append("| " + " | ".join(_cell(r[c]).replace("|", "\\|").replace("\n", " ") for c in cols) + " |")
+        lines.append("| " + " | ".join(_cell(r[c]).replace("|", "\\|").replace("\n", " ") for c in cols)
+                     + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -195,11 +199,15 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
           "## Verdicts\n", " · ".join(f"{_MARK.get(k, k)}: {v}" for k, v in sorted(counts.items())) + "\n",
           _md_table(table), "\n## Evidence per claim\n"]
     for c in CLAIMS:
-        md.append(f"### `{c.id}` — {c.source}\n\n{c.statement}  \nTolerance: {c.tolerance:g} — {c.tolerance_why}."
-                  + (f"  \n**Refuted by our numerics ({', '.join(c.refuted_by)}):** {c.refuted}" if c.refuted else "") + "\n")
+        md.append(f"### `{c.id}` — {c.source}\n\n{c.statement}  \n"
+                  f"Tolerance: {c.tolerance:g} — {c.tolerance_why}."
+                  + (f"  \n**Refuted by our numerics ({', '.join(c.refuted_by)}):** {c.refuted}"
+                     if c.refuted else "")
+                  + "\n")
         for _, r in claims[claims.claim == c.id].iterrows() if not claims.empty else []:
             md.append(f"- **{r.solver}**: {_MARK.get(r.verdict, r.verdict)} — {r.reason}"
-                      + (f"; value {_fmt(r.value, r.uncertainty)} (fit {_fmt(r.u_fit)}, discretization {_fmt(r.u_disc)})"
+                      + (f"; value {_fmt(r.value, r.uncertainty)} "
+                         f"(fit {_fmt(r.u_fit)}, discretization {_fmt(r.u_disc)})"
                          if isinstance(r.value, float) and math.isfinite(r.value) else "")
                       + (f"; {r.evidence}" if isinstance(r.evidence, str) and r.evidence else "")
                       + (f"; {r.agreement_text}" if r.agreement in ("agree", "disagree") else ""))
@@ -208,26 +216,30 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     md += ["## Resolution study (default scene, L̃ = 8, ν = 0.4, T̃ = 0.01)\n",
            "Values on the claim ladder, the observed order of convergence p = log₂(|f₂−f₁|/|f₃−f₂|) and the "
            "grid-convergence-index error of the finest level.\n", "### Planar state\n", _md_table(study),
-           "### Buckling threshold\n", _md_table(resolution_study(obs, "buckling", ("eps_c", "mode_wavelength"))),
+           "### Buckling threshold\n",
+           _md_table(resolution_study(obs, "buckling", ("eps_c", "mode_wavelength"))),
            "### Tension field\n",
-           _md_table(resolution_study(obs, "tension_field", ("x_star_mid", "U", "delta_center", "min_principal_over_T"))),
+           _md_table(resolution_study(obs, "tension_field",
+                                      ("x_star_mid", "U", "delta_center", "min_principal_over_T"))),
            "### Tension field: do the two routes agree?\n",
            "x*_TFT, the energy gain and Δ̃_TFT(0) per solver (finest converged level ± GCI error of the three "
-           f"finest; converged iff that error ≤ {CONVERGED_REL:g} of the value, the paper's App. A criterion), "
-           "and the agreement rule of the verdicts.\n",
+           f"finest; converged iff that error ≤ {CONVERGED_REL:g} of the value, "
+           "the paper's App. A criterion), and the agreement rule of the verdicts.\n",
            _md_table(tft_cross_check(obs)),
            "### Wrinkled state\n",
            _md_table(resolution_study(obs, "wrinkled", ("wrinkle_wavelength", "wrinkle_amplitude", "U",
                                                        "peak_compression_mid", "rows_per_wavelength"),
                                       scene=_default_wrinkled(tier))),
            "### Wrinkled state: do the two solvers agree?\n",
-           "λ, A, U − U_TFT and the peak compression of the shared wrinkled scenes, per solver (finest level ± "
-           "GCI error of its ladder), and the agreement rule.  NOTE: `dmesh` is compared at the claim's T̃ "
+           "λ, A, U − U_TFT and the peak compression of the shared wrinkled scenes, per solver "
+           "(finest level ± GCI error of its ladder), and the agreement rule.  "
+           "NOTE: `dmesh` is compared at the claim's T̃ "
            "(no small-strain twin for wrinkled scenes: README, \"Agreement\").\n",
            _md_table(wrinkled_cross_check(obs)),
            "### Wrinkled state: every distinct minimum (branch study)\n",
-           "Each start of the branch-study scenes (`Scene.start`) and each parity a solver reduced to, with its "
-           "energy, λ, wrinkle count and full-space Hessian certificate.  The claims use the default start.\n",
+           "Each start of the branch-study scenes (`Scene.start`) and each parity a solver reduced to, "
+           "with its energy, λ, wrinkle count and full-space Hessian certificate.  "
+           "The claims use the default start.\n",
            _md_table(branch_table(obs))]
     md += ["\n## Geometric nonlinearity: departure from linear elasticity against T̃\n",
            "Each cell: value (relative departure from the smallest T̃).  `fem` solves linear plane-stress "
@@ -243,18 +255,21 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
         from repro.workprecision import time_to
 
         md.append("## Error against run time (`python -m repro bench`)\n")
-        md.append("Reference: Richardson extrapolation of the three finest levels; see the work–precision figures.\n")
+        md.append("Reference: Richardson extrapolation of the three finest levels; "
+                  "see the work–precision figures.\n")
         tt = time_to(wp, 1e-2).merge(time_to(wp, 1e-3), on=["solver", "state", "observable"])
         md.append(_md_table(tt))
     ext = store.table("extremes")
     if not ext.empty:
         md.append("## Stiff and extreme scenes (`python -m repro extremes`)\n")
-        md.append(_md_table(ext[["extreme", "solver", "level", "outcome", "wall_time", "expectation", "detail"]]
+        md.append(_md_table(ext[["extreme", "solver", "level", "outcome", "wall_time", "expectation",
+                                 "detail"]]
                             .assign(wall_time=lambda d: d.wall_time.map(lambda t: f"{t:.1f} s"))))
     bench = sorted((_ROOT / "benchmarks").glob("RESULTS_*.md"))
     i_bench = len(md)
     if bench:
-        md.append("## Benchmarks (cost and accuracy; `benchmarks/`, rerun with the command in each section)\n")
+        md.append("## Benchmarks (cost and accuracy; `benchmarks/`, "
+                  "rerun with the command in each section)\n")
         for b in bench:
             md.append(b.read_text().replace("\n# ", "\n### ").replace("\n## ", "\n#### ") + "\n")
     i_rule = len(md)
@@ -262,8 +277,8 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     text = "\n".join(md)
     md_path, html_path = out / "report.md", out / "report.html"
     atomic_write_bytes(md_path, text.encode())
-    page = render(tier=tier, title=f"ribbon-repro — reproduction report (tier {tier})", intro_md=md[1], prov=prov,
-                  warnings=warnings,
+    page = render(tier=tier, title=f"ribbon-repro — reproduction report (tier {tier})", intro_md=md[1],
+                  prov=prov, warnings=warnings,
                   claims=claims, figs=figs, failed_figs=failed_figs, fits=fits,
                   studies_md="\n".join(md[i_studies:i_figs]),
                   tail_md="\n".join(md[i_tail:i_bench] + md[i_rule:]),

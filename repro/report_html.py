@@ -235,12 +235,14 @@ def _summary(claims: pd.DataFrame) -> str:
     legend = "".join(f"<div>{_badge(v)}</div><div>{_e(_MEANING[v])}</div>" for v in _ORDER)
     return (
         f"<table class='summary'><tr><th>solver</th>{head}</tr>{''.join(body)}</table>"
-        f"<div class='legend'>{legend}<div><span class='badge b-refuted'>refuted</span></div><div>a finding of "
-        "ours contradicts the claim (the registry records it): FAIL is the expected verdict there</div>"
+        f"<div class='legend'>{legend}<div><span class='badge b-refuted'>refuted</span></div>"
+        "<div>a finding of ours contradicts the claim (the registry records it): "
+        "FAIL is the expected verdict there</div>"
         "<div><span class='badge b-agree'>agree</span></div><div>the solvers' numbers agree within "
         "2·√(u₁² + u₂²) (the verdict rule, below)</div></div>"
-        "<p class='small'>u = √(u_fit² + u_disc²): the fit's regression error and the discretization error of "
-        "the finest mesh of the resolution ladder. Hover a value for its two parts.</p>"
+        "<p class='small'>u = √(u_fit² + u_disc²): the fit's regression error "
+        "and the discretization error of the finest mesh of the resolution ladder. "
+        "Hover a value for its two parts.</p>"
     )
 
 
@@ -255,8 +257,9 @@ def _claims_table(claims: pd.DataFrame, figs: list[Figure], fits: dict[str, Path
         for k, vals in opts.items()
     )
     filt = (
-        f"<div class='filters'>{filt}<label>text <input id='f-text' type='search' placeholder='claim, source, "
-        "reason…'></label><button id='f-reset' type='button'>show all</button>"
+        f"<div class='filters'>{filt}<label>text "
+        "<input id='f-text' type='search' placeholder='claim, source, reason…'></label>"
+        "<button id='f-reset' type='button'>show all</button>"
         "<span id='shown' class='small'></span></div>"
     )
     head = (
@@ -327,15 +330,16 @@ def _evidence(claims: pd.DataFrame, figs: list[Figure], fits: dict[str, Path]) -
                 parts.append(f"{_agree_badge(r.agreement, '')} {_e(r.get('agreement_text', ''))}")
             items.append("<li>" + "<br>".join(parts) + "</li>")
         refuted = (
-            f"<p><span class='badge b-refuted'>refuted</span> by our numerics ({_e(', '.join(c.refuted_by))}): "
-            f"{_e(c.refuted)}</p>"
+            f"<p><span class='badge b-refuted'>refuted</span> "
+            f"by our numerics ({_e(', '.join(c.refuted_by))}): {_e(c.refuted)}</p>"
             if c.refuted
             else ""
         )
         note = f"<p class='small'>Note: {_e(c.note)}</p>" if c.note else ""
         see = [f"<a href='#fig-{_e(f.name)}'>{_e(f.name)}</a>" for f in figs if c.id in f.claims]
         plot = (
-            f"<div class='plot' id='fit-{_e(c.id)}'><img alt='fit of {_e(c.id)}' src='{img_src(fits[c.id])}'></div>"
+            f"<div class='plot' id='fit-{_e(c.id)}'>"
+            f"<img alt='fit of {_e(c.id)}' src='{img_src(fits[c.id])}'></div>"
             if c.id in fits
             else ""
         )
@@ -392,8 +396,9 @@ def render(
     )
     if bench:
         bench = (
-            "<h3>Benchmarks</h3><p>Cost and accuracy of each solver and state (<code>benchmarks/</code>; each "
-            "section names the command that reproduces it). Click one to open it.</p>" + bench
+            "<h3>Benchmarks</h3><p>Cost and accuracy of each solver and state "
+            "(<code>benchmarks/</code>; each section names the command that reproduces it). "
+            "Click one to open it.</p>" + bench
         )
     prov_rows = "".join(f"<tr><th>{_e(k)}</th><td>{_e(v)}</td></tr>" for k, v in prov.items())
     short = ", ".join(f"{k} {prov[k]}" for k in ("code version", "git commit", "generated") if k in prov)
@@ -417,8 +422,9 @@ def render(
         warn = "<div class='ok'>Every stored row is of this tier and of the current code version.</div>"
     toc = (
         "<nav class='toc'><a href='#summary'>Summary</a><a href='#claims-table'>Claims</a>"
-        "<a href='#evidence'>Evidence per claim</a><a href='#figures'>Figures</a><a href='#studies'>Resolution "
-        "study &amp; cross-checks</a><a href='#more'>Cost, extremes, benchmarks, verdict rule</a></nav>"
+        "<a href='#evidence'>Evidence per claim</a><a href='#figures'>Figures</a>"
+        "<a href='#studies'>Resolution study &amp; cross-checks</a>"
+        "<a href='#more'>Cost, extremes, benchmarks, verdict rule</a></nav>"
     )
     return "\n".join([
         "<!doctype html><html lang='en'><head><meta charset='utf-8'>",
@@ -433,9 +439,11 @@ def render(
         "<h2 id='summary'>Summary</h2>",
         _summary(claims),
         "<h2 id='claims-table'>Claims</h2>",
-        "<p class='small'>One row per claim × solver. Filter by state, solver and verdict, or type to search; the "
-        "address bar keeps the filter (e.g. <code>#state=wrinkled&amp;verdict=fail</code>). “evidence” opens the "
-        "claim's ladder and reasons, “fit” its fit plot, “figure” the paper figure it belongs to.</p>",
+        "<p class='small'>One row per claim × solver. Filter by state, solver and verdict, "
+        "or type to search; the address bar keeps the filter "
+        "(e.g. <code>#state=wrinkled&amp;verdict=fail</code>). "
+        "“evidence” opens the claim's ladder and reasons, “fit” its fit plot, "
+        "“figure” the paper figure it belongs to.</p>",
         _claims_table(claims, figs, fits),
         "<h2 id='evidence'>Evidence per claim</h2>",
         _evidence(claims, figs, fits),

@@ -338,8 +338,8 @@ class Store:
         self._refresh_index()
         df = self._load(self.obs_path).copy()
         if latest and not df.empty:
-            cols = [c for c in ("solver", "state", "L", "nu", "T", "eps", "loading", "clamp", "n_modes", "seed",
-                                "tier", "level") if c in df]
+            cols = [c for c in ("solver", "state", "L", "nu", "T", "eps", "loading", "clamp", "n_modes",
+                                "seed", "tier", "level") if c in df]
             df = df.drop_duplicates(subset=cols, keep="last")
         return df
 
@@ -425,5 +425,7 @@ class Store:
         return out
 
     def _rerun_hint(self, name: str, solver: str | None = None) -> str:
-        cmd = {"observations": "run", "claims": "run", "work_precision": "bench", "extremes": "extremes"}.get(name, "all")
-        return f"rerun `python -m repro {cmd} --tier {self.tier}" + (f" --solver {solver}" if solver else "") + "`"
+        cmd = {"observations": "run", "claims": "run", "work_precision": "bench",
+               "extremes": "extremes"}.get(name, "all")
+        return (f"rerun `python -m repro {cmd} --tier {self.tier}"
+                + (f" --solver {solver}" if solver else "") + "`")

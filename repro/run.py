@@ -87,8 +87,8 @@ def select(expr: str | None, claims: Iterable[Claim] = CLAIMS, solvers: Iterable
 
 
 def run(expr: str | None = None, tier: str = "ci", solvers: Iterable[str] = SOLVER_NAMES,
-        base: Path | str = "results", n_workers: int = 1, quiet: bool = False, executor: Executor | None = None
-        ) -> pd.DataFrame:
+        base: Path | str = "results", n_workers: int = 1, quiet: bool = False,
+        executor: Executor | None = None) -> pd.DataFrame:
     """Run the selected claims on ``tier``: solve what is missing, evaluate, store and return the table.
 
     ``executor`` runs the solves (``repro.executors``: default local with ``n_workers`` processes; a

@@ -85,9 +85,11 @@ WRINKLE_EPS_CI = (0.1, 0.2, 0.4)
 #: ε/ε_c of the wrinkled T̃ and L̃ sweeps on ``ci`` (the paper's 0.0037 elsewhere); on ``ci`` these
 #: sweeps have three points each (a fem ci 0 solve costs 1–3 min: benchmarks/RESULTS_wrinkled_fem.md).
 WRINKLE_EPS_CI_FIXED = 0.2
-_NEAR_THRESHOLD = (("ci", f"the ci tier's wrinkled scenes (ε/ε_c = {min(WRINKLE_EPS_CI):g}–{max(WRINKLE_EPS_CI):g}) "
-                           "lie outside the far-from-threshold domain 0 < ε ≪ ε_c of the wrinkled state's laws; "
-                           "the paper's range runs on the standard and paper tiers"),)
+_NEAR_THRESHOLD = (("ci", "the ci tier's wrinkled scenes "
+                         f"(ε/ε_c = {min(WRINKLE_EPS_CI):g}–{max(WRINKLE_EPS_CI):g}) "
+                         "lie outside the far-from-threshold domain 0 < ε ≪ ε_c "
+                         "of the wrinkled state's laws; "
+                         "the paper's range runs on the standard and paper tiers"),)
 _WRINKLED_CI = (("ci", WRINKLED.replace(eps=WRINKLE_EPS_CI_FIXED * EPS_C_PAPER)),)
 
 SCENE_SETS: dict[str, SceneSet] = _sets(
@@ -101,7 +103,8 @@ SCENE_SETS: dict[str, SceneSet] = _sets(
     # three loads over 1.2 decades: a TFT solve of the 3D mesh costs tens of seconds each (dmesh)
     SceneSet("tft_T_sweep", TFT, "T", (0.0025, 0.01, 0.04)),
     SceneSet("wrinkle_eps_sweep", WRINKLED, "eps", tuple(f * EPS_C_PAPER for f in WRINKLE_EPS_PAPER),
-             tier_values=(("ci", tuple(f * EPS_C_PAPER for f in WRINKLE_EPS_CI)),), outside_domain=_NEAR_THRESHOLD),
+             tier_values=(("ci", tuple(f * EPS_C_PAPER for f in WRINKLE_EPS_CI)),),
+             outside_domain=_NEAR_THRESHOLD),
     SceneSet("wrinkle_T_sweep", WRINKLED, "T", (0.005, 0.01, 0.02, 0.04), tier_bases=_WRINKLED_CI,
              tier_values=(("ci", (0.005, 0.01, 0.02)),), outside_domain=_NEAR_THRESHOLD),
     SceneSet("wrinkle_L_sweep", WRINKLED, "L", (4.0, 8.0, 16.0, 32.0), tier_bases=_WRINKLED_CI,

@@ -31,7 +31,8 @@ def select_scene(obs: pd.DataFrame, scene: Scene) -> pd.DataFrame:
             continue
         v = getattr(scene, k)
         col = obs[k]
-        mask &= (col == v).to_numpy() if isinstance(v, str) else np.isclose(col.astype(float), v, rtol=1e-12, atol=0)
+        mask &= ((col == v).to_numpy() if isinstance(v, str)
+                 else np.isclose(col.astype(float), v, rtol=1e-12, atol=0))
     return obs[mask]
 
 
@@ -135,7 +136,8 @@ def tft_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-WRINKLED_CROSS = (("λ (wrinkle_wavelength)", "wrinkle_wavelength"), ("A (wrinkle_amplitude)", "wrinkle_amplitude"),
+WRINKLED_CROSS = (("λ (wrinkle_wavelength)", "wrinkle_wavelength"),
+                  ("A (wrinkle_amplitude)", "wrinkle_amplitude"),
                   ("U − U_plane (−energy_gain)", "energy_gain"),
                   ("peak compression (peak_compression_mid)", "peak_compression_mid"))
 
@@ -182,7 +184,8 @@ def branch_table(obs: pd.DataFrame) -> pd.DataFrame:
     if sel.empty:
         return pd.DataFrame()
     cols = {"U": "U", "wrinkle_wavelength": "λ", "wrinkle_count": "zero crossings",
-            "cert_certified": "certified", "cert_n_negative": "negative eigenvalues", "rows_per_wavelength": "λ/h"}
+            "cert_certified": "certified", "cert_n_negative": "negative eigenvalues",
+            "rows_per_wavelength": "λ/h"}
     keep = ["solver", "L", "T", "eps", "level", "start", "status", *[c for c in cols if c in sel]]
     t = sel[[c for c in keep if c in sel]].rename(columns=cols).copy()
     t["eps"] = t["eps"].map(lambda e: f"{e / 1e-6:.3g} ε_c")

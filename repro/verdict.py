@@ -70,7 +70,8 @@ def decide(kind: str, value: float, uncertainty: float, paper_value: float, tole
             return Decision(PASS, f"|ours − paper| + 2u = {dev + half:.3g} ≤ tol {tolerance:.3g}")
         if dev - half > tolerance:
             return Decision(FAIL, f"|ours − paper| − 2u = {dev - half:.3g} > tol {tolerance:.3g}")
-        return Decision(INCONCLUSIVE, f"|ours − paper| = {dev:.3g} within 2u = {half:.3g} of tol {tolerance:.3g}")
+        return Decision(INCONCLUSIVE,
+                        f"|ours − paper| = {dev:.3g} within 2u = {half:.3g} of tol {tolerance:.3g}")
     if kind in ("greater", "less"):
         sign = 1.0 if kind == "greater" else -1.0
         margin = sign * (value - paper_value)
@@ -100,7 +101,8 @@ def test_outcome(refuted: bool, verdict: str, solver_verdict: str, reason: str) 
     if refuted:
         if solver_verdict == FAIL:
             return "xfail", "refuted (this solver's own verdict is FAIL)"
-        return "fail", f"refutation no longer demonstrated: this solver's own verdict is {solver_verdict} ({reason})"
+        return "fail", (f"refutation no longer demonstrated: "
+                        f"this solver's own verdict is {solver_verdict} ({reason})")
     if verdict == PASS:
         return "pass", reason
     if verdict == INCONCLUSIVE:

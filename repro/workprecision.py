@@ -66,7 +66,8 @@ def work_precision(store: Store, tier: str = "ci", solvers: tuple[str, ...] = SO
                 jobs.append(Job(name, sc, Resolution(tier, lv)))
         run_jobs(store, jobs, quiet=quiet, version=version)
         for st in states:
-            recs = [store.get(Job(name, Scene(state=st), Resolution(tier, lv)).key(version[name])) for lv in levels[st]]
+            recs = [store.get(Job(name, Scene(state=st), Resolution(tier, lv)).key(version[name]))
+                    for lv in levels[st]]
             recs = [r for r in recs if r is not None and r.get("status") == "ok"]
             for obs in HEADLINE[st]:
                 vals = [float(r.get(obs, math.nan)) for r in recs]
@@ -95,9 +96,11 @@ def time_to(df: pd.DataFrame, target: float) -> pd.DataFrame:
             out.append({"solver": s, "state": st, "observable": ob, f"time to {target:g}": "not reached"})
             continue
         best = ok.sort_values("wall_time").iloc[0]
-        note = " (finest levels: error estimated from the extrapolation itself)" if best.level >= finest - 1 else ""
+        note = (" (finest levels: error estimated from the extrapolation itself)"
+                if best.level >= finest - 1 else "")
         out.append({"solver": s, "state": st, "observable": ob,
-                    f"time to {target:g}": f"{best.wall_time:.2f} s at {int(best.n_triangles)} triangles{note}"})
+                    f"time to {target:g}":
+                        f"{best.wall_time:.2f} s at {int(best.n_triangles)} triangles{note}"})
     return pd.DataFrame(out)
 
 

@@ -1,8 +1,9 @@
 """One generic test per claim × solver: ``pytest -k <claim_id>`` runs that claim.
 
-It calls the same function as ``python -m repro run`` (``repro.run.evaluate_claim``), on the ``ci`` tier, so the test and the report cannot disagree.  A claim our
-numerics refute is an xfail whose reason is the finding (``Claim.refuted``) only while that solver's own
-verdict is FAIL (``repro.verdict.test_outcome``: an INCONCLUSIVE refutation turns the test red); an
+It calls the same function as ``python -m repro run`` (``repro.run.evaluate_claim``), on the ``ci``
+tier, so the test and the report cannot disagree.  A claim our numerics refute is an xfail whose
+reason is the finding (``Claim.refuted``) only while that solver's own verdict is FAIL
+(``repro.verdict.test_outcome``: an INCONCLUSIVE refutation turns the test red); an
 inconclusive verdict is an xfail with its cause (never a pass); a state a solver lacks is a skip.
 """
 
@@ -38,8 +39,10 @@ def _outcome(claim, solver, store) -> R.ClaimResult:
 @pytest.mark.parametrize("claim,solver", list(_params()))
 def test_claim(claim, solver, claims_store):
     r = _outcome(claim, solver, claims_store)
-    print(f"{claim.id} [{solver}]: {r.verdict} (own {r.solver_verdict}) — value {r.value:.6g} ± {r.uncertainty:.2g} "
-          f"(paper {claim.paper_value:g}, tol {claim.tolerance:g}); {r.reason}; {r.evidence}; {r.agreement_text}")
+    print(f"{claim.id} [{solver}]: {r.verdict} (own {r.solver_verdict}) — "
+          f"value {r.value:.6g} ± {r.uncertainty:.2g} "
+          f"(paper {claim.paper_value:g}, tol {claim.tolerance:g}); "
+          f"{r.reason}; {r.evidence}; {r.agreement_text}")
     refuted = solver in claim.refuted_by
     kind, message = V.test_outcome(refuted, r.verdict, r.solver_verdict, r.reason)
     if kind == "skip":

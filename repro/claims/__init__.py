@@ -18,10 +18,10 @@ tension field), on the same meshes, and ``combine`` relates the observable on th
 ``reference_observable`` (default: the same) on the reference (b): ``ratio`` a/b, ``gain_fraction``
 (b − a)/|b|, ``difference`` a − b, ``abs_difference`` |a − b|, ``profile_deviation`` max_s |a(s) − b(s)|
 of a stored profile (``repro.observables.PROFILES``).  ``subset`` restricts the sweep to a parameter
-range, ``point`` to its ``smallest`` or ``largest`` value.  ``refuted`` records a finding of ours that contradicts the
-claim, for the solvers in ``refuted_by``: their tests are then strict xfails whose reason is that finding
-(and turn red the day the finding no longer holds).  The registry validates itself on
-import (``validate``).
+range, ``point`` to its ``smallest`` or ``largest`` value.  ``refuted`` records a finding of ours that
+contradicts the claim, for the solvers in ``refuted_by``: their tests are then strict xfails whose
+reason is that finding (and turn red the day the finding no longer holds).  The registry validates
+itself on import (``validate``).
 """
 
 from __future__ import annotations

@@ -63,7 +63,8 @@ def validate(claims: tuple[Claim, ...]) -> None:
             raise ValueError(f"{where}: duplicate id")
         seen.add(c.id)
         if any(s in c.id for s in SOLVER_NAMES):
-            raise ValueError(f"{where}: an id must not contain a solver's name (pytest -k matches substrings)")
+            raise ValueError(f"{where}: an id must not contain a solver's name "
+                             "(pytest -k matches substrings)")
         if c.scenes not in SCENE_SETS:
             raise ValueError(f"{where}: unknown scene set {c.scenes!r}")
         if c.reference and c.reference not in STATES:
@@ -85,7 +86,8 @@ def validate(claims: tuple[Claim, ...]) -> None:
             names = (c.observable, *names)
         for name in names:
             if name and name not in OBSERVABLES and name not in params:
-                raise ValueError(f"{where}: unknown observable {name!r} (register it in repro.observables.registry)")
+                raise ValueError(f"{where}: unknown observable {name!r} "
+                                 "(register it in repro.observables.registry)")
         if c.fit == "mesh_variation" and not c.observables:
             raise ValueError(f"{where}: mesh_variation needs observables")
         if c.fit != "mesh_variation" and not c.observable:
@@ -95,11 +97,13 @@ def validate(claims: tuple[Claim, ...]) -> None:
         for tier in TIERS:
             n = len(scenes_of(c, tier))
             if c.fit in ("power_law", "spread") and n < 3:
-                raise ValueError(f"{where}: a {c.fit} fit needs ≥ 3 sweep points, the {tier} scene set has {n}")
+                raise ValueError(f"{where}: a {c.fit} fit needs ≥ 3 sweep points, "
+                                 f"the {tier} scene set has {n}")
             if c.fit in ("value", "mesh_variation") and n != 1:
                 raise ValueError(f"{where}: a {c.fit} claim needs a single scene, the {tier} set has {n}")
         if not (c.tolerance >= 0 and c.tolerance_why and c.source and c.statement):
-            raise ValueError(f"{where}: tolerance ≥ 0 with a justification, source and statement are required")
+            raise ValueError(f"{where}: tolerance ≥ 0 with a justification, "
+                             "source and statement are required")
         if bool(c.refuted) != bool(c.refuted_by) or not set(c.refuted_by) <= set(c.solvers):
             raise ValueError(f"{where}: a refutation needs both the finding and the solvers it holds for")
         if not set(c.solvers) <= set(SOLVER_NAMES):

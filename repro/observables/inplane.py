@@ -72,7 +72,8 @@ def first_crossing(f: Callable[[np.ndarray], np.ndarray], s: np.ndarray, values:
 PEAK_WINDOW = 0.1  # half-width (in W) of the least-squares quadratic fitted around the minimum
 
 
-def _argmin_refined(f: Callable[[np.ndarray], np.ndarray], s: np.ndarray, values: np.ndarray) -> tuple[float, float]:
+def _argmin_refined(f: Callable[[np.ndarray], np.ndarray], s: np.ndarray,
+                    values: np.ndarray) -> tuple[float, float]:
     """Location and value of the minimum of a sampled profile.
 
     NOTE: a finite-element stress jumps between elements, so the raw minimum of the samples picks up
@@ -115,7 +116,8 @@ def _stress_profile_observables(sol: Solution, s: np.ndarray, tag: str, f: Calla
     if sol.scene.state == "tension_field":
         sig2 = sigma2_mid(sol, s)
         prof["sigma_2_mid"] = sig2
-        x_star = first_crossing(lambda t: sigma2_mid(sol, t), s, sig2, TAUT_THRESHOLD) if tag == "mid" else math.nan
+        x_star = (first_crossing(lambda t: sigma2_mid(sol, t), s, sig2, TAUT_THRESHOLD) if tag == "mid"
+                  else math.nan)
     else:
         x_star = first_crossing(f, s, vals)
     x_max, vmin = _argmin_refined(f, s, vals)

@@ -130,7 +130,8 @@ def wrinkled_observables(sol: Solution) -> tuple[dict[str, float], dict[str, np.
     cert = sol.certificate
     if cert is not None:
         out.update(cert_certified=float(cert.certified), cert_n_negative=float(cert.n_negative),
-                   cert_gradient_norm=float(cert.gradient_norm), cert_lowest_eigenvalue=float(cert.lowest_eigenvalue))
+                   cert_gradient_norm=float(cert.gradient_norm),
+                   cert_lowest_eigenvalue=float(cert.lowest_eigenvalue))
     out["n_branches"] = float(len(sol.branches))
     step = max(1, N_YW // 400)
     prof.update(zeta_center_y=y[::step], zeta_center=z[::step], envelope_x=xs, envelope=env,

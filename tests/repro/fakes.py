@@ -24,7 +24,8 @@ class FakeSolver:
     unavailable = ""
 
     def __init__(self, fail_T=None, unconverged_T=None, delay=0.0, marker_dir=None):
-        self.fail_T, self.unconverged_T, self.delay, self.marker_dir = fail_T, unconverged_T, delay, marker_dir
+        self.fail_T, self.unconverged_T = fail_T, unconverged_T
+        self.delay, self.marker_dir = delay, marker_dir
         self.calls = 0
 
     def solve(self, scene, resolution):
@@ -40,7 +41,8 @@ class FakeSolver:
 
         def stress(x, y):
             s = L / 2 - np.abs(np.asarray(x, float))
-            syy = T * (0.2 * np.exp(-4 * s) - 0.3 * np.exp(-3 * s) * (s > 0) * 0 + 0.05 * (np.exp(-2 * s) - 2 * np.exp(-1.5 * s) * (1 + h**2)))
+            syy = T * (0.2 * np.exp(-4 * s) - 0.3 * np.exp(-3 * s) * (s > 0) * 0
+                       + 0.05 * (np.exp(-2 * s) - 2 * np.exp(-1.5 * s) * (1 + h**2)))
             return np.vstack([np.full_like(s, T), syy, np.zeros_like(s)])
 
         def disp(x, y):
@@ -50,6 +52,7 @@ class FakeSolver:
         meta = SolveMeta("fake", converged=scene.T != self.unconverged_T, iterations=1, residual=0.0,
                          n_dofs=10, wall_time=0.001, message="fake")
         if self.marker_dir:
-            open(os.path.join(self.marker_dir, f"{scene.key()}-{resolution.key()}-{time.time_ns()}"), "w").close()
+            marker = f"{scene.key()}-{resolution.key()}-{time.time_ns()}"
+            open(os.path.join(self.marker_dir, marker), "w").close()
         return Solution(scene, resolution, meta, sample_stress=stress, sample_displacement=disp,
                         energy=-0.5 * T**2 * L, realized_tension=T)

@@ -119,7 +119,8 @@ def test_read_only_results_folder_is_refused_before_solving(capsys, tmp_path, mo
 
 def test_table_of_another_tier_is_refused(capsys, tmp_path):
     ci = Store(tmp_path / "ci")
-    ci.write_claims(pd.DataFrame([{"claim": "plane_poisson_contraction", "solver": "fem", "verdict": "PASS"}]))
+    ci.write_claims(pd.DataFrame([{"claim": "plane_poisson_contraction", "solver": "fem",
+                                   "verdict": "PASS"}]))
     (tmp_path / "standard").mkdir()
     shutil.copy(ci.claims_path, tmp_path / "standard" / "claims.csv")
     assert cli.main(["report", "--tier", "standard", "--results", str(tmp_path)]) == cli.EXIT_RESULTS
@@ -144,7 +145,8 @@ def test_full_disk_is_one_line_and_keeps_rows(capsys, tmp_path, monkeypatch):
     assert cli.main(["run", "-k", "fem and plane_poisson", "--results", str(tmp_path)]) == cli.EXIT_DISK_FULL
     monkeypatch.undo()
     err = _err(capsys)
-    assert "\n" not in err and f"no space left on the device writing {tmp_path / 'ci' / 'observations.csv'}" in err
+    assert "\n" not in err
+    assert f"no space left on the device writing {tmp_path / 'ci' / 'observations.csv'}" in err
     assert list(Store(tmp_path / "ci").observations(latest=False).key) == ["done"]
 
 
@@ -164,7 +166,8 @@ def test_ctrl_c_is_one_line(capsys, tmp_path, monkeypatch):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(repro.run, "run", interrupted)
-    assert cli.main(["run", "-k", "fem and plane_poisson", "--results", str(tmp_path)]) == cli.EXIT_INTERRUPTED
+    argv = ["run", "-k", "fem and plane_poisson", "--results", str(tmp_path)]
+    assert cli.main(argv) == cli.EXIT_INTERRUPTED
     assert _err(capsys) == "interrupted; finished rows are kept, rerun to resume"
 
 
@@ -238,7 +241,8 @@ def test_extremes_keep_finished_rows_when_interrupted(capsys, tmp_path, monkeypa
         return {"extreme": ex.id, "solver": solver, "outcome": "ok", "wall_time": 0.1, "detail": ""}
 
     monkeypatch.setattr(E, "run_extreme", fake)
-    argv = ["extremes", "-k", "planar_nu_zero or planar_square", "--solver", "fem", "--results", str(tmp_path)]
+    argv = ["extremes", "-k", "planar_nu_zero or planar_square", "--solver", "fem",
+            "--results", str(tmp_path)]
     assert cli.main(argv) == cli.EXIT_INTERRUPTED
     assert list(Store(tmp_path / "ci").table("extremes").extreme) == ["planar_nu_zero"]
 
@@ -276,8 +280,9 @@ def test_signal_during_a_real_run(tmp_path, sig, code, word):
     traceback, the exit code says which, and the finished rows are kept."""
     # NOTE: nine short planar solves (a T̃ sweep on three levels): the signal arrives after the first one,
     # while the others still run, and each returns to Python within a second even on a loaded machine
-    proc = subprocess.Popen([sys.executable, "-m", "repro", "run", "-k", "fem and plane_linear_in_load", "--tier", "ci",
-                             "--results", str(tmp_path)], cwd=ROOT, stderr=subprocess.PIPE, text=True,
+    proc = subprocess.Popen([sys.executable, "-m", "repro", "run", "-k", "fem and plane_linear_in_load",
+                             "--tier", "ci", "--results", str(tmp_path)],
+                            cwd=ROOT, stderr=subprocess.PIPE, text=True,
                             start_new_session=True, preexec_fn=_sigint_default)
     assert proc.stderr is not None
     deadline = time.time() + 90
@@ -293,5 +298,6 @@ def test_signal_during_a_real_run(tmp_path, sig, code, word):
         proc.send_signal(sig)
     rest = proc.stderr.read()
     assert proc.wait(60) == code, "".join(lines) + rest
-    assert "Traceback" not in rest and rest.strip().splitlines()[-1] == f"{word}; finished rows are kept, rerun to resume"
+    assert "Traceback" not in rest
+    assert rest.strip().splitlines()[-1] == f"{word}; finished rows are kept, rerun to resume"
     assert len(Store(tmp_path / "ci").observations()) >= 1

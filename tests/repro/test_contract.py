@@ -60,7 +60,8 @@ def test_the_harness_reads_only_the_protocol(tmp_path, monkeypatch):
     assert extremes.select_extremes(SOLVER_NAMES) and workprecision.series(SOLVER_NAMES)
     assert cli._list(None, SOLVER_NAMES) == 0
     assert seen, "the audit saw nothing: the harness no longer goes through get_solver?"
-    assert seen <= CONTRACT, f"the harness reads {sorted(seen - CONTRACT)} of a solver, outside solvers.api.Solver"
+    assert seen <= CONTRACT, (f"the harness reads {sorted(seen - CONTRACT)} of a solver, "
+                              "outside solvers.api.Solver")
 
 
 def test_no_getattr_on_solvers_in_the_harness():

@@ -37,8 +37,9 @@ except ImportError:  # the extra is not installed: the Dask tests skip
     distributed = None
     WorkerPlugin = object  # type: ignore[assignment,misc]
 
-needs_dask = pytest.mark.skipif(distributed is None, reason='the optional extra "distributed" is not installed '
-                                                          '(pip install -e ".[distributed]")')
+needs_dask = pytest.mark.skipif(distributed is None,
+                                reason='the optional extra "distributed" is not installed '
+                                       '(pip install -e ".[distributed]")')
 
 
 def _table(store: Store) -> pd.DataFrame:
@@ -51,7 +52,8 @@ def _same_store(a: Store, b: Store) -> None:
     for key in ta.key:
         for get in (Store.profiles, Store.field):
             fa, fb = get(a, key), get(b, key)
-            assert fa.keys() == fb.keys() and all(np.array_equal(fa[k], fb[k]) for k in fa), (get.__name__, key)
+            assert (fa.keys() == fb.keys()
+                    and all(np.array_equal(fa[k], fb[k]) for k in fa)), (get.__name__, key)
 
 
 # -- the local executor and the run_jobs contract ---------------------------------------------------
@@ -72,7 +74,8 @@ class _Spy:
 def test_buckling_batch_runs_after_its_planar_twins(tmp_path, monkeypatch):
     use_fake(monkeypatch, MeshFake())
     store = Store(tmp_path / "ci")
-    jobs = [Job("fem", Scene(state=st), Resolution("ci", lv)) for st in ("buckling", "planar") for lv in (-2, -1)]
+    jobs = [Job("fem", Scene(state=st), Resolution("ci", lv))
+            for st in ("buckling", "planar") for lv in (-2, -1)]
     spy = _Spy(store)
     R.run_jobs(store, jobs, quiet=True, executor=spy)
     # planar first (stored before the buckling batch starts), then buckling (the fake refuses it: error rows)
@@ -121,8 +124,8 @@ def test_cli_threads_the_dask_executor_into_run(tmp_path, monkeypatch):
         return pd.DataFrame(columns=["claim", "solver", "verdict", "value", "uncertainty", "wall_time"])
 
     monkeypatch.setattr(repro.run, "run", fake_run)
-    argv = ["run", "-k", "fem and plane_poisson", "--results", str(tmp_path), "--executor", "dask", "--jobs", "3",
-            "--scheduler", "tcp://127.0.0.1:1"]
+    argv = ["run", "-k", "fem and plane_poisson", "--results", str(tmp_path), "--executor", "dask",
+            "--jobs", "3", "--scheduler", "tcp://127.0.0.1:1"]
     assert cli.main(argv) == 0
     ex = seen["executor"]
     assert isinstance(ex, DaskExecutor) and ex.scheduler == "tcp://127.0.0.1:1" and ex.n_workers == 3
@@ -259,7 +262,8 @@ def test_killed_worker_loses_nothing_finished(tmp_path):
         def text(df: pd.DataFrame) -> pd.DataFrame:
             return df.astype(object).where(df.notna(), "").astype(str)  # CSV: an empty text is NA
 
-        pd.testing.assert_frame_equal(text(after[after.key.isin(before.key)].reset_index(drop=True)), text(before))
+        pd.testing.assert_frame_equal(text(after[after.key.isin(before.key)].reset_index(drop=True)),
+                                      text(before))
         assert len(list(markers.glob("started-*"))) == 2  # killed once, resubmitted once
         done = _finished(markers)
         assert len(done) == len(set(done)) == len(jobs)  # nothing finished was solved again

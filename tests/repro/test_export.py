@@ -80,7 +80,8 @@ def test_vtu_reads_back_with_the_stored_arrays(tmp_path, monkeypatch, capsys):
     meshio = pytest.importorskip("meshio", reason="the export extra (meshio) is not installed")
     store = _sweep(tmp_path, monkeypatch)
     out = tmp_path / "vtu"
-    assert cli.main(["export", "-k", "fem-planar", "--results", str(tmp_path / "res"), "--out", str(out)]) == 0
+    assert cli.main(["export", "-k", "fem-planar", "--results", str(tmp_path / "res"),
+                     "--out", str(out)]) == 0
     assert "9 files written" in capsys.readouterr().out
     index = __import__("pandas").read_csv(out / "index.csv")
     assert len(index) == 9 and set(index.state) == {"planar"}

@@ -30,11 +30,13 @@ def test_exception_is_a_clear_error(monkeypatch):
 
 def test_unconverged_and_violated_expectations(monkeypatch):
     monkeypatch.setattr(E, "get_solver", lambda name: FakeSolver(unconverged_T=0.01))
-    assert E.run_extreme(E.Extreme("u", Scene(), 0, "x"), "fem", timeout=30, start_method="fork")["outcome"] == "not converged"
+    out = E.run_extreme(E.Extreme("u", Scene(), 0, "x"), "fem", timeout=30, start_method="fork")
+    assert out["outcome"] == "not converged"
     monkeypatch.setattr(E, "get_solver", lambda name: FakeSolver())
     bad = E.Extreme("w", Scene(), 0, "impossible", lambda o: o["peak_compression_mid"] > 1e9)
     assert E.run_extreme(bad, "fem", timeout=30, start_method="fork")["outcome"] == "wrong"
-    nan = E.Extreme("n", Scene(), 0, "nan is never ok", lambda o: np.isfinite(o["delta_center_over_nuT"] * np.nan))
+    nan = E.Extreme("n", Scene(), 0, "nan is never ok",
+                    lambda o: np.isfinite(o["delta_center_over_nuT"] * np.nan))
     assert E.run_extreme(nan, "fem", timeout=30, start_method="fork")["outcome"] == "wrong"
 
 

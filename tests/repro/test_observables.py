@@ -10,7 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from repro.observables import OBSERVABLES, buckling_observables, inplane_observables, observe, wrinkled_observables
+from repro.observables import (OBSERVABLES, buckling_observables, inplane_observables, observe,
+                               wrinkled_observables)
 from repro.observables.registry import names_for
 from solvers.api import MinimumCertificate, Resolution, Scene, SolveMeta, Solution, Spectrum
 
@@ -63,7 +64,8 @@ def test_sign_change_and_minimum_of_sigma_yy(s0, gap, depth):
     assert out["x_star_mid"] == pytest.approx(s0, abs=1e-9)
     # the least-squares quadratic over ±0.1 W (observables.PEAK_WINDOW) of a bump symmetric about its
     # minimum has no bias in the location; in the value, its quartic term: ≪ 1e-3 of the peak
-    assert out["x_max_mid"] == pytest.approx(s0 + gap, abs=1e-4)  # quadratic over ±0.1 W: its quartic term and sample-centred window
+    # quadratic over ±0.1 W: its quartic term and sample-centred window
+    assert out["x_max_mid"] == pytest.approx(s0 + gap, abs=1e-4)
     assert out["peak_compression_mid"] == pytest.approx(depth, rel=1e-3)
     assert out["d_mid"] == pytest.approx(gap, abs=1e-4)
     # σ_yy independent of y: the width average equals the midline
@@ -89,7 +91,8 @@ def _mode_spectrum(lam: float) -> Spectrum:
 
 @pytest.mark.parametrize("lam", [0.15, 0.2, 0.3])
 def test_mode_wavelength_of_a_cosine_mode(lam):
-    """ζ = bump(x)·exp(−(y/0.3)²)·cos(2πy/λ): the mode wavelength 2|y⁺ − y⁻| around the peak is λ, spectrally too."""
+    """ζ = bump(x)·exp(−(y/0.3)²)·cos(2πy/λ): the mode wavelength 2|y⁺ − y⁻| around the peak is λ,
+    spectrally too."""
     sol = _solution("buckling", spectrum=_mode_spectrum(lam))
     out, _ = buckling_observables(sol)
     assert out["mode_wavelength"] == pytest.approx(lam, rel=2e-3)
@@ -167,7 +170,8 @@ def test_tension_field_confinement_and_energy_gain():
     out, _ = inplane_observables(sol)
     assert out["phi2_center"] == out["phi2_direct_center"] == pytest.approx(0.003)
     assert out["phi_center"] == pytest.approx(math.sqrt(0.003))
-    assert out["energy_gain"] == pytest.approx(0.1) and out["energy_gain_fraction"] == pytest.approx(0.1 / 0.9)
+    assert out["energy_gain"] == pytest.approx(0.1)
+    assert out["energy_gain_fraction"] == pytest.approx(0.1 / 0.9)
 
 
 def test_diagnostics_never_replace_an_observable():

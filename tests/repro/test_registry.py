@@ -70,6 +70,7 @@ def test_near_threshold_ci_sweeps_are_marked_outside_the_domain():
         marked = dict(ss.outside_domain)
         if ss.state == "wrinkled":
             assert "ci" in marked and "standard" not in marked and "paper" not in marked, c.id
-            assert max(s.eps for s in ss.scenes("ci")) > 0.05e-6 and max(s.eps for s in ss.scenes("standard")) < 0.05e-6
+            assert max(s.eps for s in ss.scenes("ci")) > 0.05e-6
+            assert max(s.eps for s in ss.scenes("standard")) < 0.05e-6
         else:
             assert not marked, c.id

@@ -69,7 +69,8 @@ def test_page_is_self_contained(report) -> None:
 
 def test_markdown_subset() -> None:
     h = md_to_html(
-        "## A `b`\n\n| x | y |\n|---|---|\n| 1 | a\\|b |\n\n- **bold** item\n- *it*\n\ntext\n```\ncode <x>\n```"
+        "## A `b`\n\n| x | y |\n|---|---|\n| 1 | a\\|b |\n\n"
+        "- **bold** item\n- *it*\n\ntext\n```\ncode <x>\n```"
     )
     assert "<h2>A <code>b</code></h2>" in h and "<td>a|b</td>" in h and "<li><b>bold</b> item</li>" in h
     assert "<i>it</i>" in h and "<pre>code &lt;x&gt;</pre>" in h

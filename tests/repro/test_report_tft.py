@@ -33,6 +33,7 @@ def test_cross_check_agreement_and_convergence() -> None:
 
 
 def test_cross_check_ignores_unconverged_solves() -> None:
-    rows = _obs("fem", [0.455, 0.451, 0.450], [-1.0] * 3) + _obs("dmesh", [0.5] * 3, [-1.0] * 3, converged=False)
+    rows = (_obs("fem", [0.455, 0.451, 0.450], [-1.0] * 3)
+            + _obs("dmesh", [0.5] * 3, [-1.0] * 3, converged=False))
     t = tft_cross_check(pd.DataFrame(rows))
     assert "dmesh" not in t.columns and "agreement" not in t.columns

@@ -10,12 +10,13 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from repro import run as R
 from repro import verdict as V
 from repro.claims import by_id
-from repro.results import ResultsCorrupt, Store, atomic_write_bytes
+from repro.results import ResultsCorrupt, Store, TierMismatch, atomic_write_bytes
 from tests.repro.fakes import FakeSolver
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -123,7 +124,8 @@ def test_kill_and_resume(tmp_path):
             mod.get_solver = lambda name: fake
         for mod in (execute, evaluate):
             mod.code_version = lambda solver=None: "pinned"
-        R.run_jobs(Store({str(tmp_path / 'res' / 'ci')!r}), R.jobs_for([by_id("plane_linear_in_load")], ["fem"], "ci"), quiet=True)
+        R.run_jobs(Store({str(tmp_path / 'res' / 'ci')!r}),
+                   R.jobs_for([by_id("plane_linear_in_load")], ["fem"], "ci"), quiet=True)
     """))
     proc = subprocess.Popen([sys.executable, str(script)], cwd=ROOT)
     deadline = time.time() + 60
@@ -157,10 +159,6 @@ def test_kill_and_resume(tmp_path):
 
 
 # -- tiers, upserts, provenance, permissions, damaged profiles ---------------------------------------
-import pandas as pd
-
-from repro.results import TierMismatch
-
 
 def test_tier_is_inferred_or_refused(tmp_path):
     assert Store(tmp_path / "standard").tier == "standard"
@@ -248,7 +246,8 @@ def test_check_provenance_names_stale_and_unlabelled_rows(tmp_path):
     text = "\n".join(warnings)
     assert "observations.csv: 1 fem rows computed by code version old, not the current f1" in text
     assert "claims.csv: 1 fem rows computed by code version old" in text
-    assert "extremes.csv: 1 rows record no tier" in text and "extremes.csv: 1 fem rows record no code version" in text
+    assert "extremes.csv: 1 rows record no tier" in text
+    assert "extremes.csv: 1 fem rows record no code version" in text
     assert "dmesh" not in text and len(warnings) == 4
     assert Store(tmp_path / "ci").check_provenance() == [w for w in warnings if "no tier" in w]
 

@@ -100,6 +100,7 @@ def test_many_upserting_writers(tmp_path: Path) -> None:
     _run_all(_many_upserts, [(root, w, 10) for w in range(4)])
     claims = Store(root).claims()
     own = claims[claims.claim != "shared"]
-    assert len(own) == 40 and set(zip(own.claim, own.solver)) == {(f"c{i}", f"s{w}") for w in range(4) for i in range(10)}
+    assert len(own) == 40
+    assert set(zip(own.claim, own.solver)) == {(f"c{i}", f"s{w}") for w in range(4) for i in range(10)}
     shared = claims[claims.claim == "shared"]
     assert len(shared) == 1 and shared.verdict.iloc[0] in {f"by {w}" for w in range(4)}
