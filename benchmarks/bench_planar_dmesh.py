@@ -68,7 +68,8 @@ def convergence(levels: list[int], scene: Scene) -> None:
         obs = midline_observables(sol)
         rows.append((lev, sol.meta.extra["n_triangles_full_equivalent"], wall, sol, obs))
         tm = sol.meta.extra["timings"]
-        print(f"level {lev:+d}: {rows[-1][1]:>8d} triangles  wall {wall:7.2f} s  newton {sol.meta.iterations}  "
+        print(f"level {lev:+d}: {rows[-1][1]:>8d} triangles  wall {wall:7.2f} s  "
+              f"newton {sol.meta.iterations}  "
               f"residual {sol.meta.residual:.1e}  converged {sol.meta.converged}  "
               + "  ".join(f"{k} {v:.4g}" for k, v in obs.items())
               + "  [" + ", ".join(f"{k} {v:.2f}" for k, v in tm.items()) + "]", flush=True)
@@ -125,7 +126,8 @@ def linear_solvers(level: int, scene: Scene, repeat: int = 3) -> None:
         t = time.perf_counter()
         ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=500)
         its: list[int] = []
-        x = spla.cg(A, b, rtol=1e-10, maxiter=2000, M=ml.aspreconditioner(), callback=lambda xk: its.append(1))[0]
+        x = spla.cg(A, b, rtol=1e-10, maxiter=2000, M=ml.aspreconditioner(),
+                    callback=lambda xk: its.append(1))[0]
         print(f"  {'pyamg SA + CG':16s} setup+solve {time.perf_counter() - t:6.2f} s  ({len(its)} CG its, "
               f"rel. residual {np.linalg.norm(A @ x - b) / np.linalg.norm(b):.1e})", flush=True)
     except ImportError:
@@ -144,14 +146,16 @@ def full_solve_timing(level: int, scene: Scene, solvers: list[str], repeat: int 
                 print(f"  {name} unavailable ({exc})")
                 break
             tm = {k: round(v, 2) for k, v in sol.meta.extra["timings"].items()}
-            print(f"  {name:12s} wall {time.perf_counter() - t:6.2f} s  newton {sol.meta.iterations}  residual "
+            print(f"  {name:12s} wall {time.perf_counter() - t:6.2f} s  newton {sol.meta.iterations}  "
+                  "residual "
                   f"{sol.meta.residual:.1e}  converged {sol.meta.converged}  {tm}", flush=True)
 
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--linear", action="store_true", help="time the linear solvers instead")
-    ap.add_argument("--timing", nargs="*", metavar="SOLVER", help="time whole solves with these linear solvers")
+    ap.add_argument("--timing", nargs="*", metavar="SOLVER",
+                    help="time whole solves with these linear solvers")
     ap.add_argument("--level", type=int, default=0, help="level for --linear / --timing")
     ap.add_argument("--levels", type=int, nargs="+", default=[-5, -4, -3, -2, -1, 0])
     ap.add_argument("--T", type=float, default=0.01)

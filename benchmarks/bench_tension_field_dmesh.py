@@ -16,7 +16,7 @@ Scene: L̃ = 8, ν = 0.4, load control, clamped (Part II, Sec. IV); T̃ = 0.01 u
 Observables (one JSON line per solve):
   gain      U_plane − U_TFT on the same mesh (Sec. III, Fig. 5: should be > 0),
   delta     Δ̃(0), width contraction of the planar projection at x = 0 (Eq. 10; expected > νT̃),
-  phi2      Φ²(0) measured from the facets (wasted arclength, tension_field.py Eq. P1), phi2_eq9 = ½(∂_yζ)²,
+  phi2      Φ²(0) measured from the facets (wasted arclength, Eq. P1), phi2_eq9 = ½(∂_yζ)²,
   slaving   Δ̃(0) − νT̃ (Eq. 11: should equal Φ²(0)),
   xstar_sig distance from the clamp where σ_yy(x, 0)/T̃ first falls below 0.01 (end of the taut zone;
             TFT has σ_yy ≥ 0, so the paper's sign change needs a threshold), mean of both clamps,
@@ -80,7 +80,8 @@ def observables(sol) -> dict:
         "n_tri": m.extra["n_triangles_mesh"], "converged": m.converged, "iters": m.iterations,
         "nc_steps": m.extra["n_negative_curvature_steps"], "residual": m.residual,
         "lambda_min": m.extra["lambda_min"], "nc_tol": m.extra["nc_tol"], "wall": round(m.wall_time, 2),
-        "U": sol.energy, "U_plane": sol.diagnostics["U_plane"], "gain": sol.diagnostics["U_plane"] - sol.energy,
+        "U": sol.energy, "U_plane": sol.diagnostics["U_plane"],
+        "gain": sol.diagnostics["U_plane"] - sol.energy,
         "delta": sol.diagnostics["delta_center"], "phi2": p0, "phi2_eq9": sol.diagnostics["phi2_eq9_center"],
         "slaving": sol.diagnostics["slaving_center"], "xstar_sig": float(np.mean(xs_sig)),
         "xstar_phi": float(np.mean(xs_phi)), "smin": sol.diagnostics["min_principal_stress_over_T"],

@@ -18,7 +18,7 @@ what a step costs beyond the factorization.
 ``rows``: one scene on the ladder levels given (each continued from the coarser one), and for each level
 λ (period of ζ(0, y) from zero crossings in |y| ≤ ¼, the Branch's ``wavelength``), A = max_y |ζ(0, y)|,
 U, rows per wavelength λ/h_across; the relative change against the finest level.  rows_needed
-(solvers/dmesh/wrinkled.py: ROWS_NEEDED) is read from that table.
+(solvers/dmesh/wrinkled/driver.py: ROWS_NEEDED) is read from that table.
 """
 
 from __future__ import annotations
@@ -32,6 +32,10 @@ import scipy.sparse as sp
 
 from solvers.api import Resolution, Scene
 from solvers.dmesh import wrinkled as W
+from solvers.dmesh.mesh import mirror_quarter
+from solvers.dmesh.tension_field import build_tension_field_problem
+from solvers.dmesh.wrinkled import driver as wrinkled_driver
+from solvers.dmesh.wrinkled.starts import zeta_unknowns
 from solvers.dmesh.planar import planar_mesh
 
 EPS_C = 9.90e-7
@@ -62,14 +66,14 @@ def _summary(sol) -> dict:
 def _recording():
     """Wrap the continuation's coarse solves so that every level's Solution is kept."""
     seen = []
-    orig = W._coarse_solve
+    orig = wrinkled_driver._coarse_solve
 
     def rec(*a, **k):
         out = orig(*a, **k)
         seen.append(out[0])
         return out
 
-    W._coarse_solve = rec
+    wrinkled_driver._coarse_solve = rec
     return seen
 
 
@@ -96,9 +100,10 @@ def cmd_speed(args: argparse.Namespace) -> None:
     if par[1] == 0:
         from solvers.dmesh.bending import bending_stencil
 
-        prob = W.build_half_problem(prob, bending_stencil(prob.points, prob.triangles, (-0.5 * sc.L, 0.5 * sc.L)))
+        st = bending_stencil(prob.points, prob.triangles, (-0.5 * sc.L, 0.5 * sc.L))
+        prob = W.build_half_problem(prob, st)
     u = sol.sample_displacement(prob.points[:, 0], prob.points[:, 1]).T
-    full = W.build_tension_field_problem(prob.points, prob.triangles, sc)
+    full = build_tension_field_problem(prob.points, prob.triangles, sc)
     q = (prob.R.T @ full.unknowns(u)) if par[1] == 0 else prob.quarter.unknowns(u[: prob.n_quarter_vertices])
     t = time.perf_counter()
     K, _ = prob.hessians(q)
@@ -131,7 +136,7 @@ def cmd_steps(args: argparse.Namespace) -> None:
     sc = Scene.from_thickness(4e-5, state="wrinkled", T=0.01)
     pq, tq = planar_mesh(sc.L, args.n_triangles, symmetric=True)
     t = time.perf_counter()
-    pts_tri = W.mirror_quarter(pq, tq)
+    pts_tri = mirror_quarter(pq, tq)
     st = bending_stencil(*pts_tri, (-0.5 * sc.L, 0.5 * sc.L))
     prob = W.build_wrinkled_problem(pq, tq, sc, (1, -1), st)
     t_build = time.perf_counter() - t
@@ -144,11 +149,11 @@ def cmd_steps(args: argparse.Namespace) -> None:
     t_planar = time.perf_counter() - t
     h = float(np.sqrt(4.0 * (sc.L / (4 * tq.shape[0])) / np.sqrt(3.0)))
     t = time.perf_counter()
-    res = nc_newton_minimize(prob.energy.energy, prob.energy.gradient, lambda q: prob.hessians(q), q_plane
-                             + 1e-3 * h * W._zeta_unknowns(prob, np.random.default_rng(0).uniform(-1, 1, pq.shape[0])),
-                             prob.quarter.mass, force_scale=2 * sc.T, nc_tol=1e-7 * sc.T / h**2,
-                             nc_length=0.05 * h * np.sqrt(sc.T), rtol=1e-9, max_iter=args.steps, time_limit=1e4,
-                             strict_spd=True)
+    xi = zeta_unknowns(prob, np.random.default_rng(0).uniform(-1, 1, pq.shape[0]))
+    res = nc_newton_minimize(prob.energy.energy, prob.energy.gradient, lambda q: prob.hessians(q),
+                             q_plane + 1e-3 * h * xi, prob.quarter.mass, force_scale=2 * sc.T,
+                             nc_tol=1e-7 * sc.T / h**2, nc_length=0.05 * h * np.sqrt(sc.T), rtol=1e-9,
+                             max_iter=args.steps, time_limit=1e4, strict_spd=True)
     t_steps = time.perf_counter() - t
     K, _ = prob.hessians(res.q)
     print(json.dumps({"steps": res.iterations, "wall_steps": t_steps, "timings": res.timings}, default=str),
@@ -193,7 +198,8 @@ def cmd_rows(args: argparse.Namespace) -> None:
     for r in rows:
         print(json.dumps(r, default=str))
     fin = rows[-1]
-    print("| level | triangles | certified | λ | A | U − U_plane | rows λ/h | rel. Δλ | rel. ΔA | rel. Δ(U_plane − U) |")
+    print("| level | triangles | certified | λ | A | U − U_plane | rows λ/h | rel. Δλ | rel. ΔA "
+          "| rel. Δ(U_plane − U) |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['level']} | {r['n_tri']} | {r['certified']} | {r['lambda']:.5f} | {r['A']:.4e} | "

@@ -13,7 +13,7 @@ SMALL_STRAIN = False
 #: sheet cannot fold at all on ci −2 (h ≈ 0.17: the planar state is a stable discrete minimum there) and
 #: folds only partly on ci −1 (energy gain 7× smaller than on ci 0, Φ²(0) 4× smaller), so its ladder is
 #: ci 0, +1, +2 (benchmarks/RESULTS_tension_field_dmesh.md §1, §4: ≈ 2, 15, 100 s per solve).
-#: Wrinkled: λ must be resolved by ROWS_NEEDED = 20 rows (solvers/dmesh/wrinkled.py: U and A need ≈ 18–20
+#: Wrinkled: λ must be resolved by ROWS_NEEDED = 20 rows (solvers/dmesh/wrinkled/: U and A need ≈ 18–20
 #: rows for 1 %, λ ≈ 9).  Measured (T̃ = 0.01, L̃ = 8): at ε/ε_c = 0.2 λ ≈ 0.16 W, i.e. 3.9, 9.0, 18.1 rows
 #: on ci 0, +1, +2 (h_across = 0.0357, 0.0179, 0.0089); at ε/ε_c = 0.06 λ ≈ 0.13–0.14 W (3.6, 7.7 rows on
 #: ci 0, +1).  So the ladder is ci 0, +1, +2, and even its top is flagged under-resolved below

@@ -286,7 +286,8 @@ def buckling_spectrum(
     (BucklingOperators, EigenResult, info) ; info has timings, planar convergence and the shift source.
     """
     ops, eig, info, _ = _spectrum_and_prestress(scene, n_triangles, prestress_T=prestress_T,
-                                                shift_guess=shift_guess, bending_at_reference=bending_at_reference)
+                                                shift_guess=shift_guess,
+                                                bending_at_reference=bending_at_reference)
     return ops, eig, info
 
 

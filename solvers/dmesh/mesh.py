@@ -134,7 +134,8 @@ def mirror_quarter(
     return pts, tri
 
 
-def mirror_quarter_sources(points: np.ndarray, tol: float = 1e-12) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def mirror_quarter_sources(points: np.ndarray, tol: float = 1e-12
+                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where each vertex of ``mirror_quarter(points, ...)`` comes from.
 
     Returns

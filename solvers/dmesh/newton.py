@@ -11,8 +11,8 @@ The linear systems may be solved inexactly by an iterative solver, to the relati
 convergence (Dembo, Eisenstat & Steihaug, SIAM J. Numer. Anal. 19, 400 (1982)).
 
 Convergence: ‖g(q_k)‖₂ ≤ rtol · force_scale, where ``force_scale`` is the magnitude of the applied load in
-the same units as g (the caller supplies it; the planar solver uses the total clamp force in its mesh).  If the
-Hessian is not positive definite along p (g·p ≥ 0) the step is replaced by steepest descent.
+the same units as g (the caller supplies it; the planar solver uses the total clamp force in its mesh).  If
+the Hessian is not positive definite along p (g·p ≥ 0) the step is replaced by steepest descent.
 
 NOTE: close to the minimizer the Armijo decrease U(q_k) − U(q_{k+1}) ≈ ½ g·H⁻¹g can fall below the
 round-off of U itself; then (and only then: predicted decrease < ``roundoff`` · |U|) a full Newton step

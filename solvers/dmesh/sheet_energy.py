@@ -33,7 +33,12 @@ from solvers.dmesh.bending import (
     bending_gradient,
     restrict_stencil,
 )
-from solvers.dmesh.stretching import ReferenceTriangles, reference_triangles, stretching_energy, stretching_gradient
+from solvers.dmesh.stretching import (
+    ReferenceTriangles,
+    reference_triangles,
+    stretching_energy,
+    stretching_gradient,
+)
 from solvers.dmesh.tension_field.hessian import ReducedAssembler, element_hessians
 
 __all__ = ["SheetEnergy", "sheet_energy"]
@@ -94,19 +99,22 @@ class SheetEnergy:
 
     def gradient(self, q: np.ndarray) -> np.ndarray:
         u = self.displacement(q)
-        gf = stretching_gradient(self.ref, u, Y_MODULUS, self.nu) + bending_gradient(self.stencil, u, self.B, self.nu)
+        gf = (stretching_gradient(self.ref, u, Y_MODULUS, self.nu)
+              + bending_gradient(self.stencil, u, self.B, self.nu))
         g = self.multiplicity * (self.AT @ gf.ravel())
         if self.work_rate:
             g[-1] -= self.work_rate
         return g
 
     def hessians(self, q: np.ndarray) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
-        """(K_s, K_s⁺, K_b): the exact stretching Hessian (Eq. H1 of :mod:`solvers.dmesh.tension_field.hessian`), its
-        tension-field (compression-clamped, PSD) part (H2), and the bending Hessian, all in the unknowns."""
+        """(K_s, K_s⁺, K_b): the exact stretching Hessian (Eq. H1 of
+        :mod:`solvers.dmesh.tension_field.hessian`), its tension-field (compression-clamped, PSD) part (H2),
+        and the bending Hessian, all in the unknowns."""
         u = self.displacement(q)
         m = self.multiplicity
         Ke, Kpe = element_hessians(self.ref, u, Y_MODULUS, self.nu)
-        Hb = [0.5 * (H + H.transpose(0, 2, 1)) for _, H in bending_element_hessians(self.stencil, u, self.B, self.nu, method="own")]
+        Hb = [0.5 * (H + H.transpose(0, 2, 1))
+              for _, H in bending_element_hessians(self.stencil, u, self.B, self.nu, method="own")]
         Kb = self.b_asm.assemble(Hb)
         return m * self.s_asm.assemble(Ke), m * self.s_asm.assemble(Kpe), m * Kb
 

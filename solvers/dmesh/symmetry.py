@@ -5,7 +5,7 @@ the mesh, clamps and load are invariant under x → −x and y → −y, and so 
 bending energies.  The mirrors act on displacement fields as (Xin & Davidovitch, Part II, Sec. II: the
 ribbon's set-up is mirror symmetric; the pattern's parity is a property of the solution)
 
-    (u_x, u_y, ζ)(x, y) → (−u_x, u_y, p_x ζ)(−x, y),     (u_x, u_y, ζ)(x, y) → (u_x, −u_y, p_y ζ)(x, −y),  (S1)
+    (u_x, u_y, ζ)(x, y) → (−u_x, u_y, p_x ζ)(−x, y),   (u_x, u_y, ζ)(x, y) → (u_x, −u_y, p_y ζ)(x, −y),   (S1)
 
 A critical point of U restricted to the fixed-point set S1(p_x, p_y) is a critical point of the full U
 (principle of symmetric criticality, Palais, Commun. Math. Phys. 69, 1979).  Stability is not inherited:

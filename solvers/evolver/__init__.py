@@ -2,8 +2,9 @@
 
 The harness writes each scene as an SE datafile (:mod:`solvers.evolver.datafile`), drives the ``evolver``
 binary (Debian ``evolver-nox``, SE 2.70) with a command script (:mod:`solvers.evolver.scripts`,
-:mod:`solvers.evolver.runner`) and reads the vertices back into a ``Solution`` (:mod:`solvers.evolver.fields`).
-Without the binary on PATH every state raises ``api.NotSupported("evolver not on PATH")``.
+:mod:`solvers.evolver.runner`) and reads the vertices back into a ``Solution``
+(:mod:`solvers.evolver.fields`).  Without the binary on PATH every state raises
+``api.NotSupported("evolver not on PATH")``.
 
 SE 2.70 pitfalls, checked (tests/solvers/evolver/test_pitfalls.py):
   * ``hessian_normal`` is ON by default: Hessian moves only along the surface normal, so a flat sheet cannot
@@ -26,7 +27,8 @@ SE 2.70 pitfalls, checked (tests/solvers/evolver/test_pitfalls.py):
     ≈ 1e-16 (1.25e-9 of the clamp force at T̃ = 1e-6); every script recomputes them in SE from xref, yref.
   * SE's state is the vertex position and ``v_force`` lags one step: convergence is confirmed by the
     gradient recomputed from the returned displacements (solvers/evolver/fields.py, Eq. R1).
-  * the flat sheet under tension is a saddle; ``hessian``/``hessian_seek`` stall near it, ``saddle`` leaves it.
+  * the flat sheet under tension is a saddle; ``hessian``/``hessian_seek`` stall near it, ``saddle``
+    leaves it.
 
 ``wrinkled`` (ε > 0) is not implemented: it needs SE's bending quantity and, at the ladder the harness
 uses (ci 0…+2, λ resolved), more ``saddle`` rounds than the time allowed (the tension field alone costs
@@ -49,7 +51,8 @@ OPT_IN = "RIBBON_REPRO_EVOLVER"
 
 
 def unavailable() -> str:
-    """Why this solver cannot run here ("" if it can): the binary, and the opt-in ``RIBBON_REPRO_EVOLVER=1``."""
+    """Why this solver cannot run here ("" if it can): the binary, and the opt-in
+    ``RIBBON_REPRO_EVOLVER=1``."""
     import os
 
     from solvers.evolver.runner import evolver_path

@@ -5,9 +5,9 @@ What the file declares (Xin & Davidovitch, Part II, Sec. II, Eqs. 1–3; W = 1, 
 * vertices at their start positions 𝐱 = 𝐗 + 𝐮₀, with the reference coordinates in the extra attributes
   ``xref``, ``yref``; edges; facets as oriented edge loops (so facet vertex k is the tail of its k-th edge,
   the reference triangle's k-th vertex), each with ``tension 0`` (NOTE: SE gives every facet a surface
-  tension 1, i.e. an area energy, unless told otherwise — checked in tests/solvers/evolver), the extra attribute
-  ``poisson_ratio`` ν and ``form_factors`` {s11, s12, s22} = the dot products of the *reference* edges
-  X₁−X₀, X₂−X₀ (so a perturbed start is not mistaken for the unstrained shape; every script recomputes
+  tension 1, i.e. an area energy, unless told otherwise — checked in tests/solvers/evolver), the extra
+  attribute ``poisson_ratio`` ν and ``form_factors`` {s11, s12, s22} = the dot products of the *reference*
+  edges X₁−X₀, X₂−X₀ (so a perturbed start is not mistaken for the unstrained shape; every script recomputes
   them in SE's own precision from xref, yref: :data:`solvers.evolver.scripts.FORM_FACTORS`);
 * the energy ``quantity stretch energy method linear_elastic global`` (Green–Lagrange / Saint-Venant–
   Kirchhoff, Eq. S1 of :mod:`solvers.evolver.kinematics`; its modulus is Y = 1);
@@ -71,7 +71,9 @@ class SheetModel:
 
     @property
     def left(self) -> np.ndarray:
-        return np.zeros(0, np.int64) if self.quarter else np.flatnonzero(np.abs(self.X[:, 0] + 0.5 * self.L) < TOL)
+        if self.quarter:
+            return np.zeros(0, np.int64)
+        return np.flatnonzero(np.abs(self.X[:, 0] + 0.5 * self.L) < TOL)
 
     @property
     def clamp_width(self) -> float:
@@ -135,7 +137,8 @@ def write_datafile(m: SheetModel) -> str:
     out = [
         "// ribbon-repro: stretched Hookean ribbon (Xin & Davidovitch, Part II), W = 1, Y = 1",
         f"parameter Tload = {float(m.T):.17g}",
-        (f"optimizing_parameter grip = {grip0:.17g} pdelta = {m.pdelta:.17g}" if load else f"parameter grip = {grip0:.17g}"),
+        (f"optimizing_parameter grip = {grip0:.17g} pdelta = {m.pdelta:.17g}" if load
+         else f"parameter grip = {grip0:.17g}"),
         "define vertex attribute xref real",
         "define vertex attribute yref real",
         "define vertex attribute gsgn real",

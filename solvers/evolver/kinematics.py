@@ -18,10 +18,12 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["confinement_density", "displacement_gradient", "facet_energy", "green_lagrange", "nodal_gradient", "pk2"]
+__all__ = ["confinement_density", "displacement_gradient", "facet_energy", "green_lagrange", "nodal_gradient",
+           "pk2"]
 
 
-def displacement_gradient(X: np.ndarray, triangles: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def displacement_gradient(X: np.ndarray, triangles: np.ndarray, u: np.ndarray
+                          ) -> tuple[np.ndarray, np.ndarray]:
     """H = ∂u/∂X per facet, shape (m, 3, 2), and the reference areas A₀, shape (m,).
 
     Parameters
@@ -66,7 +68,8 @@ def confinement_density(H: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.sqrt(par * par + a[:, 2] ** 2) - par, 0.5 * a[:, 2] ** 2
 
 
-def nodal_gradient(X: np.ndarray, triangles: np.ndarray, u: np.ndarray, nu: float, Y: float = 1.0) -> np.ndarray:
+def nodal_gradient(X: np.ndarray, triangles: np.ndarray, u: np.ndarray, nu: float, Y: float = 1.0
+                   ) -> np.ndarray:
     """∂E_s/∂x_p = Σ_τ∋p A₀ (F S) g_p (first Piola–Kirchhoff stress times the reference shape gradient),
     shape (n, 3): the energy gradient of Eq. S1, independent of SE's own force computation."""
     H, A = displacement_gradient(X, triangles, u)

@@ -60,7 +60,8 @@ def _rectangle(Lx: float, Ly: float, n_triangles: int) -> tuple[np.ndarray, np.n
         a, b = rows[j], rows[j + 1]
         # walk both rows left to right, always advancing the row whose next vertex is nearer
         ex = np.concatenate([a[1:], b[1:]])
-        is_a = np.concatenate([np.ones(a.size - 1, bool), np.zeros(b.size - 1, bool)])[np.argsort(ex, kind="stable")]
+        is_a = np.concatenate([np.ones(a.size - 1, bool),
+                               np.zeros(b.size - 1, bool)])[np.argsort(ex, kind="stable")]
         ia = np.concatenate([[0], np.cumsum(is_a)[:-1]])
         ib = np.concatenate([[0], np.cumsum(~is_a)[:-1]])
         t = np.empty((is_a.size, 3), np.int64)
@@ -100,13 +101,14 @@ def full_mesh(L: float, n_triangles_full: int) -> tuple[np.ndarray, np.ndarray]:
     return mirror_quarter(*quarter_mesh(L, n_triangles_full))
 
 
-def vertex_average(n_vertices: int, triangles: np.ndarray, area: np.ndarray, values: np.ndarray) -> np.ndarray:
+def vertex_average(n_vertices: int, triangles: np.ndarray, area: np.ndarray, values: np.ndarray
+                   ) -> np.ndarray:
     """Area-weighted vertex average of per-triangle values, (m, k) → (n_vertices, k)."""
     vals = np.asarray(values, float).reshape(len(area), -1)
     idx = triangles.ravel()
     w = np.bincount(idx, weights=np.repeat(area, 3), minlength=n_vertices)
-    return np.column_stack([np.bincount(idx, weights=np.repeat(area * vals[:, c], 3), minlength=n_vertices) / w
-                            for c in range(vals.shape[1])])
+    return np.column_stack([np.bincount(idx, weights=np.repeat(area * vals[:, c], 3), minlength=n_vertices)
+                            / w for c in range(vals.shape[1])])
 
 
 @dataclass(frozen=True)

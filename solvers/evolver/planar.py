@@ -5,10 +5,10 @@ Model (Xin & Davidovitch, Part II, Sec. II, Eqs. 1–3; Part I): minimize SE's `
 vertex positions with every vertex on z = 0; load control: rigid grips x = ±(L̃/2 + a), a an SE
 ``optimizing_parameter``, enthalpy U = E − 2TW a (:mod:`solvers.evolver.datafile`, Eq. D1).
 
-The planar state is mirror symmetric in x and y, and so are the mesh (:func:`solvers.evolver.mesh.quarter_mesh`,
-the same near-equilateral mesh dmesh uses), the clamps and the load, so the quarter [0, L̃/2] × [0, ½] with
-u_x = 0 on x = 0 and u_y = 0 on y = 0 is exact (the full-sheet energy is 4× the quarter's); a test solves
-the full sheet and compares.
+The planar state is mirror symmetric in x and y, and so are the mesh
+(:func:`solvers.evolver.mesh.quarter_mesh`, the same near-equilateral mesh dmesh uses), the clamps and the
+load, so the quarter [0, L̃/2] × [0, ½] with u_x = 0 on x = 0 and u_y = 0 on y = 0 is exact (the full-sheet
+energy is 4× the quarter's); a test solves the full sheet and compares.
 
 SE run: ``hessian_normal off``; Newton (``hessian``) from the flat reference state until the energy change
 of a step is ≤ 1e-12 |U|.  ``converged`` also needs SE's largest projected vertex force (``v_force``, which
@@ -56,7 +56,8 @@ def solve_planar(scene: Scene, resolution: Resolution, *, quarter: bool = True, 
     return planar_solution(scene, resolution, m, run, rtol, t0)
 
 
-def planar_solution(scene: Scene, resolution: Resolution, m: SheetModel, run, rtol: float, t0: float) -> Solution:
+def planar_solution(scene: Scene, resolution: Resolution, m: SheetModel, run, rtol: float, t0: float
+                    ) -> Solution:
     """Solution from an SE run of a planar SheetModel (shared with the tension-field start)."""
     copies = 4.0 if m.quarter else 1.0
     force_scale = m.T * m.clamp_width * (1 if m.quarter else 2)
@@ -95,10 +96,11 @@ def planar_solution(scene: Scene, resolution: Resolution, m: SheetModel, run, rt
                "se_energy_change": de, "se_max_force": fmax, "grip_displacement": grip,
                "energy_history": [float(r[1]) for r in run.lines["ITER"]],
                "stress_measure": "second Piola-Kirchhoff S = C:E (per facet)",
-               "criterion": "last Newton step |dU| <= 1e-12|U|, SE max|v_force| before it <= sqrt(rtol) * clamp "
-                            "force, recomputed ||grad U||_2 (Eq. R1) <= rtol * clamp force"},
+               "criterion": "last Newton step |dU| <= 1e-12|U|, SE max|v_force| before it <= sqrt(rtol) * "
+                            "clamp force, recomputed ||grad U||_2 (Eq. R1) <= rtol * clamp force"},
     )
-    return Solution(scene=scene, resolution=resolution, meta=meta, points=X.copy(), triangles=m.triangles.copy(),
+    return Solution(scene=scene, resolution=resolution, meta=meta, points=X.copy(),
+                    triangles=m.triangles.copy(),
                     sample_stress=f.sample_stress, sample_displacement=f.sample_displacement,
                     energy=copies * U_se, realized_tension=realized,
                     diagnostics={"delta_mid": delta_mid, "grip_displacement": grip, "se_wall": run.wall_time})

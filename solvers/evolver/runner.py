@@ -18,7 +18,8 @@ import numpy as np
 
 from solvers.api import NotSupported
 
-__all__ = ["EVOLVER", "EVOLVER_LD", "EvolverRun", "evolver_path", "grip_pdelta", "require_evolver", "run_evolver"]
+__all__ = ["EVOLVER", "EVOLVER_LD", "EvolverRun", "evolver_path", "grip_pdelta", "require_evolver",
+           "run_evolver"]
 
 #: Name of the Surface Evolver binary looked up on PATH (Debian package ``evolver-nox``).
 EVOLVER = "evolver"
@@ -78,7 +79,8 @@ class EvolverRun:
 
 
 def run_evolver(datafile: str, script: str, n_vertices: int, timeout: float,
-                tags: tuple[str, ...] = ("ITER", "RESULT", "EIG", "PHASE"), precision: str = "long") -> EvolverRun:
+                tags: tuple[str, ...] = ("ITER", "RESULT", "EIG", "PHASE"), precision: str = "long"
+                ) -> EvolverRun:
     """Run SE on ``datafile`` with the command ``script``; the script must write the vertices
     (``id u_x u_y ζ`` per line) to the file named by the placeholder ``{VERTS}``.
 
@@ -100,8 +102,8 @@ def run_evolver(datafile: str, script: str, n_vertices: int, timeout: float,
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         timed_out = False
         try:
-            proc = subprocess.run([exe, "-x", "-i", "-f", cmd, fe], capture_output=True, text=True, check=False,
-                                  timeout=timeout, cwd=tmp, env=env, stdin=subprocess.DEVNULL)
+            proc = subprocess.run([exe, "-x", "-i", "-f", cmd, fe], capture_output=True, text=True,
+                                  check=False, timeout=timeout, cwd=tmp, env=env, stdin=subprocess.DEVNULL)
             out, rc = proc.stdout + proc.stderr, proc.returncode
         except subprocess.TimeoutExpired as e:
             timed_out = True

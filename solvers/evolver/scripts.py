@@ -19,10 +19,12 @@ __all__ = ["FORM_FACTORS", "PRELUDE", "dump_vertices", "newton_loop", "result_li
 #: precision from the same coordinates it is 2.5e-12 (tests/solvers/evolver/test_pitfalls.py).
 FORM_FACTORS = (
     "foreach facet ff do { "
-    "set ff.form_factors[1] (ff.vertex[2].xref - ff.vertex[1].xref)^2 + (ff.vertex[2].yref - ff.vertex[1].yref)^2; "
+    "set ff.form_factors[1] (ff.vertex[2].xref - ff.vertex[1].xref)^2"
+    " + (ff.vertex[2].yref - ff.vertex[1].yref)^2; "
     "set ff.form_factors[2] (ff.vertex[2].xref - ff.vertex[1].xref)*(ff.vertex[3].xref - ff.vertex[1].xref)"
     " + (ff.vertex[2].yref - ff.vertex[1].yref)*(ff.vertex[3].yref - ff.vertex[1].yref); "
-    "set ff.form_factors[3] (ff.vertex[3].xref - ff.vertex[1].xref)^2 + (ff.vertex[3].yref - ff.vertex[1].yref)^2; }\n"
+    "set ff.form_factors[3] (ff.vertex[3].xref - ff.vertex[1].xref)^2"
+    " + (ff.vertex[3].yref - ff.vertex[1].yref)^2; }\n"
     "recalc\n"
 )
 
@@ -42,7 +44,8 @@ def newton_loop(max_iter: int, rel_tol: float, tag: str = "ITER", min_iter: int 
         f"for ( itn := 1 ; itn <= {max_iter} ; itn++ ) {{ e0 := total_energy; gripold := grip; hessian; "
         "de := e0 - total_energy; dgrip := grip - gripold; "
         f'printf "{tag} %d %.17g %.17g %.17g %.17g\\n", itn, total_energy, de, grip, dgrip; '
-        f"if itn >= {min_iter} and abs(de) <= {rel_tol!r}*abs(total_energy) and abs(dgrip) <= {rel_tol!r}*abs(grip) "
+        f"if itn >= {min_iter} and abs(de) <= {rel_tol!r}*abs(total_energy) "
+        f"and abs(dgrip) <= {rel_tol!r}*abs(grip) "
         "then break; };\n"
     )
 

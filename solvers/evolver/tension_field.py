@@ -1,8 +1,8 @@
 r"""Tension-field (ε = 0) state of the stretched ribbon, solved by Surface Evolver as the paper did.
 
 Model (Xin & Davidovitch, Part II, Sec. II.B–C, IV, App. A): SE's ``linear_elastic`` energy of the 3D sheet
-(u_x, u_y, ζ), **no bending energy**, clamps as in :mod:`solvers.evolver.datafile` (ζ = 0 there), started from a
-randomly perturbed planar state; compression is relaxed by mesh-scale folds, the macroscale fields
+(u_x, u_y, ζ), **no bending energy**, clamps as in :mod:`solvers.evolver.datafile` (ζ = 0 there), started from
+a randomly perturbed planar state; compression is relaxed by mesh-scale folds, the macroscale fields
 converge (Sec. IV).
 
 Symmetry (as dmesh): the mesh, clamps and load are invariant under x → −x and y → −y, so a critical point
@@ -115,7 +115,8 @@ def minimize_script(max_iter: int, kappa: float, rel_tol: float = 1e-13, n_still
         f"for ( itn := 1 ; itn <= {max_iter} ; itn++ ) {{ e0 := total_energy; eigenprobe {-kappa!r}; "
         "nneg := eigenneg; if nneg > 0 then saddle; hessian_seek; de := e0 - total_energy; "
         f'printf "ITER %d %.17g %.17g %d\\n", itn, total_energy, de, nneg; '
-        f"if nneg == 0 and abs(de) <= {rel_tol!r}*abs(total_energy) then nstill := nstill + 1 else nstill := 0; "
+        f"if nneg == 0 and abs(de) <= {rel_tol!r}*abs(total_energy) then nstill := nstill + 1 "
+        "else nstill := 0; "
         f"if nstill >= {n_still} then break; }};\n"
     )
 
@@ -132,8 +133,9 @@ def _model(X: np.ndarray, tri: np.ndarray, u: np.ndarray, scene: Scene, quarter:
 
 
 def _run(m: SheetModel, body: str, timeout: float) -> EvolverRun:
-    return run_evolver(write_datafile(m), PRELUDE + body + 'printf "RESULT %.17g %.17g\\n", total_energy, grip\n'
-                       + dump_vertices() + "quit\n", m.X.shape[0], timeout, precision=PRECISION)
+    script = (PRELUDE + body + 'printf "RESULT %.17g %.17g\\n", total_energy, grip\n' + dump_vertices()
+              + "quit\n")
+    return run_evolver(write_datafile(m), script, m.X.shape[0], timeout, precision=PRECISION)
 
 
 def _slab_average(X: np.ndarray, tri: np.ndarray, area: np.ndarray, w: np.ndarray, x0: float) -> float:
@@ -184,7 +186,10 @@ def solve_tension_field(scene: Scene, resolution: Resolution, *, amplitude: floa
     uq[np.abs(Xq[:, 0] - 0.5 * scene.L) < TOL, 2] = 0.0
     if coarse is not None:
         uq = prolong(Xq, uq, coarse, scene.L)
-    left = lambda: max(time_limit - (time.perf_counter() - t0), 5.0)
+
+    def left() -> float:
+        return max(time_limit - (time.perf_counter() - t0), 5.0)
+
     phases: list[dict] = []
 
     mq = _model(Xq, tq, uq, scene, quarter=True)
@@ -234,10 +239,11 @@ def solve_tension_field(scene: Scene, resolution: Resolution, *, amplitude: floa
     xs = 0.5 * (xs[1:] + xs[:-1])
     phi2 = np.array([_slab_average(Xf, tf, f.area, w_arc, float(x)) for x in xs])
     folded = bool(np.abs(uf[:, 2]).max() > 10.0 * max(amplitude, 1e-3) * h)
-    cert = MinimumCertificate(gradient_norm=rel_res, n_negative=n_below, symmetry="quarter, ζ even-even"
-                              + (" then full" if continued else ""), certified=bool(rel_res <= rtol and n_below == 0),
-                              note=f"SE eigenprobe on the full sheet: {n_below} eigenvalues < −κ = {-kappa:.3e}, "
-                                   f"{n_neg} < 0 (Euclidean metric, κ_E = κ m̄)")
+    cert = MinimumCertificate(gradient_norm=rel_res, n_negative=n_below,
+                              symmetry="quarter, ζ even-even" + (" then full" if continued else ""),
+                              certified=bool(rel_res <= rtol and n_below == 0),
+                              note=f"SE eigenprobe on the full sheet: {n_below} eigenvalues < −κ = "
+                                   f"{-kappa:.3e}, {n_neg} < 0 (Euclidean metric, κ_E = κ m̄)")
     meta = SolveMeta(
         solver="evolver", converged=converged, iterations=int(sum(len(p["iters"]) for p in phases)),
         residual=rel_res, n_dofs=int(3 * Xf.shape[0] + (scene.loading == "load")),
@@ -260,7 +266,8 @@ def solve_tension_field(scene: Scene, resolution: Resolution, *, amplitude: floa
         scene=scene, resolution=resolution, meta=meta, points=Xf.copy(), triangles=tf.copy(),
         sample_stress=f.sample_stress, sample_displacement=f.sample_displacement, energy=U_full,
         realized_tension=realized, reference_planar_energy=U_plane, certificate=cert,
-        confinement=lambda x: np.array([_slab_average(Xf, tf, f.area, w_arc, float(x0)) for x0 in np.atleast_1d(x)]),
+        confinement=lambda x: np.array([_slab_average(Xf, tf, f.area, w_arc, float(x0))
+                                        for x0 in np.atleast_1d(x)]),
         diagnostics={"phi2_direct_center": _slab_average(Xf, tf, f.area, w_arc, 0.0),
                      "phi2_eq9_center": _slab_average(Xf, tf, f.area, w_eq9, 0.0),
                      "delta_center": delta_center, "slaving_center": delta_center - scene.nu * scene.T,

@@ -13,34 +13,37 @@ Boundary conditions on the full sheet [−L̃/2, L̃/2] × [−½, ½] (W = 1, s
 
 Symmetry reduction (default, ``symmetry="quarter"``)
 ----------------------------------------------------
-The reference mesh is the mirror image of the planar solver's quarter mesh (:func:`~solvers.dmesh.mesh.mirror_quarter`), so the
-mesh, the clamps and the load are exactly invariant under x → −x and y → −y, and so is the discrete energy
-E_s (it depends on the displacement only through the Green–Lagrange strain of each flat facet, which a
-reflection of the facet together with its displacement maps onto itself, ζ → ±ζ included).  The mirrors
-act on displacement fields as
+The reference mesh is the mirror image of the planar solver's quarter mesh
+(:func:`~solvers.dmesh.mesh.mirror_quarter`), so the mesh, the clamps and the load are exactly invariant under
+x → −x and y → −y, and so is the discrete energy E_s (it depends on the displacement only through the
+Green–Lagrange strain of each flat facet, which a reflection of the facet together with its displacement maps
+onto itself, ζ → ±ζ included).  The mirrors act on displacement fields as
 
-    (u_x, u_y, ζ)(x, y) → (−u_x, u_y, p_x ζ)(−x, y),     (u_x, u_y, ζ)(x, y) → (u_x, −u_y, p_y ζ)(x, −y),  (S1)
+    (u_x, u_y, ζ)(x, y) → (−u_x, u_y, p_x ζ)(−x, y),   (u_x, u_y, ζ)(x, y) → (u_x, −u_y, p_y ζ)(x, −y),   (S1)
 
 and the fields fixed by both form the symmetric subspace S1(p_x, p_y).  A critical point of U restricted
 to S1 is a critical point of the full U (principle of symmetric criticality, Palais, Commun. Math. Phys.
 69, 1979: the gradient of an invariant function at a fixed point is itself fixed, hence lies in S1), so
-minimizing on the quarter [0, L̃/2] × [0, ½] (:func:`~solvers.dmesh.tension_field.problem.build_quarter_problem`: u_x = 0 on x = 0, u_y = 0 on
-y = 0, ζ = 0 on a mirror line where its parity is odd; energy 4 E_s(quarter), which equals the full E_s
-identically on S1) and mirroring back (:func:`~solvers.dmesh.symmetry.expand_quarter`) is exact, not an approximation.  Measured
+minimizing on the quarter [0, L̃/2] × [0, ½]
+(:func:`~solvers.dmesh.tension_field.problem.build_quarter_problem`: u_x = 0 on x = 0, u_y = 0 on y = 0, ζ = 0
+on a mirror line where its parity is odd; energy 4 E_s(quarter), which equals the full E_s identically on S1)
+and mirroring back (:func:`~solvers.dmesh.symmetry.expand_quarter`) is exact, not an approximation.  Measured
 (benchmarks/RESULTS_tension_field_dmesh.md): the full-sheet solves from random ζ₀ converge to p_x = p_y = +1
 (the row-alternating zigzag; y = 0 is a vertex row), to ~10⁻⁸ relative.  What symmetry cannot give is
 stability: the symmetric minimizer may be a saddle of the full energy.  So the expanded state is checked
 once in the full space — ‖∇U‖₂ over all unknowns and λ_min(K, M) over all four symmetry sectors
-(:func:`~solvers.dmesh.symmetry.sector_bases`; at a symmetric state K is block-diagonal in them, so this is the full λ_min at
-quarter-size cost) — and if λ_min < −κ the minimization continues on the full sheet from that state
+(:func:`~solvers.dmesh.symmetry.sector_bases`; at a symmetric state K is block-diagonal in them, so this is
+the full λ_min at quarter-size cost) — and if λ_min < −κ the minimization continues on the full sheet from
+that state
 (``meta.extra["full_continuation"]``).  ``symmetry="none"`` solves on the full sheet throughout.
 
 Start (still a perturbed planar state, as the paper's): ``start="random"``: the planar solution on the
 same mesh plus ζ₀ = a₀ h ξ, ξ uniform in [−1, 1] per vertex (``scene.seed``).  ``start="continuation"``
 (default): the same, but first the next coarser level is solved (recursively, down to the coarsest level
 with h ≤ FOLD_H, which starts "random") and its in-plane field and fold envelope are prolonged onto
-this mesh (:func:`~solvers.dmesh.tension_field.continuation.prolong`) before ζ₀ is added; the step count then no longer pays for the slow spreading
-of the folds from the seeded noise (209 → 32 steps at ci 0, 492 → 40 at ci +1).
+this mesh (:func:`~solvers.dmesh.tension_field.continuation.prolong`) before ζ₀ is added; the step count then
+no longer pays for the slow spreading of the folds from the seeded noise (209 → 32 steps at ci 0, 492 → 40 at
+ci +1).
 
 Reported fields
 ---------------
@@ -49,8 +52,9 @@ Reported fields
   of each flat facet, referred to the reference configuration — the macroscale TFT stress is its average.
 * ``sample_displacement``: vertex (u_x, u_y, ζ), interpolated; (u_x, u_y) is the displacement of the
   planar projection (Δ̃, Eq. 10, uses u_y at the free edges); ζ is mesh-scale rough.
-* ``confinement(x)`` (and ``diagnostics["phi2_direct_center"]`` at x = 0): Φ²(0), the excess transverse arclength wasted by the folds (Eq. 9 and
-  the remark after Eq. 13), measured directly from the deformed facets as
+* ``confinement(x)`` (and ``diagnostics["phi2_direct_center"]`` at x = 0): Φ²(0), the excess transverse
+  arclength wasted by the folds (Eq. 9 and the remark after Eq. 13), measured directly from the deformed
+  facets as
       Φ²(x) = (1/W) ∫ [ |∂_y 𝐱| − |∂_y 𝐱_∥| ] dy,     𝐱 = 𝐗 + 𝐮,  𝐱_∥ = its planar projection,   (P1)
   i.e. the length of a transverse material line minus the length of its planar projection — exact for the
   piecewise-flat surface, and equal to (1/2W)∫(∂_yζ)² dy up to O(T̃, (∂_yζ)²) relative corrections.  (P1)

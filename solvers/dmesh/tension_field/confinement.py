@@ -39,7 +39,8 @@ def confinement_density(ref: ReferenceTriangles, u: np.ndarray) -> tuple[np.ndar
     return np.sqrt(par * par + a[:, 2] ** 2) - par, 0.5 * a[:, 2] ** 2
 
 
-def slab_profile(ref: ReferenceTriangles, w: np.ndarray, L: float, slab: float) -> tuple[np.ndarray, np.ndarray]:
+def slab_profile(ref: ReferenceTriangles, w: np.ndarray, L: float, slab: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
     """(x_c, (1/W)∫ w dy) averaged over slabs of width ``slab`` (area-weighted triangle centroids)."""
     xc = ref.points[ref.triangles, 0].mean(axis=1)
     nb = max(1, int(round(L / slab)))

@@ -37,8 +37,8 @@ def full_space_check(problem: TensionFieldProblem, q: np.ndarray, nc_tol: float,
     A critical point of the symmetric subspace is a critical point of the full energy (the subspace is
     the fixed-point set of the mirror group: principle of symmetric criticality, Palais 1979), but it can
     be unstable to a non-symmetric perturbation; this check says whether it is.  With ``sectors``
-    (:func:`~solvers.dmesh.symmetry.sector_bases`, valid at a mirror-symmetric state) λ_min is the minimum over the four sector
-    pencils (R_sᵀ K R_s, R_sᵀ M R_s); without, one LOBPCG on the full pencil.
+    (:func:`~solvers.dmesh.symmetry.sector_bases`, valid at a mirror-symmetric state) λ_min is the minimum
+    over the four sector pencils (R_sᵀ K R_s, R_sᵀ M R_s); without, one LOBPCG on the full pencil.
     """
     t = time.perf_counter()
     g = problem.gradient(q)
@@ -88,12 +88,14 @@ def solve_tension_field(
         full-sheet solves converge to on these meshes (row-alternating zigzag, y = 0 a vertex row).
     sector_check : bool
         Quarter mode: do the full-space λ_min check as four quarter-size sector eigenproblems
-        (:func:`~solvers.dmesh.symmetry.sector_bases`, exact at the symmetric state) instead of one full-size LOBPCG.
+        (:func:`~solvers.dmesh.symmetry.sector_bases`, exact at the symmetric state) instead of one full-size
+        LOBPCG.
     start : {"continuation", "random"}
         "random": the planar state plus ζ₀ = a₀ h ξ.  "continuation": first solve the next coarser level
         of the tier (recursively, down to the coarsest one with h ≤ FOLD_H, which starts "random") and
-        start from it prolonged (:func:`~solvers.dmesh.tension_field.continuation.prolong`) plus the same seeded ζ₀; falls back to "random" if
-        no coarser level folds or the coarse solve did not converge or fold.
+        start from it prolonged (:func:`~solvers.dmesh.tension_field.continuation.prolong`) plus the same
+        seeded ζ₀; falls back to "random" if no coarser level folds or the coarse solve did not converge or
+        fold.
     amplitude : float
         a₀: perturbation ζ₀ = a₀ h ξ (h the nominal mesh size); 0 starts exactly at the planar saddle.
     rtol : float
@@ -105,8 +107,8 @@ def solve_tension_field(
         Bounds on minimizer steps and wall time (s), both phases together.
     mesh : (points, triangles), optional
         Reference mesh (default: the planar solver's mesh with the budget of ``resolution``): the quarter
-        [0, L̃/2] × [0, ½] for ``symmetry="quarter"`` (its :func:`~solvers.dmesh.mesh.mirror_quarter` image is the full mesh),
-        the full sheet for ``symmetry="none"``.
+        [0, L̃/2] × [0, ½] for ``symmetry="quarter"`` (its :func:`~solvers.dmesh.mesh.mirror_quarter` image is
+        the full mesh), the full sheet for ``symmetry="none"``.
     """
     t_start = time.perf_counter()
     if scene.state != "tension_field":
@@ -138,7 +140,8 @@ def solve_tension_field(
     def first_phase(problem: TensionFieldProblem, mesh_solved: tuple[np.ndarray, np.ndarray], symmetric: bool
                     ) -> tuple[MinimizerResult, float, Solution]:
         """start (perturbed planar state) → prolong (the coarse solve, if any) → minimize."""
-        q0, U_plane, planar = planar_start(problem, scene, resolution, mesh_solved, amplitude, symmetric=symmetric)
+        q0, U_plane, planar = planar_start(problem, scene, resolution, mesh_solved, amplitude,
+                                           symmetric=symmetric)
         if coarse is not None:
             q0 = prolong(problem, q0, coarse)
         return minimize(problem, q0, max_iter, max(time_limit - t_coarse, 1.0)), U_plane, planar
@@ -153,8 +156,8 @@ def solve_tension_field(
         res, U_plane, planar = first_phase(reduced, (pq, tq), symmetric=True)
         phases = [res]
         q = problem.unknowns(expand_quarter(reduced.displacement(res.q), src, fx, fy, zeta_parity))
-        check = full_space_check(problem, q, kappa, scene.seed,
-                                 sectors=sector_bases(problem, src, fx, fy, zeta_parity) if sector_check else None)
+        sectors = sector_bases(problem, src, fx, fy, zeta_parity) if sector_check else None
+        check = full_space_check(problem, q, kappa, scene.seed, sectors=sectors)
         converged = bool(res.converged and check["stable"] and check["residual"] <= rtol)
         if res.converged and not check["stable"]:
             # NOTE: a symmetric critical point that is unstable to a non-symmetric mode: the symmetric
@@ -212,13 +215,13 @@ def solve_tension_field(
     }
     message = (last.message if check is None or len(phases) > 1 or check["stable"]
                else last.message + f"; full-space check: λ_min = {check['lambda_min']:.3e} < −κ")
-    report = {"converged": converged, "iterations": int(sum(ph.iterations for ph in phases)), "message": message,
-              "extra": extra}
+    report = {"converged": converged, "iterations": int(sum(ph.iterations for ph in phases)),
+              "message": message, "extra": extra}
     return _solution(scene, resolution, problem, q, U_plane, report, amplitude, h, t_start)
 
 
-def _solution(scene: Scene, resolution: Resolution, problem: TensionFieldProblem, q: np.ndarray, U_plane: float,
-              report: dict[str, Any], amplitude: float, h: float, t_start: float) -> Solution:
+def _solution(scene: Scene, resolution: Resolution, problem: TensionFieldProblem, q: np.ndarray,
+              U_plane: float, report: dict[str, Any], amplitude: float, h: float, t_start: float) -> Solution:
     """The Solution of the full-sheet state q: fields, Φ² and Δ̃ (:mod:`.confinement`), and its SolveMeta.
 
     ``report``: converged, iterations, message and extra of the minimization; the full-sheet residual,

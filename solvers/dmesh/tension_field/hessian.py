@@ -16,8 +16,9 @@ n_k n_kᵀ per triangle), the *tension-field Hessian*
 
 is positive semidefinite (a sum of PSD element matrices) and coincides with K where the stress is
 compression-free.  It is the modified Hessian of the negative-curvature Newton method in
-:mod:`solvers.dmesh.tension_field.minimize` (a "stress-clamped" analogue of the per-element eigenvalue projection of
-Teran, Sifakis, Irving & Fedkiw, SCA 2005, at the cost of one 2 × 2 eigen-decomposition per triangle).
+:mod:`solvers.dmesh.tension_field.minimize` (a "stress-clamped" analogue of the per-element eigenvalue
+projection of Teran, Sifakis, Irving & Fedkiw, SCA 2005, at the cost of one 2 × 2 eigen-decomposition per
+triangle).
 
 :func:`tension_field_hessian` builds (K, K⁺) from the stable API of :mod:`solvers.dmesh.stretching`
 (the reference); :func:`element_hessians` + :class:`ReducedAssembler` compute the same element matrices
@@ -108,7 +109,8 @@ def tension_field_hessian(
     return K, (K - C).tocsr()
 
 
-def element_hessians(ref: ReferenceTriangles, u: np.ndarray, Y: float, nu: float) -> tuple[np.ndarray, np.ndarray]:
+def element_hessians(ref: ReferenceTriangles, u: np.ndarray, Y: float, nu: float
+                     ) -> tuple[np.ndarray, np.ndarray]:
     """Element matrices of (H1) and (H2), shape (m, 9, 9) each, local dof = 3·(local vertex) + component.
 
     Same formula as :func:`solvers.dmesh.stretching.stretching_hessian` (checked against it in the tests),

@@ -5,7 +5,8 @@ g Sg with S_yy < 0) and nearly singular at the folded minimum (mesh-scale folds 
 cost).  Method (Nocedal & Wright, *Numerical Optimization*, §3.4 "Newton's method with Hessian
 modification" and §4.5/§6 negative-curvature directions; Moré & Sorensen, Math. Prog. Study 1984):
 
-* **Newton step** with the PSD tension-field Hessian K⁺ (:mod:`solvers.dmesh.tension_field.hessian`, Eq. H2) and a
+* **Newton step** with the PSD tension-field Hessian K⁺ (:mod:`solvers.dmesh.tension_field.hessian`, Eq. H2)
+and a
   Levenberg–Marquardt regularization,
 
       (K⁺ + μ D) p = −g,      D = diag(K⁺),                                                 (M1)
@@ -301,7 +302,8 @@ def nc_newton_minimize(
                 converged = True
                 message = "converged (gradient criterion and λ_min ≥ −κ)"
             else:
-                message = f"line search failed at step {it + 1} with no negative curvature (λ_min = {lam:.3e})"
+                message = (f"line search failed at step {it + 1} with no negative curvature "
+                           f"(λ_min = {lam:.3e})")
             break
         gd = float(g @ d)
         if gd > 0.0:
@@ -330,7 +332,8 @@ def nc_newton_minimize(
         it += 1
         r_best, it_best = float(np.linalg.norm(g)), it
         tau = None  # back to the tension-field Hessian after a large move
-        history.append({"kind": "negative_curvature", "energy": U, "residual": float(np.linalg.norm(g)) / force_scale,
+        history.append({"kind": "negative_curvature", "energy": U,
+                        "residual": float(np.linalg.norm(g)) / force_scale,
                         "alpha": alpha, "lambda": lam, "eig_residual": info["residual"]})
     timings["total"] = time.perf_counter() - t0
     return MinimizerResult(

@@ -119,7 +119,8 @@ class TensionFieldProblem:
         return float(0.5 * (g[self.right_clamp, 0].sum() - g[self.left_clamp, 0].sum()))
 
 
-def build_tension_field_problem(points: np.ndarray, triangles: np.ndarray, scene: Scene) -> TensionFieldProblem:
+def build_tension_field_problem(points: np.ndarray, triangles: np.ndarray, scene: Scene
+                                ) -> TensionFieldProblem:
     """Constraints on the full-sheet mesh (see module docstring).  ``clamp="sliding"``: u_y is free on the
     clamps except at their midpoint vertex (y = 0), which removes the rigid translation in y."""
     ref = reference_triangles(points, triangles)

@@ -99,7 +99,8 @@ def test_minimizer_leaves_a_saddle_by_negative_curvature_on_a_double_well() -> N
 # ---------------------------------------------------------------- no compression: stays flat
 @pytest.mark.parametrize(
     "scene",
-    [TFT_SCENE.replace(nu=0.0), TFT_SCENE.replace(clamp="sliding"), TFT_SCENE.replace(loading="displacement", nu=0.0)],
+    [TFT_SCENE.replace(nu=0.0), TFT_SCENE.replace(clamp="sliding"),
+     TFT_SCENE.replace(loading="displacement", nu=0.0)],
     ids=["nu0", "sliding", "nu0-displacement"],
 )
 def test_sheet_without_compression_stays_flat_and_equals_planar(scene: Scene) -> None:

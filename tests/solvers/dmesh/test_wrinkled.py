@@ -1,5 +1,5 @@
 """dmesh wrinkled state: the bending + stretching sheet energy, its symmetry reduction, a post-buckling
-known answer, the minimum certificate, seeds, and the resolution facts (solvers/dmesh/wrinkled.py)."""
+known answer, the minimum certificate, seeds, and the resolution facts (solvers/dmesh/wrinkled/)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,6 @@ from solvers.dmesh.mesh import rectangle_mesh
 from solvers.dmesh.planar import planar_mesh
 from solvers.dmesh.sheet_energy import sheet_energy
 from solvers.dmesh.stretching import reference_triangles, stretching_energy
-from solvers.dmesh.tension_field import build_tension_field_problem
 from solvers.dmesh.tension_field.minimize import nc_newton_minimize
 from solvers.dmesh.wrinkled import ROWS_NEEDED, build_wrinkled_problem, certify, solve_wrinkled
 
@@ -102,7 +101,13 @@ def _compressed_strip(strain: float, e_c: float, n_triangles: int = 600):
     u0[:, 2] = 1e-3 * (1.0 + np.cos(2.0 * math.pi * pts[:, 0] / L))
     q0 = u0.ravel()[free]
     mass = np.ones(free.size) * (L * w / n)
-    res = nc_newton_minimize(en.energy, en.gradient, lambda q: (lambda K: (K, K))((lambda a: (a[0] + a[2]).tocsr())(en.hessians(q))),
+
+    def hessians(q):  # K = K_s + K_b, exact, as both the Hessian and its modification
+        Ks, _, Kb = en.hessians(q)
+        K = (Ks + Kb).tocsr()
+        return K, K
+
+    res = nc_newton_minimize(en.energy, en.gradient, hessians,
                              q0, mass, force_scale=strain * w, nc_tol=1e-12, nc_length=1e-3, rtol=1e-10,
                              max_iter=200, time_limit=60.0)
     return res, en
@@ -209,7 +214,8 @@ def test_half_sheet_problem_is_exact_and_orthonormal():
 
 @pytest.mark.parametrize("start", ["sine3", "threshold", "random"])
 def test_every_start_is_honoured(start):
-    s = solve_wrinkled(Scene(state="wrinkled", eps=2e-7, start=start), Resolution("ci", -1), parities=((1, 1),))
+    s = solve_wrinkled(Scene(state="wrinkled", eps=2e-7, start=start), Resolution("ci", -1),
+                       parities=((1, 1),))
     assert s.meta.extra["start"] == start
     label = s.branches[0].label
     assert {"sine3": "sine k=3", "threshold": "threshold", "random": "random seed 0"}[start] in label
@@ -218,13 +224,13 @@ def test_every_start_is_honoured(start):
 
 def test_negative_direction_by_inertia_bracket():
     """The shift-invert search returns a direction of negative curvature of an indefinite K."""
-    from solvers.dmesh.wrinkled import _negative_direction
+    from solvers.dmesh.wrinkled.certificate import negative_direction
 
     rng = np.random.default_rng(6)
     n = 150
     Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
     lam = np.concatenate([[-3e-9], rng.uniform(1e-6, 1.0, n - 1)])
     K = sp.csr_matrix((Q * lam) @ Q.T)
-    d = _negative_direction(K, np.ones(n))
+    d = negative_direction(K, np.ones(n))
     assert d is not None
     assert d @ (K @ d) / (d @ d) == pytest.approx(-3e-9, rel=1e-3)

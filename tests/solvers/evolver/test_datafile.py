@@ -30,7 +30,8 @@ def test_edge_loops_close_and_follow_the_triangle_orientation() -> None:
     for t, loop in zip(tri[:50], fe[:50]):
         verts = [edges[abs(e) - 1][::1 if e > 0 else -1] for e in loop]
         assert [v[0] for v in verts] == list(t) and [v[1] for v in verts] == [t[1], t[2], t[0]]
-    assert edges.shape[0] == len({tuple(sorted(e)) for t in tri for e in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0]))})
+    assert edges.shape[0] == len({tuple(sorted(e)) for t in tri
+                                  for e in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0]))})
 
 
 @pytest.mark.parametrize("quarter", [True, False])
@@ -74,8 +75,8 @@ def test_nodal_gradient_is_the_derivative_of_the_energy() -> None:
         return float(facet_energy(green_lagrange(H), A, 0.4).sum())
 
     h = 1e-6
-    assert (E(u + h * d) - E(u - h * d)) / (2 * h) == pytest.approx(float((nodal_gradient(X, tri, u, 0.4) * d).sum()),
-                                                                  rel=1e-7)
+    fd = (E(u + h * d) - E(u - h * d)) / (2 * h)
+    assert fd == pytest.approx(float((nodal_gradient(X, tri, u, 0.4) * d).sum()), rel=1e-7)
 
 
 def test_energy_is_invariant_under_a_rigid_rotation() -> None:
@@ -85,8 +86,8 @@ def test_energy_is_invariant_under_a_rigid_rotation() -> None:
     x = np.column_stack([X, np.zeros(X.shape[0])]) + u
     q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
     u_rot = x @ q.T - np.column_stack([X, np.zeros(X.shape[0])])
-    e = [facet_energy(green_lagrange(displacement_gradient(X, tri, v)[0]), displacement_gradient(X, tri, v)[1], 0.4).sum()
-         for v in (u, u_rot)]
+    e = [facet_energy(green_lagrange(displacement_gradient(X, tri, v)[0]),
+                      displacement_gradient(X, tri, v)[1], 0.4).sum() for v in (u, u_rot)]
     assert e[1] == pytest.approx(e[0], rel=1e-10)
 
 
@@ -95,4 +96,5 @@ def test_expand_mirrors_with_the_parities_of_the_symmetric_subspace() -> None:
     Xf, _ = full_mesh(8.0, 680)
     uq = np.column_stack([Xq[:, 0] * 2.0, Xq[:, 1] * 3.0, 1.0 + Xq[:, 0] ** 2 + Xq[:, 1] ** 2])
     uf = expand(Xq, uq, Xf)
-    assert np.allclose(uf, np.column_stack([Xf[:, 0] * 2.0, Xf[:, 1] * 3.0, 1.0 + Xf[:, 0] ** 2 + Xf[:, 1] ** 2]))
+    assert np.allclose(uf, np.column_stack([Xf[:, 0] * 2.0, Xf[:, 1] * 3.0,
+                                            1.0 + Xf[:, 0] ** 2 + Xf[:, 1] ** 2]))

@@ -69,7 +69,8 @@ def test_hessian_normal_is_on_by_default_and_freezes_in_plane_motion() -> None:
     u_on, u_off = float(on.last("FINAL")[0]), float(off.last("FINAL")[0])
     # with hessian_normal on only the grip moves: a much higher enthalpy than the in-plane minimum
     assert u_on > 0.1 * u_off  # both negative; measured −2.4e-6 against −9.8e-5 (quarter)
-    assert u_off == pytest.approx(solve_planar(Scene(state="planar"), Resolution("ci", -2)).energy / 4, rel=1e-12)
+    u_dmesh = solve_planar(Scene(state="planar"), Resolution("ci", -2)).energy
+    assert u_off == pytest.approx(u_dmesh / 4, rel=1e-12)
 
 
 def test_v_force_is_the_force_before_the_last_step() -> None:
@@ -91,7 +92,8 @@ def test_form_factors_from_the_datafile_prestrain_the_sheet_at_1e_16() -> None:
     clamp force; recomputed in SE (scripts.FORM_FACTORS) it is gone."""
     from solvers.evolver.fields import residual
 
-    m = planar_model(Scene(state="planar", T=1e-6, loading="displacement", clamp="sliding"), Resolution("ci", -2))
+    m = planar_model(Scene(state="planar", T=1e-6, loading="displacement", clamp="sliding"),
+                     Resolution("ci", -2))
     body = newton_loop(30, 1e-12) + dump_vertices() + "quit\n"
     written = run_evolver(write_datafile(m), "hessian_normal off\n" + body, m.X.shape[0], 60)
     recomputed = run_evolver(write_datafile(m), PRELUDE + body, m.X.shape[0], 60)

@@ -84,7 +84,8 @@ def test_same_fold_state_as_dmesh_on_the_same_mesh(tf, dmesh_tf) -> None:
     assert d.meta.converged
     g_se, g_dm = tf.reference_planar_energy - tf.energy, d.reference_planar_energy - d.energy
     assert g_se == pytest.approx(g_dm, rel=1e-2)
-    assert tf.diagnostics["phi2_direct_center"] == pytest.approx(d.diagnostics["phi2_direct_center"], rel=1e-2)
+    phi2 = d.diagnostics["phi2_direct_center"]
+    assert tf.diagnostics["phi2_direct_center"] == pytest.approx(phi2, rel=1e-2)
 
 
 def test_harness_observables_match_dmesh(tf, dmesh_tf) -> None:
