@@ -188,8 +188,12 @@ def smallest_positive_reciprocal(
         lu = sla.splu(sp.csc_matrix(A + sigma * G))
         OPinv = sla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
         try:
+            # NOTE: a fixed start vector: ARPACK's default one comes from a generator whose state persists
+            # across calls in a process, so a result depended on what the process had solved before
+            v0 = np.random.default_rng(0).standard_normal(n)
             theta, V = sla.eigsh(
-                A, k=kk, M=-G, sigma=sigma, which="LA", mode="buckling", OPinv=OPinv, tol=1e-12, maxiter=5000
+                A, k=kk, M=-G, sigma=sigma, which="LA", mode="buckling", OPinv=OPinv, tol=1e-12, maxiter=5000,
+                v0=v0,
             )
         except sla.ArpackNoConvergence as exc:
             theta, V = exc.eigenvalues, exc.eigenvectors
