@@ -192,8 +192,11 @@ def top_eigenpairs(G: sp.spmatrix, A: sp.spmatrix, k: int, shift_guess: float | 
     lu, _, _ = _ldlt(M)  # the factorization that certified n(μ > σ) = 0 also applies the shift-invert
     OPinv = spla.LinearOperator(M.shape, matvec=lu.solve, dtype=float)
     ncv = min(n - 1, max(2 * kk + 1, 40))
+    # NOTE: a fixed start vector: ARPACK's default one comes from a generator whose state persists across
+    # calls in a process, so a result depended on what the process had solved before
+    v0 = np.random.default_rng(0).standard_normal(M.shape[0])
     w, V = spla.eigsh(-G.tocsc(), k=kk, M=A.tocsc(), sigma=sigma, which="LM", OPinv=OPinv, ncv=ncv,
-                      tol=1e-12, maxiter=5000)
+                      tol=1e-12, maxiter=5000, v0=v0)
     idx = np.argsort(w)[::-1]
     vals, vecs = w[idx], V[:, idx]
     ok, cert, msg = certify_top(G, A, vals, vecs, k, sigma, 0)

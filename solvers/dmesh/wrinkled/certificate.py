@@ -124,7 +124,9 @@ def negative_direction(K: sp.spmatrix, mass: np.ndarray) -> np.ndarray | None:
             s_lo = mid
     sigma = -0.5 * (s_lo + s_hi)
     try:
-        _, V = spla.eigsh(Kc, k=1, M=M, sigma=sigma, which="LM", tol=1e-10)
+        # a fixed start vector (ARPACK's default depends on what the process solved before)
+        v0 = np.random.default_rng(0).standard_normal(Kc.shape[0])
+        _, V = spla.eigsh(Kc, k=1, M=M, sigma=sigma, which="LM", tol=1e-10, v0=v0)
     except Exception:  # ARPACK failure: no direction (the certificate stays failed)
         return None
     return V[:, 0]
