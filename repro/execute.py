@@ -26,9 +26,9 @@ from typing import TYPE_CHECKING, Any, Iterable
 import numpy as np
 
 from repro.observables import TAUT_THRESHOLD, observe
-from repro.plan import Job, planar_twin
+from repro.plan import Job
 from repro.archive import pack_solution
-from repro.results import ResultsCorrupt, Store
+from repro.results import Store
 from repro.versions import code_version, solver_version
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import Solution
@@ -37,7 +37,8 @@ if TYPE_CHECKING:
     from repro.executors import Executor
 
 __all__ = ["SCENE_COLUMNS", "UNDER_RESOLVED", "ZONE_SLACK", "ZONE_WRINKLED", "ZONE_TAUT", "results_dir",
-           "versions", "solve_and_observe", "observe_solution", "solution_fields", "job_error_row", "run_jobs"]
+           "versions", "solve_and_observe", "observe_solution", "solution_fields", "job_error_row",
+           "run_jobs"]
 
 SCENE_COLUMNS = ("state", "L", "nu", "T", "eps", "loading", "clamp", "n_modes", "seed", "start")
 
@@ -85,8 +86,8 @@ def solution_fields(sol: Solution) -> dict[str, np.ndarray]:
     per-triangle ``sigma_xx``, ``sigma_yy``, ``sigma_xy`` (m,) from ``sample_stress`` at the centroids;
     for the tension field ``zone`` (m,) int8: 0 slack, 1 wrinkled, 2 taut (the smaller / larger
     principal stress above ``TAUT_THRESHOLD``·T̃, as the observables' ``zone_grid``); for buckling the
-    nodal modes ``mode_<k>`` (max |ζ_k| = 1) and ``eps_eigenvalues``.  An array the solution cannot
-    sample is left out (dmesh buckling has modes, not the planar prestress field).
+    nodal modes ``mode_<k>`` (max |ζ_k| = 1) and ``eps_eigenvalues``, besides the planar prestress the
+    spectrum was computed on.  An array the solution cannot sample is left out.
     """
     if sol.points is None or sol.triangles is None:
         return {}
@@ -114,8 +115,8 @@ def solution_fields(sol: Solution) -> dict[str, np.ndarray]:
     return out if len(out) > 2 else {}
 
 
-def solve_and_observe(job: Job, planar_profile: dict | None = None, fields: dict | None = None,
-                      packed: list[bytes] | None = None) -> tuple[dict[str, Any], dict]:
+def solve_and_observe(job: Job, fields: dict | None = None, packed: list[bytes] | None = None
+                      ) -> tuple[dict[str, Any], dict]:
     """Solve one job and compute its observables; failures become a row with status 'error'.
 
     ``fields``: a dict to fill with ``solution_fields`` of the solution (left empty for a failed solve,
@@ -133,11 +134,10 @@ def solve_and_observe(job: Job, planar_profile: dict | None = None, fields: dict
             packed.append(pack_solution(sol))
         except Exception:  # noqa: BLE001 — a solution that cannot be stored is observed all the same
             pass
-    return observe_solution(job, sol, planar_profile, fields)
+    return observe_solution(job, sol, fields)
 
 
-def observe_solution(job: Job, sol: Solution, planar_profile: dict | None = None, fields: dict | None = None
-                     ) -> tuple[dict[str, Any], dict]:
+def observe_solution(job: Job, sol: Solution, fields: dict | None = None) -> tuple[dict[str, Any], dict]:
     """The observation row and profiles of ``job`` from its solution (just solved, or read back from the
     store); an error of the observables becomes a row with status 'error'."""
     row = _job_columns(job)
@@ -146,14 +146,15 @@ def observe_solution(job: Job, sol: Solution, planar_profile: dict | None = None
         m = sol.meta
         row.update(converged=bool(m.converged), iterations=int(m.iterations), residual=float(m.residual),
                    n_dofs=int(m.n_dofs), wall_time=float(m.wall_time), message=str(m.message))
-        obs, prof = observe(sol, planar_profile)
+        obs, prof = observe(sol)
         bad = [k for k, v in obs.items() if isinstance(v, float) and math.isnan(v)]
         row.update(obs)
         row["status"] = "ok"
         if obs.get("under_resolved") == 1.0 and math.isfinite(obs.get("rows_per_wavelength", math.nan)):
             row["status"] = UNDER_RESOLVED
-            row["message"] = (f"under-resolved: λ/h = {obs['rows_per_wavelength']:.3g} rows per wavelength at "
-                              f"the centre < {obs['rows_needed']:.3g} needed for 1 % (solver's convergence test)")
+            row["message"] = (f"under-resolved: λ/h = {obs['rows_per_wavelength']:.3g} rows per wavelength "
+                              f"at the centre < {obs['rows_needed']:.3g} needed for 1 % "
+                              f"(solver's convergence test)")
         row["nan_observables"] = " ".join(bad)
         if fields is not None:
             _capture_fields(sol, fields)
@@ -219,19 +220,6 @@ def run_jobs(store: Store, jobs: list[Job], n_workers: int = 1, quiet: bool = Fa
         else:
             todo.append(job)
 
-    def planar_profile(job: Job) -> dict | None:
-        if job.scene.state != "buckling":
-            return None
-        key = Job(job.solver, planar_twin(job.scene), job.resolution).key(version[job.solver])
-        try:
-            return store.profiles(key) or None
-        except ResultsCorrupt:  # a damaged archive: forget the twin and solve it again
-            store.discard(key)
-            twin = Job(job.solver, planar_twin(job.scene), job.resolution)
-            twin_fields: dict = {}
-            finish(twin, *solve_and_observe(twin, None, twin_fields), twin_fields)
-            return store.profiles(key) or None
-
     def finish(job: Job, row: dict, prof: dict, fields: dict | None = None, packed: bytes | None = None,
                reobserved: bool = False) -> None:
         row["key"], row["code_version"] = job.key(version[job.solver]), version[job.solver]
@@ -252,12 +240,8 @@ def run_jobs(store: Store, jobs: list[Job], n_workers: int = 1, quiet: bool = Fa
                 rest.append(job)
                 continue
             fields: dict = {}
-            row, prof = observe_solution(job, sol, planar_profile(job), fields)
+            row, prof = observe_solution(job, sol, fields)
             finish(job, row, prof, fields, reobserved=True)
         return rest
 
-    # planar twins first so that buckling jobs find their profiles
-    first = [j for j in todo if j.scene.state != "buckling"]
-    second = [j for j in todo if j.scene.state == "buckling"]
-    for batch in (first, second):
-        executor.run_batch(reobserve(batch), planar_profile, finish)
+    executor.run_batch(reobserve(todo), finish)

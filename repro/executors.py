@@ -1,12 +1,12 @@
 """Executors: where the solves of a batch of jobs run — here (serially or in a process pool) or on Dask.
 
-``repro.execute.run_jobs`` plans the batches (planar twins before their buckling jobs), skips the rows
-already stored and stores each finished row; an executor only solves.  Its one method,
-``run_batch(batch, planar_profile, finish)``, solves every job of ``batch`` and calls
-``finish(job, row, profiles, fields, packed)`` in the submitting process as each one completes, so a
-row is in the store as soon as its solve has finished, whatever becomes of the others.  Workers return
-``(row, profiles, fields, packed solution)`` and never write the store: the store's lock and atomic merge stay in one
-process per sweep, and a worker on another machine needs no access to the results folder.
+``repro.execute.run_jobs`` skips the rows already stored (and re-observes the stored solutions) and
+stores each finished row; an executor only solves.  Its one method, ``run_batch(batch, finish)``,
+solves every job of ``batch`` and calls ``finish(job, row, profiles, fields, packed)`` in the
+submitting process as each one completes, so a row is in the store as soon as its solve has finished,
+whatever becomes of the others.  Workers return ``(row, profiles, fields, packed solution)`` and never
+write the store: the store's lock and atomic merge stay in one process per sweep, and a worker on
+another machine needs no access to the results folder.
 
 - ``LocalExecutor(n_workers)``: serial for one worker, else a ``ProcessPoolExecutor`` of spawned
   processes that ignore Ctrl-C and exit with their parent (no extra install).
@@ -37,15 +37,14 @@ from typing import TYPE_CHECKING, Any, Callable, Protocol
 if TYPE_CHECKING:
     from repro.plan import Job
 
-__all__ = ["EXECUTORS", "ExecutorError", "MissingExtra", "Executor", "LocalExecutor", "DaskExecutor", "make_executor"]
+__all__ = ["EXECUTORS", "ExecutorError", "MissingExtra", "Executor", "LocalExecutor", "DaskExecutor",
+           "make_executor"]
 
 #: Names accepted by ``--executor``.
 EXECUTORS = ("local", "dask")
 
 #: ``finish(job, row, profiles, fields, packed)``: store one finished job (in the submitting process).
 Finish = Callable[["Job", dict, dict, dict, "bytes | None"], None]
-#: ``planar_profile(job)``: the stored profiles of a buckling job's planar twin (None for other states).
-PlanarProfile = Callable[["Job"], "dict | None"]
 
 
 class ExecutorError(RuntimeError):
@@ -59,28 +58,27 @@ class MissingExtra(ExecutorError):
 class Executor(Protocol):
     """Solves batches of jobs; ``finish`` is called in the submitting process as each one completes."""
 
-    def run_batch(self, batch: list[Job], planar_profile: PlanarProfile, finish: Finish) -> None: ...
+    def run_batch(self, batch: list[Job], finish: Finish) -> None: ...
 
     def close(self) -> None: ...
 
 
-def solve_job(job: Job, planar_profile: dict | None) -> tuple[dict, dict, dict, bytes | None]:
+def solve_job(job: Job) -> tuple[dict, dict, dict, bytes | None]:
     """Solve one job where it runs (a worker): ``(row, profiles, fields, packed solution or None)``, as
     ``solve_and_observe``."""
     from repro import execute  # through the module, so that a test's monkeypatch of it is seen
 
     fields: dict = {}
     packed: list[bytes] = []
-    row, prof = execute.solve_and_observe(job, planar_profile, fields, packed)
+    row, prof = execute.solve_and_observe(job, fields, packed)
     return row, prof, fields, (packed[0] if packed else None)
 
 
-def _solve_job_versioned(job: Job, planar_profile: dict | None
-                         ) -> tuple[dict, dict, dict, bytes | None, str]:
+def _solve_job_versioned(job: Job) -> tuple[dict, dict, dict, bytes | None, str]:
     """``solve_job`` plus the code version of the job's solver on this worker (checked by the submitter)."""
     from repro import execute
 
-    return (*solve_job(job, planar_profile), execute.code_version(job.solver))
+    return (*solve_job(job), execute.code_version(job.solver))
 
 
 def _worker_init(parent: int) -> None:
@@ -101,16 +99,16 @@ class LocalExecutor:
     def __init__(self, n_workers: int = 1) -> None:
         self.n_workers = int(n_workers)
 
-    def run_batch(self, batch: list[Job], planar_profile: PlanarProfile, finish: Finish) -> None:
+    def run_batch(self, batch: list[Job], finish: Finish) -> None:
         if self.n_workers > 1 and len(batch) > 1:
             with ProcessPoolExecutor(max_workers=self.n_workers, mp_context=mp.get_context("spawn"),
                                      initializer=_worker_init, initargs=(os.getpid(),)) as pool:
-                futures = {pool.submit(solve_job, j, planar_profile(j)): j for j in batch}
+                futures = {pool.submit(solve_job, j): j for j in batch}
                 for fut in as_completed(futures):
                     finish(futures[fut], *fut.result())
         else:
             for job in batch:
-                finish(job, *solve_job(job, planar_profile(job)))
+                finish(job, *solve_job(job))
 
     def close(self) -> None:
         """Nothing to release (a pool lives for one batch)."""
@@ -175,7 +173,7 @@ class DaskExecutor:
             self._owned_client = True
         return self._client
 
-    def run_batch(self, batch: list[Job], planar_profile: PlanarProfile, finish: Finish) -> None:
+    def run_batch(self, batch: list[Job], finish: Finish) -> None:
         if not batch:
             return
         distributed = _distributed()
@@ -184,7 +182,7 @@ class DaskExecutor:
         client = self.client
         self._versions: dict[str, str] = {}  # this process's code version per solver, hashed once a batch
         # pure=False and a unique key: a resubmitted job is solved again, never taken from a cache
-        futures = {client.submit(_solve_job_versioned, j, planar_profile(j), pure=False,
+        futures = {client.submit(_solve_job_versioned, j, pure=False,
                                  key=f"solve-{j.solver}-{j.scene.key()}-{j.resolution.key()}-"
                                      f"{os.urandom(4).hex()}"): j
                    for j in batch}
@@ -202,8 +200,8 @@ class DaskExecutor:
 
     def _outcome(self, job: Job, fut: Any, distributed: Any, code_version: Callable[[str], str],
                  job_error_row: Callable[[Job, str], dict]) -> tuple[dict, dict, dict, bytes | None]:
-        """``(row, profiles, fields, packed solution)`` of a finished future; a job that killed its workers becomes an
-        error row; a lost cluster or a worker that cannot run our code raises ``ExecutorError``."""
+        """``(row, profiles, fields, packed solution)`` of a finished future; a job that killed its workers
+        becomes an error row; a lost cluster or a worker that cannot run our code raises ``ExecutorError``."""
         try:
             row, prof, fields, packed, worker_version = fut.result()
         except distributed.KilledWorker as exc:
@@ -219,10 +217,12 @@ class DaskExecutor:
             raise ExecutorError(f"a Dask worker failed outside the solve of {job.label().strip()} "
                                 f"({type(exc).__name__}: {exc}): are the workers running this checkout "
                                 f"(pip install -e . on them)? Finished rows are kept") from None
-        expected = self._versions.get(job.solver) or self._versions.setdefault(job.solver, code_version(job.solver))
+        expected = (self._versions.get(job.solver)
+                    or self._versions.setdefault(job.solver, code_version(job.solver)))
         if worker_version != expected:
-            raise ExecutorError(f"a Dask worker runs {job.solver} code version {worker_version}, this process "
-                                f"{expected}: install the same checkout on the workers (finished rows are kept)")
+            raise ExecutorError(f"a Dask worker runs {job.solver} code version {worker_version}, this "
+                                f"process {expected}: install the same checkout on the workers (finished "
+                                f"rows are kept)")
         return row, prof, fields, packed
 
     def close(self) -> None:

@@ -18,7 +18,7 @@ from solvers import get_solver
 from solvers.api import Resolution, Scene
 
 __all__ = ["LADDER", "SMALL_STRAIN_FACTOR", "Job", "resolution_for", "ladder_text", "claim_scenes",
-           "reference_scenes", "jobs_for", "planar_twin"]
+           "reference_scenes", "jobs_for"]
 
 LADDER = (-2, -1, 0)
 
@@ -66,11 +66,6 @@ def ladder_text(solver: str, c: Claim, tier: str) -> str:
     return "/".join(f"{resolution_for(solver, c, tier, lv).level:+d}" for lv in LADDER) + f" of {tier}"
 
 
-def planar_twin(scene: Scene) -> Scene:
-    """The planar scene whose compressed zones a buckling scene's observables need."""
-    return scene.replace(state="planar", eps=0.0)
-
-
 def _scaled(scenes: tuple[Scene, ...], scale_T: float) -> tuple[Scene, ...]:
     return scenes if scale_T == 1.0 else tuple(sc.replace(T=sc.T * scale_T) for sc in scenes)
 
@@ -96,12 +91,10 @@ def reference_scenes(c: Claim, tier: str, scale_T: float = 1.0, whole: bool = Fa
 
 
 def jobs_for(claims: Iterable[Claim], solvers: Iterable[str], tier: str, scale_T: float = 1.0) -> list[Job]:
-    """All (solver, scene, resolution) a set of claims needs, in a dependency-respecting order."""
+    """All (solver, scene, resolution) a set of claims needs, cheap first."""
     jobs: dict[tuple, Job] = {}
 
     def add(job: Job) -> None:
-        if job.scene.state == "buckling":  # its observables need the planar compressed zones
-            add(Job(job.solver, planar_twin(job.scene), job.resolution))
         jobs.setdefault((job.solver, job.scene, job.resolution), job)
 
     for name in solvers:
@@ -109,7 +102,8 @@ def jobs_for(claims: Iterable[Claim], solvers: Iterable[str], tier: str, scale_T
         for c in claims:
             if name not in c.solvers or not set(c.needs) <= set(states):
                 continue
-            sets = [claim_scenes(c, tier, scale_T, whole=True), reference_scenes(c, tier, scale_T, whole=True)]
+            sets = [claim_scenes(c, tier, scale_T, whole=True),
+                    reference_scenes(c, tier, scale_T, whole=True)]
             for scenes in sets:
                 for level in LADDER:
                     for sc in scenes:

@@ -60,10 +60,7 @@ def work_precision(store: Store, tier: str = "ci", solvers: tuple[str, ...] = SO
         jobs = []
         for st in states:
             for lv in levels[st]:
-                sc = Scene(state=st)
-                if st == "buckling":
-                    jobs.append(Job(name, sc.replace(state="planar"), Resolution(tier, lv)))
-                jobs.append(Job(name, sc, Resolution(tier, lv)))
+                jobs.append(Job(name, Scene(state=st), Resolution(tier, lv)))
         run_jobs(store, jobs, quiet=quiet, version=version)
         for st in states:
             recs = [store.get(Job(name, Scene(state=st), Resolution(tier, lv)).key(version[name]))

@@ -16,10 +16,10 @@ def test_same_inputs_same_numbers(solver, state):
         pytest.skip(f"{solver} does not run {state} here: {s.unavailable or 'not implemented'}")
     scene, res = Scene(state=state, seed=3), Resolution("ci", -2)
     runs = []
-    for _ in range(2):
-        sol = s.solve(scene, res)
-        planar = observe(s.solve(scene.replace(state="planar"), res))[1] if state == "buckling" else None
-        runs.append(observe(sol, planar)[0])
+    for other in (None, scene.replace(T=2 * scene.T)):
+        if other is not None:  # a solve in between: a result must not depend on what came before
+            s.solve(other, res)
+        runs.append(observe(s.solve(scene, res))[0])
     a, b = runs
     assert a.keys() == b.keys()
     for k in a:

@@ -21,14 +21,13 @@ __all__ = ["observe", "inplane_observables", "buckling_observables", "wrinkled_o
            "TAUT_THRESHOLD", "PEAK_WINDOW", "COMPRESSED_ZONE_FRACTION", "first_crossing", "sigma2_mid"]
 
 
-def observe(sol: Solution, planar_profile: dict[str, np.ndarray] | None = None
-            ) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+def observe(sol: Solution) -> tuple[dict[str, float], dict[str, np.ndarray]]:
     """Dispatch on the scene's state."""
     state = sol.scene.state
     if state in ("planar", "tension_field"):
         return inplane_observables(sol)
     if state == "buckling":
-        return buckling_observables(sol, planar_profile)
+        return buckling_observables(sol)
     if state == "wrinkled":
         return wrinkled_observables(sol)
     raise NotImplementedError(f"no observables for state {state!r}")

@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from repro.observables.inplane import N_S, syy_mid
 from solvers.api import Solution
 
 __all__ = ["buckling_observables", "COMPRESSED_ZONE_FRACTION"]
@@ -16,9 +17,12 @@ __all__ = ["buckling_observables", "COMPRESSED_ZONE_FRACTION"]
 COMPRESSED_ZONE_FRACTION = 0.1  # the compressed zone ends where −σ_yy(s,0) falls below 10 % of its peak
 
 
-def buckling_observables(sol: Solution, planar_profile: dict[str, np.ndarray] | None = None
-                         ) -> tuple[dict[str, float], dict[str, np.ndarray]]:
-    """Observables of the buckling spectrum (Part I; §I, §II.A, Fig. 9)."""
+def buckling_observables(sol: Solution) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+    """Observables of the buckling spectrum (Part I; §I, §II.A, Fig. 9).
+
+    The compressed zones are those of the planar prestress the spectrum was computed on, which the
+    buckling solution carries (``sample_stress``); without it the zone observables are left out.
+    """
     sc, sp = sol.scene, sol.spectrum
     assert sp is not None, "buckling solution without a spectrum"
     vals = np.asarray(sp.values, dtype=float)
@@ -66,9 +70,9 @@ def buckling_observables(sol: Solution, planar_profile: dict[str, np.ndarray] | 
     kmax = k[1 + int(np.argmax(spec[1:]))]
     out["mode_wavelength_spectral"] = float(1.0 / kmax) if kmax > 0 else math.nan
     # where the mode lives: fraction of ∫ζ² inside the compressed zones of the planar state
-    if planar_profile is not None:
-        s, syy = planar_profile["s"], planar_profile["sigma_yy_mid"]
-        comp = -syy
+    if sol.sample_stress is not None:
+        s = np.linspace(0.0, L / 2, N_S)
+        comp = -syy_mid(sol, s)
         peak = comp.max()
         i_max = int(np.argmax(comp))
         beyond = np.nonzero(comp[i_max:] < COMPRESSED_ZONE_FRACTION * peak)[0]

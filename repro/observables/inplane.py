@@ -33,7 +33,8 @@ _gy, _gw = np.polynomial.legendre.leggauss(N_Y)
 _GY, _GW = 0.5 * _gy, 0.5 * _gw  # nodes/weights on [-1/2, 1/2]
 
 
-def _syy_mid(sol: Solution, s: np.ndarray) -> np.ndarray:
+def syy_mid(sol: Solution, s: np.ndarray) -> np.ndarray:
+    """σ_yy(s, y = 0)/T̃ on the midline at distances ``s`` from the clamp."""
     L = sol.scene.L
     s = np.atleast_1d(np.asarray(s, dtype=float))
     return sol.sample_stress(L / 2 - s, np.zeros_like(s))[1] / sol.scene.T
@@ -133,7 +134,7 @@ def inplane_observables(sol: Solution) -> tuple[dict[str, float], dict[str, np.n
     s = np.linspace(0.0, sc.L / 2, N_S)
     out: dict[str, float] = {}
     prof: dict[str, np.ndarray] = {"s": s}
-    _stress_profile_observables(sol, s, "mid", lambda t: _syy_mid(sol, t), out, prof)
+    _stress_profile_observables(sol, s, "mid", lambda t: syy_mid(sol, t), out, prof)
     _stress_profile_observables(sol, s, "avg", lambda t: _syy_avg(sol, t), out, prof)
     delta = _delta(sol, s)
     prof["delta"] = delta

@@ -63,24 +63,28 @@ class _Spy:
     def __init__(self, store: Store) -> None:
         self.store, self.batches = store, []
 
-    def run_batch(self, batch, planar_profile, finish):  # type: ignore[no-untyped-def]
+    def run_batch(self, batch, finish):  # type: ignore[no-untyped-def]
         self.batches.append(([j.scene.state for j in batch], len(self.store.observations())))
-        LocalExecutor().run_batch(batch, planar_profile, finish)
+        LocalExecutor().run_batch(batch, finish)
 
     def close(self) -> None:
         pass
 
 
-def test_buckling_batch_runs_after_its_planar_twins(tmp_path, monkeypatch):
+def test_one_batch_of_every_job_not_stored(tmp_path, monkeypatch):
+    """A buckling job needs no planar twin (its solution carries its prestress): the executor gets one
+    batch of every job not yet stored, in the planned order, and a rerun gives it nothing."""
     use_fake(monkeypatch, MeshFake())
     store = Store(tmp_path / "ci")
     jobs = [Job("fem", Scene(state=st), Resolution("ci", lv))
             for st in ("buckling", "planar") for lv in (-2, -1)]
     spy = _Spy(store)
     R.run_jobs(store, jobs, quiet=True, executor=spy)
-    # planar first (stored before the buckling batch starts), then buckling (the fake refuses it: error rows)
-    assert spy.batches == [(["planar", "planar"], 0), (["buckling", "buckling"], 2)]
+    # the fake refuses buckling: error rows, stored like any other
+    assert spy.batches == [(["buckling", "buckling", "planar", "planar"], 0)]
     assert sorted(store.observations().status) == ["error", "error", "ok", "ok"]
+    R.run_jobs(store, jobs, quiet=True, executor=spy)
+    assert spy.batches[1:] == [([], 4)]
 
 
 @pytest.mark.slow

@@ -104,7 +104,7 @@ def test_real_tension_field_zones_read_back(tmp_path):
 
     job = Job("fem", Scene(state="tension_field"), Resolution("ci", -2))
     fields: dict = {}
-    row, _ = solve_and_observe(job, None, fields)
+    row, _ = solve_and_observe(job, fields)
     assert row["status"] == "ok" and row["converged"]
     zone = fields["zone"]
     assert zone.dtype == np.int8 and set(np.unique(zone)) <= {ZONE_SLACK, ZONE_WRINKLED, ZONE_TAUT}
@@ -122,14 +122,14 @@ def test_fields_do_not_change_the_row(monkeypatch):
     job = Job("fem", Scene(), Resolution("ci", -1))
     fields: dict = {}
     row1, prof1 = solve_and_observe(job)
-    row2, prof2 = solve_and_observe(job, None, fields)
+    row2, prof2 = solve_and_observe(job, fields)
     assert row1 == row2 and prof1.keys() == prof2.keys()
     assert all(np.array_equal(prof1[k], prof2[k]) for k in prof1)
     assert fields.keys() >= {"points", "triangles", "u_x", "sigma_xy"}
     # a solution without a mesh (the plain fake) keeps no field, and its row is the same
     monkeypatch.setattr("repro.execute.get_solver", lambda name: FakeSolver())
     fields = {}
-    assert solve_and_observe(job, None, fields)[0] == row1 and fields == {}
+    assert solve_and_observe(job, fields)[0] == row1 and fields == {}
     assert solution_fields(FakeSolver().solve(Scene(), Resolution("ci", -1))) == {}
 
 

@@ -190,8 +190,7 @@ def test_every_registered_observable_is_computed(state):
     if state == "wrinkled":
         kw.update(zeta=_wrinkles(1e-3, 0.1), h_across=0.01, rows_needed=6.0, reference_planar_energy=-0.9)
     sol = _solution(state, syy=_bump_profile(0.5, 1.2, 5e-3), eps=1e-8 if state == "wrinkled" else 0.0, **kw)
-    planar = inplane_observables(_solution("planar", syy=_bump_profile(0.5, 1.2, 5e-3)))[1]
-    out, _ = observe(sol, planar if state == "buckling" else None)
+    out, _ = observe(sol)  # a buckling solution carries its planar prestress (``sample_stress``)
     missing = names_for(state) - set(out)
     assert not missing, f"registered for {state} but not computed: {sorted(missing)}"
     assert len({o.name for o in OBSERVABLES}) == len(OBSERVABLES)

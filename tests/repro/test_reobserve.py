@@ -51,8 +51,8 @@ def test_editing_an_observable_reobserves_without_solving(tmp_path, monkeypatch)
     monkeypatch.setattr(versions, "observables_version", lambda: "edited")
     plain = execute.observe
 
-    def edited(sol, planar_profile=None):  # type: ignore[no-untyped-def]
-        obs, prof = plain(sol, planar_profile)
+    def edited(sol):  # type: ignore[no-untyped-def]
+        obs, prof = plain(sol)
         obs["x_star_mid"] = 2.0 * obs["x_star_mid"]
         return obs, prof
 
