@@ -92,7 +92,8 @@ def element_study() -> None:
         print(f"  Ritz n={n:2d}: mu1={tb.ritz_threshold(tb.ELL, tb.NU, 1.0, -tb.BETA, n)[0]:.7e}", flush=True)
     for n in (4, 8, 16, 32):
         p, Qx, Qy = tb.bfs_plate(tb.ELL, n)
-        print(f"  BFS     n={n:2d} dofs={Qx.shape[1] * Qy.shape[1]:6d}: mu1={tb.bfs_tension_mu(n)[0]:.7e}", flush=True)
+        print(f"  BFS     n={n:2d} dofs={Qx.shape[1] * Qy.shape[1]:6d}: "
+              f"mu1={tb.bfs_tension_mu(n)[0]:.7e}", flush=True)
     for name, ns in (("argyris", (4, 8, 16)), ("morley", (4, 8, 16, 32, 64))):
         for n in ns:
             mu, nd = tb.skfem_tension_mu(name, n)
@@ -100,7 +101,8 @@ def element_study() -> None:
     for n in (8, 16, 32):
         print(f"  BFS laplacian-form n={n:2d}: mu1={tb.bfs_tension_mu(n, 'laplacian')[0]:.7e}", flush=True)
     for n in (16, 24):
-        print(f"  Ritz laplacian-form n={n:2d}: mu1={tb.ritz_threshold(tb.ELL, tb.NU, 1.0, -tb.BETA, n, 'laplacian')[0]:.7e}")
+        mu1 = tb.ritz_threshold(tb.ELL, tb.NU, 1.0, -tb.BETA, n, 'laplacian')[0]
+        print(f"  Ritz laplacian-form n={n:2d}: mu1={mu1:.7e}")
 
 
 def plate_study(L: float) -> None:
@@ -133,8 +135,9 @@ def solve_study() -> None:
         sol = bk.solve(SCENE, Resolution("ci", lev))
         dt = time.perf_counter() - t0
         sc = {k: round(v, 4) for k, v in sol.diagnostics.items() if k != "eps_c"}
-        print(f"  ci{lev:+d}: eps_c={sol.spectrum.values[0]:.6e} wall={dt:5.1f}s converged={sol.meta.converged} "
-              f"values={[f'{v:.5e}' for v in sol.spectrum.values]} kinds={sol.spectrum.kinds}\n      {sc}", flush=True)
+        print(f"  ci{lev:+d}: eps_c={sol.spectrum.values[0]:.6e} wall={dt:5.1f}s "
+              f"converged={sol.meta.converged} values={[f'{v:.5e}' for v in sol.spectrum.values]} "
+              f"kinds={sol.spectrum.kinds}\n      {sc}", flush=True)
         rows.append((f"ci{lev:+d}", float(sol.spectrum.values[0])))
     series("solve", rows)
 

@@ -219,8 +219,8 @@ def _compare_solvers(scene: Scene, smoke: bool = False) -> None:
     from solvers.fem import planar
 
     print("\n## Linear solvers (reduced system only; median of 3, 1 run above 2e5 DOFs)\n")
-    labels = {"splu": "splu (MMD_AT_PLUS_A)", "spsolve": "spsolve (COLAMD)", "cholmod": "CHOLMOD (scikit-sparse)",
-              "pyamg-cg": "CG + pyamg SA"}
+    labels = {"splu": "splu (MMD_AT_PLUS_A)", "spsolve": "spsolve (COLAMD)",
+              "cholmod": "CHOLMOD (scikit-sparse)", "pyamg-cg": "CG + pyamg SA"}
     print("| resolution | DOFs | " + " | ".join(f"{labels[m]} [s]" for m in planar.LINEAR_SOLVERS)
           + " | max rel. diff |")
     print("|---|---|" + "---|" * len(planar.LINEAR_SOLVERS) + "---|")

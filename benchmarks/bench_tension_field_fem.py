@@ -74,7 +74,8 @@ def main() -> None:
     alt = tf.solve_tension_field(scene, Resolution("ci", args.finest), etas=(1e-1, 1e-3, 1e-5, 1e-7),
                                  time_budget=args.budget if args.finest > 0 else None)
     print(f"  converged={alt.meta.converged} its={alt.meta.iterations} res={alt.meta.residual:.1e} "
-          + " ".join(f"{k}: rel diff {abs(alt.diagnostics[k] - fin.diagnostics[k]) / abs(fin.diagnostics[k]):.1e}"
+          + " ".join(f"{k}: rel diff "
+                     f"{abs(alt.diagnostics[k] - fin.diagnostics[k]) / abs(fin.diagnostics[k]):.1e}"
                      for k in ("x_star", "U", "Delta_0", "Phi2_strain_0")))
     if args.skip_extras:
         return
@@ -100,7 +101,8 @@ def main() -> None:
         vals.append([sol.diagnostics[k] for k in KEYS])
         print(f"  {label:7s} converged={sol.meta.converged} its={sol.meta.iterations} "
               f"res={sol.meta.residual:.1e} "
-              f"wall={time.perf_counter() - t:.1f}s " + " ".join(f"{k}={sol.diagnostics[k]:.6g}" for k in KEYS))
+              f"wall={time.perf_counter() - t:.1f}s "
+              + " ".join(f"{k}={sol.diagnostics[k]:.6g}" for k in KEYS))
     v = np.array(vals)
     print("  spread (max−min): " + " ".join(f"{k}={np.ptp(v[:, i]):.2e}" for i, k in enumerate(KEYS)))
     print("\n## Δ̃_TFT(0) versus T̃ (ci-2)\n")

@@ -42,7 +42,8 @@ def main() -> None:
         scene = Scene.from_thickness(4e-5, T=0.01, nu=0.4, state="wrinkled", L=8.0, start=args.start)
     else:
         scene = Scene(state="wrinkled", eps=args.eps_ratio * 1e-6, T=0.01, nu=0.4, L=8.0, start=args.start)
-    print(f"scene: eps = {scene.eps:.6e}, T = {scene.T}, L = {scene.L}, nu = {scene.nu}, start = {scene.start}")
+    print(f"scene: eps = {scene.eps:.6e}, T = {scene.T}, L = {scene.L}, nu = {scene.nu}, "
+          f"start = {scene.start}")
     rows = []
     for lev in args.levels:
         res = Resolution(args.tier, lev)
@@ -57,13 +58,16 @@ def main() -> None:
               f"converged = {sol.meta.converged}, n_dofs (classes) = {sol.meta.n_dofs}")
         print(f"  certificate: {sol.certificate}")
         print(f"  lambda = {lam:.6f}, A = {A:.6e}, U = {sol.energy:.12e}, U_plane - U = {gain:.6e}, "
-              f"rows per lambda = {lam / sol.h_across:.2f}, eps_c(mesh) = {d.get('eps_c_mesh', float('nan')):.4e}")
+              f"rows per lambda = {lam / sol.h_across:.2f}, "
+              f"eps_c(mesh) = {d.get('eps_c_mesh', float('nan')):.4e}")
         print(f"  condition(scaled Hessian) = {d['condition_scaled_hessian']:.3e}, "
-              f"decrement = {d['newton_decrement']:.2e}, full-space gradient = {d['full_space_gradient']:.2e}")
+              f"decrement = {d['newton_decrement']:.2e}, "
+              f"full-space gradient = {d['full_space_gradient']:.2e}")
         for b in sol.branches:
             print(f"  branch {b.label}: U = {b.energy:.12e}, lambda = {b.wavelength:.5f}, "
                   f"half-waves = {b.n_wrinkles}, certified = {b.certified}, n_negative = {b.n_negative}")
-        print("  " + ", ".join(f"{k} = {v:.4g}" for k, v in d.items() if k.startswith(("iterations", "wall"))))
+        print("  " + ", ".join(f"{k} = {v:.4g}" for k, v in d.items()
+                               if k.startswith(("iterations", "wall"))))
     if len(rows) > 1:
         lev_f, lam_f, A_f, U_f, g_f = rows[-1]
         print(f"\nrelative change to the finest level ({lev_f:+d}):")

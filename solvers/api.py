@@ -166,7 +166,8 @@ class Scene:
         if not isinstance(self.seed, (int, np.integer)):
             raise SceneError(f"seed must be an integer, got {self.seed!r}")
         if start_wavenumber(self.start) is None and self.start not in STARTS:
-            raise SceneError(f"start must be one of {STARTS} or 'sine<k>' with k in [1, 200], got {self.start!r}")
+            raise SceneError(f"start must be one of {STARTS} or 'sine<k>' with k in [1, 200], "
+                             f"got {self.start!r}")
         for name, v in (("L", L), ("nu", nu), ("T", T), ("eps", eps)):
             object.__setattr__(self, name, v)
 
