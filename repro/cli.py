@@ -1,4 +1,4 @@
-"""Command line: ``python -m repro list | run | report | extremes | bench | all | export``.
+"""Command line: ``python -m repro list | run | report | extremes | bench | branches | all | export``.
 
     python -m repro list [-k EXPR] [--solver S]              the claims (and which solvers can run them)
     python -m repro run [--tier ci] [-k EXPR] [--solver S] [--jobs 2] [--report]
@@ -6,7 +6,9 @@
     python -m repro report [--tier ci]                       Markdown + HTML from the stored results
     python -m repro extremes [--tier ci] [-k EXPR] [--solver S] [--timeout 60|none]
     python -m repro bench [--tier ci] [-k EXPR] [--solver S]  error against run time (work–precision)
-    python -m repro all [--tier ci] [--solver S]             run + bench + extremes + report (the main job)
+    python -m repro branches [--tier ci] [--solver S]        the wrinkled state's branch study
+    python -m repro all [--tier ci] [--solver S]             run + bench + extremes + branches + report
+                                                             (the main job)
     python -m repro export [--tier ci] [-k EXPR] [--solver S] [--level N] [--format vtu] [--out DIR]
                                                              stored fields as .vtu files, for ParaView
 
@@ -117,7 +119,7 @@ def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="python -m repro", description=__doc__,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
-    for name in ("list", "run", "report", "extremes", "bench", "all", "export"):
+    for name in ("list", "run", "report", "extremes", "bench", "branches", "all", "export"):
         q = (sub.add_parser(name, description=_EXPORT_HELP,
                             formatter_class=argparse.RawDescriptionHelpFormatter)
              if name == "export" else sub.add_parser(name))
@@ -153,7 +155,7 @@ def _parser() -> argparse.ArgumentParser:
                                 "(default: ./fields/<tier>)")
         if name == "run":
             q.add_argument("--report", action="store_true", help="write the report afterwards")
-        if name in ("run", "bench", "extremes", "all"):
+        if name in ("run", "bench", "extremes", "branches", "all"):
             q.add_argument("--quiet", action="store_true", help="no progress lines")
         if name in ("extremes", "all"):
             q.add_argument("--timeout", type=_timeout, default=60.0, metavar="SECONDS",
@@ -184,6 +186,9 @@ def _check_selection(args: argparse.Namespace) -> None:
                          "(re)compute with `run -k ...`, then run `report`")
     if getattr(args, "scheduler", None) and args.executor != "dask":
         raise UsageError("--scheduler ADDRESS needs --executor dask")
+    if args.cmd == "branches" and args.exprs:
+        raise UsageError("branches runs the whole study (every ε of the tier's wrinkled ε sweep); "
+                         "restrict it with --solver")
     if args.cmd == "all" and args.exprs:
         raise UsageError("all runs every part (claims, bench, extremes) and takes no -k; use -k with "
                          "`run`, `bench` or `extremes`, then `report`")
@@ -268,6 +273,17 @@ def _extremes(args: argparse.Namespace, expr: str | None, solvers: tuple[str, ..
     print(df[["extreme", "solver", "outcome", "wall_time", "detail"]].to_string(index=False, max_colwidth=70))
 
 
+def _branches(args: argparse.Namespace, solvers: tuple[str, ...]) -> None:
+    from repro.branches import run_branch_study
+    from repro.studies import branch_summary
+
+    store = _open_store(args, write=True)
+    rows = run_branch_study(store, args.tier, solvers, quiet=args.quiet)
+    summary = branch_summary(store.observations(), args.tier, solvers)
+    print(summary.to_string(index=False) if not summary.empty
+          else f"{len(rows)} branch-study rows; no summary (a default path or the finer level is missing)")
+
+
 def _report(args: argparse.Namespace) -> None:
     from repro.report import build_report
     from repro.results import ResultsFolderError, code_version
@@ -321,6 +337,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         _bench(args, expr, solvers)
     if args.cmd in ("extremes", "all"):
         _extremes(args, expr, solvers)
+    if args.cmd in ("branches", "all"):
+        _branches(args, solvers)
     if args.cmd == "report" or args.cmd == "all" or getattr(args, "report", False):
         _report(args)
     return 0

@@ -21,13 +21,15 @@ from pathlib import Path
 import pandas as pd
 
 from repro import verdict as V
+from repro.branches import BRANCH_LEVEL
 from repro.claims import CLAIMS
 from repro.plan import LADDER
 from repro.report_html import Figure, render
 from repro.results import Store, atomic_write_bytes, code_version
 from repro.studies import (
     CONVERGED_REL,
-    branch_table,
+    branch_rows,
+    branch_summary,
     gl_departure,
     resolution_study,
     tft_cross_check,
@@ -236,11 +238,19 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
            "NOTE: `dmesh` is compared at the claim's T̃ "
            "(no small-strain twin for wrinkled scenes: README, \"Agreement\").\n",
            _md_table(wrinkled_cross_check(obs)),
-           "### Wrinkled state: every distinct minimum (branch study)\n",
-           "Each start of the branch-study scenes (`Scene.start`) and each parity a solver reduced to, "
-           "with its energy, λ, wrinkle count and full-space Hessian certificate.  "
-           "The claims use the default start.\n",
-           _md_table(branch_table(obs))]
+           "### Wrinkled state: which minima the starts reach (branch study)\n",
+           "`python -m repro branches` (part of `all`): the default wrinkled scene at each ε of the tier's "
+           f"ε sweep, on level {BRANCH_LEVEL:+d} of the ladder (plus the solver's shift), from the default "
+           "path (what the claims use), the threshold mode, sinusoids with k − 1, k, k + 1 periods across "
+           "the width (k from the default λ) and a seeded random field.  Summary: distinct minima (wrinkle "
+           "count and λ), whether the default path reached the lowest energy, and the spread of λ among "
+           "the minima whose energy lies within the energy's discretization error of the lowest "
+           "(u_disc(U) = |U(level) − U(level + 1)| of the default path).  NOTE: the claims use the default "
+           "path; where it is not the lowest, or the spread is not 0, a λ claim on that mesh has an "
+           "uncertainty its error bar does not show.\n",
+           _md_table(branch_summary(obs, tier, SOLVER_NAMES)),
+           "\nEvery start (lowest energy first per solver and ε):\n",
+           _md_table(branch_rows(obs, tier, SOLVER_NAMES))]
     md += ["\n## Geometric nonlinearity: departure from linear elasticity against T̃\n",
            "Each cell: value (relative departure from the smallest T̃).  `fem` solves linear plane-stress "
            "elasticity (exactly linear in T̃); `dmesh` integrates the Green–Lagrange strain, as Surface "

@@ -339,7 +339,7 @@ class Store:
         df = self._load(self.obs_path).copy()
         if latest and not df.empty:
             cols = [c for c in ("solver", "state", "L", "nu", "T", "eps", "loading", "clamp", "n_modes",
-                                "seed", "tier", "level") if c in df]
+                                "seed", "start", "tier", "level") if c in df]
             df = df.drop_duplicates(subset=cols, keep="last")
         return df
 

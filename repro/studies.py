@@ -16,7 +16,8 @@ from repro.fit import richardson
 from solvers.api import Scene
 
 __all__ = ["DEFAULT_SCENE", "select_scene", "resolution_study", "gl_departure", "tft_cross_check",
-           "wrinkled_cross_check", "branch_table", "CONVERGED_REL"]
+           "wrinkled_cross_check", "branch_rows", "branch_summary", "BRANCH_COLUMNS",
+           "CONVERGED_REL"]
 
 #: The catalogue's default scene (L̃ = 8, ν = 0.4, T̃ = 0.01, clamped, load control); a study picks its
 #: state by ``replace``.
@@ -175,18 +176,85 @@ def wrinkled_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def branch_table(obs: pd.DataFrame) -> pd.DataFrame:
-    """Every wrinkled minimum stored: per solver, scene, level and start, its energy, λ, wrinkle count and
-    certificate, sorted by energy within a scene (the lowest first)."""
-    if obs.empty or "state" not in obs:
+#: Columns of the branch study's rows (observation column → shown name).
+BRANCH_COLUMNS = {"U": "U", "wrinkle_wavelength": "λ", "wrinkle_count": "zero crossings",
+                  "cert_certified": "certified", "cert_n_negative": "negative eigenvalues",
+                  "rows_per_wavelength": "2λ/h"}
+
+
+def _study_rows(obs: pd.DataFrame, tier: str, solver: str, eps: float) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(rows of every start at the study's level, default-start rows at every level) of one ε."""
+    from repro.branches import BRANCH_LEVEL, study_scenes
+    from solvers import get_solver
+
+    sc = [s for s in study_scenes(tier) if math.isclose(s.eps, eps, rel_tol=1e-12)][0]
+    mine = obs[(obs.solver == solver) & (obs.state == "wrinkled")]
+    sel = mine
+    for k in ("L", "nu", "T", "eps"):
+        sel = sel[np.isclose(sel[k].astype(float), getattr(sc, k), rtol=1e-12, atol=0)]
+    level = BRANCH_LEVEL + get_solver(solver).ladder_shift.get("wrinkled", 0)
+    return sel[sel.level == level], sel[sel.start == "default"]
+
+
+def branch_rows(obs: pd.DataFrame, tier: str, solvers: tuple[str, ...] | list[str]) -> pd.DataFrame:
+    """Every start of the branch study (``repro.branches``) that is stored: per solver and ε, its energy,
+    λ, wrinkle count, certificate and 2λ/h, the lowest energy first."""
+    from repro.branches import study_scenes
+
+    if obs.empty or "state" not in obs or "start" not in obs:
         return pd.DataFrame()
-    sel = obs[(obs.state == "wrinkled") & obs.status.isin(["ok", "under-resolved"])]
-    if sel.empty:
+    out = []
+    for solver in solvers:
+        for sc in study_scenes(tier):
+            rows, _ = _study_rows(obs, tier, solver, sc.eps)
+            rows = rows[rows.status.isin(["ok", "under-resolved"])]
+            if rows.empty:
+                continue
+            t = rows[["solver", "eps", "level", "start", "status",
+                      *[c for c in BRANCH_COLUMNS if c in rows]]].copy()
+            out.append(t.sort_values("U"))
+    if not out:
         return pd.DataFrame()
-    cols = {"U": "U", "wrinkle_wavelength": "λ", "wrinkle_count": "zero crossings",
-            "cert_certified": "certified", "cert_n_negative": "negative eigenvalues",
-            "rows_per_wavelength": "λ/h"}
-    keep = ["solver", "L", "T", "eps", "level", "start", "status", *[c for c in cols if c in sel]]
-    t = sel[[c for c in keep if c in sel]].rename(columns=cols).copy()
+    t = pd.concat(out, ignore_index=True).rename(columns=BRANCH_COLUMNS)
     t["eps"] = t["eps"].map(lambda e: f"{e / 1e-6:.3g} ε_c")
-    return t.sort_values(["solver", "L", "T", "eps", "level", "U"]).reset_index(drop=True)
+    return t
+
+
+def branch_summary(obs: pd.DataFrame, tier: str, solvers: tuple[str, ...] | list[str]) -> pd.DataFrame:
+    """Per solver and ε of the branch study: the distinct minima found (by wrinkle count and λ to three
+    digits), λ of the default path and of the lowest-energy minimum, their energy difference against the
+    energy's discretization error (|U(level) − U(level + 1)| of the default path: the claims' ladder), and
+    the spread of λ among the minima closer than that to the lowest — the λ uncertainty a branch choice
+    cannot resolve on this mesh."""
+    from repro.branches import study_scenes
+
+    if obs.empty or "start" not in obs:
+        return pd.DataFrame()
+    out = []
+    for solver in solvers:
+        for sc in study_scenes(tier):
+            rows, ladder = _study_rows(obs, tier, solver, sc.eps)
+            rows = rows[rows.status.isin(["ok", "under-resolved"]) & np.isfinite(rows.U.astype(float))]
+            default = rows[rows.start == "default"]
+            if rows.empty or default.empty or len(rows) < 2:
+                continue
+            lam = rows.wrinkle_wavelength.astype(float)
+            distinct = {(int(c), f"{v:.3g}") for c, v in zip(rows.wrinkle_count, lam)}
+            low = rows.loc[rows.U.astype(float).idxmin()]
+            d = default.iloc[0]
+            finer = ladder[ladder.level == int(d.level) + 1]
+            u_disc = (abs(float(finer.U.iloc[0]) - float(d.U)) if not finer.empty else math.nan)
+            near = rows[rows.U.astype(float) - float(low.U) <= u_disc] if math.isfinite(u_disc) else rows[:0]
+            spread = (float(near.wrinkle_wavelength.max() - near.wrinkle_wavelength.min())
+                      if len(near) > 1 else 0.0)
+            same = str(low.start) == "default" or math.isclose(float(low.U), float(d.U), rel_tol=1e-12)
+            out.append({
+                "solver": solver, "eps": f"{sc.eps / 1e-6:.3g} ε_c", "starts": len(rows),
+                "distinct minima": len(distinct),
+                "λ default path": float(d.wrinkle_wavelength), "λ lowest": float(low.wrinkle_wavelength),
+                "lowest from": str(low.start),
+                "U default − U lowest": float(d.U) - float(low.U), "u_disc(U)": u_disc,
+                "λ spread within u_disc": spread,
+                "default path is lowest": "yes" if same else "NO",
+            })
+    return pd.DataFrame(out)
