@@ -1,34 +1,34 @@
-"""Structured triangle meshes of the ribbon, graded towards the clamps.
+"""Structured triangle meshes of the ribbon, graded towards the clamps (one mesher, two grading laws).
 
 The sheet is x ∈ [-L̃/2, L̃/2], y ∈ [-1/2, 1/2] (W = 1; Xin & Davidovitch, Part II, Sec. II).  Where a
 clamped short edge meets a free long edge, plane elasticity has a corner singularity, σ ~ r^(λ−1) with
 0 < λ < 1 (Williams' clamped–free wedge), and next to the clamp the planar field has its boundary layer
 (the sign change of σ_yy at x* and the compression peak at x_max, Part I).  Away from the clamps the
 field relaxes exponentially (Saint-Venant) to the uniform uniaxial state, which P2 elements represent
-exactly, so the cells grow there.  The mesh can be refined towards x = ±L̃/2 and towards y = ±1/2;
-the default (``DEFAULT_GRADING``, chosen by measurement) refines along x only.
+exactly, so the cells grow there.
 
-The mesh is a tensor product of two graded node sequences, each quadrilateral split into two triangles.
-Being structured, a point is located by two binary searches (``GradedRectangle.locate``), which keeps
-sampling the solution at many points cheap.
+``ribbon_mesh`` is the one mesher of the ribbon states: a tensor product of two graded node sequences
+on the quarter [0, L̃/2] × [0, 1/2], each quadrilateral split into two triangles; the *full* mesh is the
+exact mirror image of the quarter mesh in both axes (diagonals mirrored too: SW–NE in the quadrants with
+x y > 0, NW–SE elsewhere), so a full-domain solve on it is the mirror-symmetric extension of the quarter
+solve up to round-off (tested).  Being structured, a point is located by two binary searches
+(``sampling.StructuredLocator``), which keeps sampling the solution at many points cheap.
 
-Node spacing along a coordinate s measured from the refined edge is h(s) ∝ (s + c)^q exp(g s)
-(``Grading``): q = 1, g = 0 is geometric growth (spacing proportional to the distance from the edge,
-plus c), q = g = 0 uniform.
-The number of cells in each direction is set from the triangle budget ``Resolution.n_triangles(L̃)``.
+The grading law is a parameter; each law sets the cell counts from the triangle budget of the full
+sheet (``Resolution.n_triangles(L̃)``) and the node sequences on the quarter:
 
-The *quarter* domain [0, L̃/2] × [0, 1/2] is used with symmetry conditions; the *full* mesh is the exact
-mirror image of the quarter mesh in both axes (diagonals mirrored too), so a full-domain solve on it is
-the mirror-symmetric extension of the quarter solve up to round-off (tested).
+* ``Grading`` (planar state, ``DEFAULT_GRADING`` chosen by measurement): spacing h(s) ∝ (s + c)^q exp(g s)
+  along a coordinate s measured from the refined edge: q = 1, g = 0 is geometric growth (spacing
+  proportional to the distance from the edge, plus c), q = g = 0 uniform.
+* ``DensityGrading`` (tension-field state, ``TENSION_FIELD_GRADING``): node density
+  ρ(d) = 1 + (ratio − 1) exp(−d/width) at the distance d from the clamps *and* from the free edges, with
+  even full-sheet cell counts, n_x ≈ sqrt(N L̃ / 2).
 
-Three meshers share ``tensor_triangles``: ``ribbon_mesh`` (planar state, power-law ``Grading``),
-``tension_field_mesh`` (tension-field state: a density-ratio grading towards the clamps *and* the free
-edges, and its own cell counts and triangle order) and ``plate_nodes`` (node lines of the BFS plate,
-buckling and wrinkled states).
-NOTE: ``tension_field_mesh`` is not a ``Grading`` of ``ribbon_mesh``: its spacing law, cell counts and
-triangle numbering (all triangles below the diagonals first) differ, and the numbering fixes skfem's
-DOF numbering and so the bits of every tension-field number; it is kept as it was measured
-(benchmarks/RESULTS_tension_field_fem.md).
+NOTE: the triangle numbering is an option too (``blocked``, see ``tensor_triangles``).  The
+tension-field state keeps the blocked numbering it was measured with: the numbering fixes skfem's DOF
+numbering and so the bits of every tension-field number.
+
+``plate_nodes`` gives the node lines of the BFS plate (buckling and wrinkled states).
 """
 
 from __future__ import annotations
@@ -46,11 +46,12 @@ __all__ = [
     "Grading",
     "DEFAULT_GRADING",
     "UNIFORM",
+    "DensityGrading",
+    "TENSION_FIELD_GRADING",
     "GradedRectangle",
     "graded_nodes",
-    "ribbon_mesh",
     "density_graded_nodes",
-    "tension_field_mesh",
+    "ribbon_mesh",
     "tensor_triangles",
     "full_sheet_arrays",
     "plate_nodes",
@@ -81,6 +82,23 @@ class Grading:
     q_y: float = 0.0
     growth_x: float = 0.7
     cells_ratio: float = 4.0
+
+    def quarter_nodes(self, L: float, n_triangles: int) -> tuple[np.ndarray, np.ndarray]:
+        """Increasing node coordinates (xs, ys) on the quarter, for ``n_triangles`` on the full sheet.
+
+        The quarter gets n_triangles / 8 quadrilaterals, n_x / n_y = ``cells_ratio`` (0: L̃).
+        """
+        ratio = self.cells_ratio if self.cells_ratio > 0 else L
+        cells_q = max(1.0, n_triangles / 8.0)  # quadrilaterals on the quarter
+        ny = max(1, int(round(math.sqrt(cells_q / ratio))))
+        nx = max(1, int(round(cells_q / ny)))
+        # Distances from the clamp (x) and from the free edge (y), turned into coordinates.
+        dx = graded_nodes(L / 2.0, nx, self.c_x, self.q_x, self.growth_x)
+        dy = graded_nodes(0.5, ny, self.c_y, self.q_y)
+        xs_q = (L / 2.0 - dx)[::-1]
+        ys_q = (0.5 - dy)[::-1]
+        xs_q[0], ys_q[0] = 0.0, 0.0
+        return xs_q, ys_q
 
 
 #: Chosen by measurement (benchmarks/RESULTS_planar_fem.md): of 60 gradings scanned at a fixed budget,
@@ -140,21 +158,72 @@ def graded_nodes(length: float, n_cells: int, c: float, q: float, growth: float 
 
 
 @dataclass(frozen=True)
+class DensityGrading:
+    """Node density ρ(d) = 1 + (ratio − 1) exp(−d / width), d the distance from the refined edge.
+
+    The spacing ∝ 1/ρ is ``ratio`` times finer at the clamps (x) and at the free edges (y) than in the
+    bulk, within about ``width`` of them.  Cell counts on the full sheet (both even, so that the quarter
+    is a quarter of it): n_x = 2 round(sqrt(N L̃ / 2) / 2), n_y = 2 round(N / (2 n_x) / 2), at least 2.
+
+    Attributes
+    ----------
+    ratio_x, width_x : float
+        Refinement ratio and width (units of W) towards the clamps.
+    ratio_y, width_y : float
+        Same towards the free edges.
+    """
+
+    ratio_x: float = 4.0
+    width_x: float = 0.4
+    ratio_y: float = 2.0
+    width_y: float = 0.15
+
+    def quarter_nodes(self, L: float, n_triangles: int) -> tuple[np.ndarray, np.ndarray]:
+        """Increasing node coordinates (xs, ys) on the quarter, for ``n_triangles`` on the full sheet."""
+        nx = max(2, 2 * round(math.sqrt(n_triangles * L / 2.0) / 2.0))
+        ny = max(2, 2 * round(n_triangles / (2.0 * nx) / 2.0))
+        return (density_graded_nodes(nx // 2, L / 2.0, self.ratio_x, self.width_x),
+                density_graded_nodes(ny // 2, 0.5, self.ratio_y, self.width_y))
+
+
+#: The tension-field state's grading (benchmarks/RESULTS_tension_field_fem.md was measured on it).
+TENSION_FIELD_GRADING = DensityGrading()
+
+
+def density_graded_nodes(n_cells: int, half: float, ratio: float, width: float) -> np.ndarray:
+    """``n_cells`` + 1 nodes 0 = s_0 < … < s_n = ``half``, denser by ``ratio`` within ~``width`` of s = half.
+
+    Node spacing ∝ 1/ρ(s), ρ(s) = 1 + (ratio − 1) exp(−(half − s)/width) (inverse CDF of ρ, trapezoidal
+    on 4001 points).
+    """
+    s = np.linspace(0.0, half, 4001)
+    rho = 1.0 + (ratio - 1.0) * np.exp(-(half - s) / width)
+    cdf = np.concatenate([[0.0], np.cumsum(0.5 * (rho[1:] + rho[:-1]) * np.diff(s))])
+    levels = np.linspace(0.0, cdf[-1], n_cells + 1)
+    nodes = np.interp(levels, cdf, s)
+    nodes[0], nodes[-1] = 0.0, half
+    return nodes
+
+
+@dataclass(frozen=True)
 class GradedRectangle:
-    """A tensor-product triangle mesh of the ribbon with a structured point locator.
+    """A tensor-product triangle mesh of the ribbon (quarter or full sheet), from ``ribbon_mesh``.
 
     Attributes
     ----------
     L : float
         Aspect ratio L̃ (sheet length in units of W).
     quarter : bool
-        True: the mesh covers [0, L̃/2] × [0, 1/2]; False: the full sheet.
+        True: the mesh covers [0, L̃/2] × [0, 1/2]; False: the full sheet (mirror image of the quarter).
     xs, ys : numpy.ndarray, shapes (n_x + 1,), (n_y + 1,)
         Increasing node coordinates of the tensor grid.
     diag_up : numpy.ndarray of bool, shape (n_x, n_y)
         Diagonal of each cell: True for SW–NE, False for NW–SE.
     mesh : skfem.MeshTri
-        The mesh; cell (i, j) holds triangles 2 (i n_y + j) (below the diagonal) and 2 (i n_y + j) + 1.
+        The mesh; its triangles are numbered as ``triangle_index`` says.
+    blocked : bool
+        Triangle numbering (``tensor_triangles``): False, cell (i, j) = k = i n_y + j holds triangles
+        2k (below its diagonal) and 2k + 1; True, triangles k and n_x n_y + k.
     """
 
     L: float
@@ -163,73 +232,31 @@ class GradedRectangle:
     ys: np.ndarray
     diag_up: np.ndarray
     mesh: MeshTri
+    blocked: bool = False
 
     @property
     def n_triangles(self) -> int:
         return int(self.mesh.t.shape[1])
 
-    def locate(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Index of a triangle containing each point (x, y) (vectorized; two binary searches).
-
-        Points on a shared edge get one of the adjacent triangles.  Points outside the mesh by more
-        than 1e-9 W raise ``ValueError``.
-
-        Parameters
-        ----------
-        x, y : numpy.ndarray, shape (n,)
-            Coordinates in units of W, inside the meshed rectangle.
-
-        Returns
-        -------
-        numpy.ndarray of int, shape (n,)
-        """
-        x = np.asarray(x, dtype=float).ravel()
-        y = np.asarray(y, dtype=float).ravel()
-        tol = 1e-9
-        xs, ys = self.xs, self.ys
-        if x.size and (
-            x.min() < xs[0] - tol or x.max() > xs[-1] + tol or y.min() < ys[0] - tol or y.max() > ys[-1] + tol
-        ):
-            raise ValueError(f"points outside the mesh [{xs[0]}, {xs[-1]}] × [{ys[0]}, {ys[-1]}]")
-        if self.quarter:
-            return self._locate_quadrant(x, y)
-        # Full sheet: locate the mirror image (|x|, |y|) in the positive quadrant and map the triangle
-        # back, so that points on mesh lines (where the element-wise stress is one-sided) get the mirror
-        # image of the triangle a quarter mesh would give them: samplers of the two then agree exactly.
-        nxq, nyq = (xs.size - 1) // 2, (ys.size - 1) // 2
-        quadrant = GradedRectangle(self.L, True, xs[nxq:], ys[nyq:], self.diag_up[nxq:, nyq:], self.mesh)
-        i_q, j_q, upper_q = quadrant._cell_and_side(np.abs(x), np.abs(y))
-        neg_x, neg_y = x < 0.0, y < 0.0
-        i = np.where(neg_x, nxq - 1 - i_q, nxq + i_q)
-        j = np.where(neg_y, nyq - 1 - j_q, nyq + j_q)
-        # Mirroring in y swaps the triangles below/above the diagonal; mirroring in x does not.
-        upper = np.where(neg_y, ~upper_q, upper_q)
-        return 2 * (i * (ys.size - 1) + j) + upper.astype(np.int64)
-
-    def _cell_and_side(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Cell (i, j) holding each point and whether it lies above the cell's diagonal."""
-        xs, ys = self.xs, self.ys
-        nx, ny = xs.size - 1, ys.size - 1
-        i = np.clip(np.searchsorted(xs, x, side="right") - 1, 0, nx - 1)
-        j = np.clip(np.searchsorted(ys, y, side="right") - 1, 0, ny - 1)
-        xi = (x - xs[i]) / (xs[i + 1] - xs[i])
-        eta = (y - ys[j]) / (ys[j + 1] - ys[j])
-        up = self.diag_up[i, j]
-        return i, j, np.where(up, eta > xi, xi + eta > 1.0)
-
-    def _locate_quadrant(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        i, j, upper = self._cell_and_side(x, y)
-        return 2 * (i * (self.ys.size - 1) + j) + upper.astype(np.int64)
+    def triangle_index(self, i: np.ndarray, j: np.ndarray, upper: np.ndarray) -> np.ndarray:
+        """Index of the triangle of cell (i, j) below (``upper`` False) or above its diagonal."""
+        ny = self.ys.size - 1
+        k = i * ny + j
+        if self.blocked:
+            return np.where(upper, k + (self.xs.size - 1) * ny, k)
+        return 2 * k + upper.astype(np.int64)
 
 
-def _mirrored_grid(xs_q: np.ndarray, ys_q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Full-sheet grid mirrored from the quarter grid, with the quarter's SW–NE diagonals mirrored."""
-    xs = np.concatenate([-xs_q[::-1], xs_q[1:]])
-    ys = np.concatenate([-ys_q[::-1], ys_q[1:]])
-    cx = 0.5 * (xs[1:] + xs[:-1])
-    cy = 0.5 * (ys[1:] + ys[:-1])
-    # In the quadrants with x y < 0 the mirror image of a SW–NE diagonal is NW–SE.
-    return xs, ys, np.outer(cx, cy) > 0.0
+def _mirrored(s_q: np.ndarray) -> np.ndarray:
+    """Full-sheet node sequence −s_n, …, −s_1, s_0 = 0, s_1, …, s_n from the quarter's s_0 = 0 < … < s_n."""
+    return np.concatenate([-s_q[:0:-1], s_q])
+
+
+def _diagonals(xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """SW–NE diagonals in the quadrants with x y > 0, NW–SE elsewhere (mirror image of the quarter's)."""
+    cx = 0.5 * (xs[:-1] + xs[1:])
+    cy = 0.5 * (ys[:-1] + ys[1:])
+    return np.outer(cx, cy) > 0.0
 
 
 def tensor_triangles(
@@ -238,9 +265,8 @@ def tensor_triangles(
     """Vertices (2, (n_x+1)(n_y+1)) and triangles (3, 2 n_x n_y) of the split tensor grid.
 
     Node (i, j) is i (n_y + 1) + j; cell (i, j) = k = i n_y + j holds triangle 2k below its diagonal and
-    2k + 1 above it (the convention of ``GradedRectangle.locate``); ``blocked=True``: triangle k below
-    and n_x n_y + k above it instead (the convention of ``tension_field_mesh`` and
-    ``sampling.StructuredFinder``).
+    2k + 1 above it; ``blocked=True``: triangle k below and n_x n_y + k above it instead
+    (``GradedRectangle.triangle_index``).
     """
     nx, ny = xs.size - 1, ys.size - 1
     X, Y = np.meshgrid(xs, ys, indexing="ij")
@@ -265,15 +291,21 @@ def full_sheet_arrays(grid: GradedRectangle) -> tuple[np.ndarray, np.ndarray]:
     For figures; builds no skfem mesh.  For a full-sheet ``grid`` it returns its own arrays.
     """
     if grid.quarter:
-        xs, ys, up = _mirrored_grid(grid.xs, grid.ys)
+        xs, ys = _mirrored(grid.xs), _mirrored(grid.ys)
+        up = _diagonals(xs, ys)
     else:
         xs, ys, up = grid.xs, grid.ys, grid.diag_up
-    p, t = tensor_triangles(xs, ys, up)
+    p, t = tensor_triangles(xs, ys, up, blocked=grid.blocked)
     return p.T.copy(), t.T.copy()
 
 
 def ribbon_mesh(
-    L: float, n_triangles: int, *, quarter: bool = True, grading: Grading = DEFAULT_GRADING
+    L: float,
+    n_triangles: int,
+    *,
+    quarter: bool = True,
+    grading: Grading | DensityGrading = DEFAULT_GRADING,
+    blocked: bool = False,
 ) -> GradedRectangle:
     """Graded mesh of the ribbon with about ``n_triangles`` triangles on the *full* sheet.
 
@@ -287,74 +319,24 @@ def ribbon_mesh(
         Triangle budget of the full L̃ × 1 sheet (``Resolution.n_triangles(L)``).
     quarter : bool
         Mesh the quarter [0, L̃/2] × [0, 1/2] (True) or the full sheet (False).
-    grading : Grading
-        Spacing law; ``cells_ratio = 0`` means n_x / n_y = L̃ (square cells when uniform).
+    grading : Grading or DensityGrading
+        Grading law: cell counts and node sequences (see the module docstring).
+    blocked : bool
+        Triangle numbering (``tensor_triangles``).
 
     Returns
     -------
     GradedRectangle
     """
-    ratio = grading.cells_ratio if grading.cells_ratio > 0 else L
-    cells_q = max(1.0, n_triangles / 8.0)  # quadrilaterals on the quarter
-    ny = max(1, int(round(math.sqrt(cells_q / ratio))))
-    nx = max(1, int(round(cells_q / ny)))
-    # Distances from the clamp (x) and from the free edge (y), turned into coordinates.
-    dx = graded_nodes(L / 2.0, nx, grading.c_x, grading.q_x, grading.growth_x)
-    dy = graded_nodes(0.5, ny, grading.c_y, grading.q_y)
-    xs_q = (L / 2.0 - dx)[::-1]
-    ys_q = (0.5 - dy)[::-1]
-    xs_q[0], ys_q[0] = 0.0, 0.0
-    if quarter:
-        xs, ys = xs_q, ys_q
-        diag_up = np.ones((nx, ny), dtype=bool)
-    else:
-        xs, ys, diag_up = _mirrored_grid(xs_q, ys_q)
-    p, t = tensor_triangles(xs, ys, diag_up)
+    xs, ys = grading.quarter_nodes(L, n_triangles)
+    if not quarter:
+        xs, ys = _mirrored(xs), _mirrored(ys)
+    diag_up = _diagonals(xs, ys)  # all SW–NE on the quarter
+    p, t = tensor_triangles(xs, ys, diag_up, blocked=blocked)
     # NOTE: MeshTri sorts the vertex indices inside each column (sort_t) but keeps the column order,
-    # which is all ``locate`` relies on.
-    return GradedRectangle(L=float(L), quarter=quarter, xs=xs, ys=ys, diag_up=diag_up, mesh=MeshTri(p, t))
-
-
-# ------------------------------------------------------------------------------------------------
-# Tension-field mesh: graded by a density ratio towards the clamps and the free edges
-# ------------------------------------------------------------------------------------------------
-def density_graded_nodes(n: int, half: float, ratio: float, width: float) -> np.ndarray:
-    """n + 1 nodes on [−half, half], symmetric, denser by ``ratio`` within ~``width`` of both ends.
-
-    Node spacing ∝ 1/ρ(s), ρ(s) = 1 + (ratio − 1) exp(−(half − |s|)/width) (inverse CDF of ρ).
-    ``n`` must be even so that s = 0 is a node.
-    """
-    s = np.linspace(0.0, half, 4001)
-    rho = 1.0 + (ratio - 1.0) * np.exp(-(half - s) / width)
-    cdf = np.concatenate([[0.0], np.cumsum(0.5 * (rho[1:] + rho[:-1]) * np.diff(s))])
-    levels = np.linspace(0.0, cdf[-1], n // 2 + 1)
-    right = np.interp(levels, cdf, s)
-    right[0], right[-1] = 0.0, half
-    return np.concatenate([-right[:0:-1], right])
-
-
-def tension_field_mesh(L: float, resolution: Resolution, *, grading: tuple[float, float] = (4.0, 2.0),
-                       quarter: bool = False) -> MeshTri:
-    """Structured triangulation of [−L̃/2, L̃/2] × [−½, ½] with ≈ ``resolution.n_triangles(L)`` triangles.
-
-    Graded towards the clamps (x-spacing ``grading[0]`` times finer within ≈ 0.4 W of them) and the
-    free edges (y-spacing ``grading[1]`` times finer within ≈ 0.15 W); diagonals are flipped by
-    quadrant so that the mesh is invariant under x → −x and y → −y.  ``quarter=True``: only the
-    quadrant [0, L̃/2] × [0, ½] of that same mesh (node for node, a quarter of the triangles).
-    Triangles are numbered ``blocked`` (``tensor_triangles``).
-    """
-    N = resolution.n_triangles(L)
-    nx = max(2, 2 * round(math.sqrt(N * L / 2.0) / 2.0))
-    ny = max(2, 2 * round(N / (2.0 * nx) / 2.0))
-    xs = density_graded_nodes(nx, L / 2.0, grading[0], 0.4)
-    ys = density_graded_nodes(ny, 0.5, grading[1], 0.15)
-    if quarter:
-        xs, ys = xs[nx // 2:], ys[ny // 2:]
-    cx = 0.5 * (xs[:-1] + xs[1:])
-    cy = 0.5 * (ys[:-1] + ys[1:])
-    # SW–NE diagonals in quadrants I and III, NW–SE in II and IV
-    p, t = tensor_triangles(xs, ys, np.outer(cx, cy) > 0.0, blocked=True)
-    return MeshTri(p, t)
+    # which is all ``triangle_index`` relies on.
+    return GradedRectangle(L=float(L), quarter=quarter, xs=xs, ys=ys, diag_up=diag_up, mesh=MeshTri(p, t),
+                           blocked=blocked)
 
 
 # ------------------------------------------------------------------------------------------------

@@ -42,6 +42,7 @@ from skfem.helpers import ddot, eye, sym_grad, trace
 from solvers.api import Resolution, Scene, SceneError, Solution, SolveMeta
 from solvers.fem.mesh import DEFAULT_GRADING, GradedRectangle, Grading, full_sheet_arrays, ribbon_mesh
 from solvers.fem.ribbon import grip_prolongation
+from solvers.fem.sampling import StructuredLocator, mirror_back, to_quadrant
 
 __all__ = [
     "LINEAR_SOLVERS",
@@ -142,12 +143,19 @@ class PlanarField:
 
     On each triangle u is a polynomial of degree k and ∇u of degree k − 1, so both are stored once as
     their values at the Lagrange nodes of those degrees on every triangle; a sample is then a point
-    location (two binary searches), an affine inverse map and a combination of Lagrange shape functions.
+    location (``sampling.StructuredLocator``), an affine inverse map and a combination of Lagrange shape
+    functions.  A quarter solution is mirrored onto the full sheet (``sampling.to_quadrant``,
+    ``sampling.mirror_back``).
+
+    NOTE: the values are tabulated here rather than sampled through ``sampling.PointEvaluator`` (shape
+    functions evaluated at each point): 5× faster on the harness grid (321 × 41 points, ci−1: 1.8 ms
+    against 9 ms), and the two round differently (u by ~1e-18 W), which the planar Φ² from slaving,
+    Δ̃(x) − ν T̃ ≈ 1e-11…1e-7 on |x| < 2, turns into relative changes up to 2e-8 (measured).
 
     Attributes
     ----------
     grid : GradedRectangle
-        The mesh and its locator (quarter or full sheet).
+        The mesh (quarter or full sheet).
     basis : skfem.CellBasis
         Vector P_k basis on ``grid.mesh``.
     u : numpy.ndarray, shape (basis.N,)
@@ -165,8 +173,10 @@ class PlanarField:
     degree: int = 2
     _u_nodes: np.ndarray = field(init=False, repr=False)  # (n_triangles, n_k, 2): u_i at P_k nodes
     _grad_nodes: np.ndarray = field(init=False, repr=False)  # (n_triangles, n_{k−1}, 4): ∂_j u_i
+    locate: StructuredLocator = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        self.locate = StructuredLocator(self.grid)
         self._u_nodes = self._tabulate(self.degree, gradient=False)
         self._grad_nodes = self._tabulate(self.degree - 1, gradient=True)
 
@@ -188,7 +198,7 @@ class PlanarField:
         return np.ascontiguousarray(np.moveaxis(out, 0, -1))
 
     def _barycentric(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        cells = self.grid.locate(x, y)
+        cells = self.locate(x, y)
         X = self.basis.mapping.invF(np.vstack([x, y])[:, :, np.newaxis], tind=cells)[..., 0]
         return cells, np.array([1.0 - X[0] - X[1], X[0], X[1]])  # (n,), (3, n)
 
@@ -211,21 +221,12 @@ class PlanarField:
         x = np.asarray(x, dtype=float).ravel()
         y = np.asarray(y, dtype=float).ravel()
         if self.grid.quarter:
-            sx = np.where(x < 0.0, -1.0, 1.0)
-            sy = np.where(y < 0.0, -1.0, 1.0)
-            cells, lam = self._barycentric(np.abs(x), np.abs(y))
-        else:
-            cells, lam = self._barycentric(x, y)
+            x, y, s = to_quadrant(x, y)
+        cells, lam = self._barycentric(x, y)
         val = self._u_at(cells, lam) if want_u else None
         grad = self._grad_at(cells, lam) if want_grad else None
         if self.grid.quarter:
-            # u_x odd in x, even in y; u_y even in x, odd in y (reflection symmetry of the loaded sheet).
-            if val is not None:
-                val[0] *= sx
-                val[1] *= sy
-            if grad is not None:
-                grad[0, 1] *= sx * sy
-                grad[1, 0] *= sx * sy
+            val, grad = mirror_back(val, grad, s)
         return val, grad
 
     def displacement(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -10,10 +10,11 @@ free wrinkles; σ_TFT is compression-free, Eq. 8).  For displacement control u_x
 U = E.  Clamps: u_y = 0 ("clamped") or free ("sliding", a verification scene); long edges free.
 
 Where each piece lives: the mesh (P2 vector elements on a structured triangulation graded towards the
-clamps and the free edges, symmetric under x → −x and y → −y) is ``mesh.tension_field_mesh``; the
+clamps and the free edges, symmetric under x → −x and y → −y) is ``tension_field_grid``: the one mesher
+``mesh.ribbon_mesh`` with ``mesh.TENSION_FIELD_GRADING`` and the blocked triangle numbering; the
 discrete problem (quadrature of order 4, regime per quadrature point) ``relaxed_problem``; clamps,
 mirror conditions and the rigid grip (one reduced unknown a, u_x = ±a on the two clamps) ``ribbon``;
-the samplers ``sampling``; the diagnostics ``tension_field_diagnostics``.
+the point locator and samplers ``sampling``; the diagnostics ``tension_field_diagnostics``.
 
 Solver (default, ``continuation`` in ``newton.py``): the exact relaxed density is C¹ but not C², and on
 the ribbon the planar bulk is marginal (e₂ ≈ −ν e₁), so quadrature points near the free edges sit on
@@ -61,7 +62,7 @@ import numpy as np
 
 from solvers.api import Resolution, Scene, SolveMeta, Solution
 from solvers.fem import relaxed
-from solvers.fem.mesh import tension_field_mesh
+from solvers.fem.mesh import TENSION_FIELD_GRADING, DensityGrading, GradedRectangle, ribbon_mesh
 from solvers.fem.newton import (
     CONTINUATION_REGULARIZATION,
     ETA_SCHEDULE,
@@ -74,10 +75,10 @@ from solvers.fem.newton import (
 )
 from solvers.fem.relaxed_problem import RelaxedProblem, hooke_solution
 from solvers.fem.ribbon import relaxed_ribbon_problem
-from solvers.fem.sampling import MirroredEvaluator, PointEvaluator, StructuredFinder
+from solvers.fem.sampling import MirroredEvaluator, PointEvaluator, StructuredLocator
 from solvers.fem.tension_field_diagnostics import tension_field_diagnostics
 
-__all__ = ["default_time_budget", "solve", "solve_tension_field"]
+__all__ = ["default_time_budget", "tension_field_grid", "solve", "solve_tension_field"]
 
 #: Mesh sequencing: solve first on coarser meshes (level − 1, …) down to this many triangles.
 SEQUENCE_BASE_TRIANGLES = 1000
@@ -96,6 +97,22 @@ TIME_BUDGET_MAX = 120.0
 def default_time_budget(n_triangles: int) -> float:
     """Wall-time bound (s) of a solve on ``n_triangles`` triangles (see ``TIME_BUDGET_PER_TRIANGLE``)."""
     return min(TIME_BUDGET_MAX, max(TIME_BUDGET_MIN, TIME_BUDGET_PER_TRIANGLE * n_triangles))
+
+
+def tension_field_grid(
+    L: float,
+    resolution: Resolution,
+    *,
+    quarter: bool = False,
+    grading: DensityGrading = TENSION_FIELD_GRADING,
+) -> GradedRectangle:
+    """The tension-field mesh: ≈ ``resolution.n_triangles(L)`` triangles on the full sheet, graded
+    towards the clamps and the free edges (``grading``), mirror symmetric; ``quarter=True``: the
+    quadrant [0, L̃/2] × [0, ½] of that same mesh (node for node, a quarter of the triangles).
+
+    NOTE: the blocked triangle numbering is the one the state was measured with (``mesh`` docstring).
+    """
+    return ribbon_mesh(L, resolution.n_triangles(L), quarter=quarter, grading=grading, blocked=True)
 
 
 def random_contraction(scene: Scene, problem: RelaxedProblem, info: dict[str, Any]) -> np.ndarray:
@@ -124,7 +141,7 @@ def solve_tension_field(
     max_iterations: int = SEMISMOOTH_MAX_ITERATIONS,
     regularization: float | None = None,
     initial: str = "planar",
-    grading: tuple[float, float] = (4.0, 2.0),
+    grading: DensityGrading = TENSION_FIELD_GRADING,
     time_budget: float | None = None,
     method: str = "continuation",
     etas: tuple[float, ...] = ETA_SCHEDULE,
@@ -147,6 +164,8 @@ def solve_tension_field(
     quarter : bool
         Solve on the quadrant [0, L̃/2] × [0, ½] of the same mesh with the mirror conditions (default;
         exact, see the module docstring) or on the full sheet.
+    grading : DensityGrading
+        Mesh grading towards the clamps and the free edges (``tension_field_grid``).
     time_budget : float, optional
         Wall-time bound in seconds for the whole call (coarser sequencing levels included); default
         ``default_time_budget(n_triangles)``.  When it runs out the iterate reached so far is returned
@@ -160,8 +179,9 @@ def solve_tension_field(
         regularization = CONTINUATION_REGULARIZATION if continued else SEMISMOOTH_REGULARIZATION
     t0 = time.perf_counter()
     seq_iterations = 0
-    sheet = tension_field_mesh(scene.L, resolution, grading=grading)
-    mesh = tension_field_mesh(scene.L, resolution, grading=grading, quarter=True) if quarter else sheet
+    sheet_grid = tension_field_grid(scene.L, resolution, grading=grading)
+    grid = tension_field_grid(scene.L, resolution, grading=grading, quarter=True) if quarter else sheet_grid
+    sheet, mesh = sheet_grid.mesh, grid.mesh
     mult = 4.0 if quarter else 1.0  # the quarter holds a quarter of the energy
     if time_budget is None:
         time_budget = default_time_budget(int(mesh.t.shape[1]))
@@ -205,7 +225,7 @@ def solve_tension_field(
                                 max_iterations=max_iterations, regularization=regularization,
                                 deadline=deadline)
     u = problem.full(res.q)
-    ev: PointEvaluator | MirroredEvaluator = PointEvaluator(problem.basis, StructuredFinder(mesh))
+    ev: PointEvaluator | MirroredEvaluator = PointEvaluator(problem.basis, StructuredLocator(grid))
     if quarter:
         ev = MirroredEvaluator(ev)
     scalars, profiles = tension_field_diagnostics(scene, problem, u, u_plane, ev, sheet)

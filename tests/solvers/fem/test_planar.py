@@ -305,11 +305,11 @@ def test_sampled_stress_is_hookes_law_of_sampled_displacement(quarter: bool, ele
     uy = (u(x, y + h) - u(x, y - h))[:2] / (2 * h)
     # Drop the few points whose difference stencil straddles an element edge (the gradient jumps there).
     same = np.ones_like(x, dtype=bool)
-    grid = sol.sample_stress.__self__.grid
+    field = sol.sample_stress.__self__
     for dx_, dy_ in ((h, 0), (-h, 0), (0, h), (0, -h)):
-        xx, yy = (x + dx_, y + dy_) if not grid.quarter else (np.abs(x + dx_), np.abs(y + dy_))
-        x0, y0 = (x, y) if not grid.quarter else (np.abs(x), np.abs(y))
-        same &= grid.locate(xx, yy) == grid.locate(x0, y0)
+        xx, yy = (x + dx_, y + dy_) if not field.grid.quarter else (np.abs(x + dx_), np.abs(y + dy_))
+        x0, y0 = (x, y) if not field.grid.quarter else (np.abs(x), np.abs(y))
+        same &= field.locate(xx, yy) == field.locate(x0, y0)
     assert same.mean() > 0.9
     nu = scene.nu
     exx, eyy, exy = ux[0], uy[1], 0.5 * (uy[0] + ux[1])

@@ -21,11 +21,11 @@ from skfem import Basis, ElementTriP2, ElementVector, FacetBasis, LinearForm, Me
 from solvers.api import Resolution, Scene
 from solvers.fem import relaxed
 from solvers.fem import tension_field as tf
-from solvers.fem.mesh import tension_field_mesh
+from solvers.fem.mesh import TENSION_FIELD_GRADING
 from solvers.fem.newton import ETA_SCHEDULE, SEMISMOOTH_RTOL, SemismoothResult, semismooth_newton
 from solvers.fem.relaxed_problem import RelaxedProblem, hooke_solution
 from solvers.fem.ribbon import relaxed_ribbon_problem
-from solvers.fem.sampling import MirroredEvaluator, PointEvaluator, StructuredFinder
+from solvers.fem.sampling import MirroredEvaluator, PointEvaluator, StructuredLocator
 
 COARSE = Resolution("ci", -3)  # ≈ 170 triangles on L̃ = 8
 CI_COARSE = Resolution("ci", -2)  # ≈ 680 triangles
@@ -93,7 +93,7 @@ def test_sliding_minimizers_form_a_family() -> None:
     sc = Scene(state="tension_field", clamp="sliding", L=4.0, T=0.01)
     sol = tf.solve_tension_field(sc, Resolution("ci", -3))
     assert sol.meta.converged
-    pb, info = relaxed_ribbon_problem(sc, tension_field_mesh(sc.L, Resolution("ci", -3)))
+    pb, info = relaxed_ribbon_problem(sc, tf.tension_field_grid(sc.L, Resolution("ci", -3)).mesh)
     xd, yd = pb.basis.doflocs
     q = pb.PT @ np.where(info["comp"] == 0, *sol.sample_displacement(xd, yd)[:2]) / np.asarray(
         pb.P.multiply(pb.P).sum(axis=0)).ravel()
@@ -272,10 +272,12 @@ def test_regularization_does_not_change_macro_observables() -> None:
 def _reduced(sol, scene: Scene, res: Resolution) -> tuple[RelaxedProblem, np.ndarray, dict]:
     """The exact discrete problem of ``sol`` and its reduced iterate, rebuilt from the sampled field."""
     quarter = bool(sol.meta.extra["quarter"])
-    pb, info = relaxed_ribbon_problem(scene, tension_field_mesh(scene.L, res, quarter=quarter), quarter)
+    grid = tf.tension_field_grid(scene.L, res, quarter=quarter)
+    pb, info = relaxed_ribbon_problem(scene, grid.mesh, quarter)
     xd, yd = pb.basis.doflocs
     u = np.where(info["comp"] == 0, *sol.sample_displacement(xd, yd)[:2])
     q = pb.PT @ (u - pb.u0) / np.asarray(pb.P.multiply(pb.P).sum(axis=0)).ravel()
+    info = {**info, "grid": grid}
     return pb, q, info
 
 
@@ -299,7 +301,7 @@ def test_meta_residual_is_the_exact_relaxed_residual(ribbon) -> None:
     assert ribbon.meta.residual <= SEMISMOOTH_RTOL
     quarter = info["quarter"]
     assert (4.0 if quarter else 1.0) * pb.enthalpy(q) == pytest.approx(ribbon.energy, rel=1e-12)
-    ev = PointEvaluator(pb.basis, StructuredFinder(pb.basis.mesh))
+    ev = PointEvaluator(pb.basis, StructuredLocator(info["grid"]))
     ev = MirroredEvaluator(ev) if quarter else ev
     x, y = np.linspace(-3.9, 3.9, 9), np.linspace(-0.45, 0.45, 9)
     _, gr = ev(pb.full(q), x, y)
@@ -350,7 +352,8 @@ def test_time_budget_bounds_the_cost() -> None:
 def test_quarter_equals_full_sheet() -> None:
     """The quarter solve (mirror conditions on the quadrant of the same mesh) reproduces the full-sheet
     solve: the relaxed problem is convex and the mesh and data are mirror symmetric, so symmetrizing a
-    minimizer gives a minimizer; the continuation from the symmetric planar state stays symmetric."""
+    minimizer gives a minimizer; the continuation from the symmetric planar state stays symmetric.
+    Points on mesh lines too (the one-sided stress there: the locator mirrors), e.g. the harness grid."""
     sc = Scene(state="tension_field")
     q = tf.solve_tension_field(sc, CI_COARSE)
     f = tf.solve_tension_field(sc, CI_COARSE, quarter=False)
@@ -364,15 +367,39 @@ def test_quarter_equals_full_sheet() -> None:
     rng = np.random.default_rng(1)
     x, y = rng.uniform(-4.0, 4.0, 500), rng.uniform(-0.5, 0.5, 500)
     np.testing.assert_allclose(q.sample_stress(x, y), f.sample_stress(x, y), atol=1e-9 * sc.T)
+    xg, yg = (a.ravel() for a in np.meshgrid(np.linspace(-4.0, 4.0, 321), np.linspace(-0.5, 0.5, 41)))
+    np.testing.assert_allclose(q.sample_stress(xg, yg), f.sample_stress(xg, yg), atol=1e-9 * sc.T)
     np.testing.assert_allclose(q.sample_displacement(x, y), f.sample_displacement(x, y), atol=1e-9 * sc.T)
     np.testing.assert_array_equal(q.profiles["zone_map"][1], f.profiles["zone_map"][1])
 
 
-def test_structured_finder_matches_skfem() -> None:
-    mesh = tension_field_mesh(8.0, CI_COARSE)
+def test_tension_field_grid_is_graded_and_mirror_symmetric() -> None:
+    """The quarter grid is the quadrant of the full one node for node, the full one mirror symmetric;
+    the spacing shrinks monotonically towards the clamp and the free edge, ≈ ``ratio`` times finer there
+    than in the middle (ρ = 1 + (ratio − 1) e^(−d/width), ``DensityGrading``)."""
+    res = Resolution("ci", 0)
+    full, quarter = tf.tension_field_grid(8.0, res), tf.tension_field_grid(8.0, res, quarter=True)
+    nxq, nyq = quarter.xs.size - 1, quarter.ys.size - 1
+    np.testing.assert_array_equal(full.xs[nxq:], quarter.xs)
+    np.testing.assert_array_equal(full.ys[nyq:], quarter.ys)
+    np.testing.assert_array_equal(full.xs, -full.xs[::-1])
+    np.testing.assert_array_equal(full.ys, -full.ys[::-1])
+    assert full.n_triangles == 4 * quarter.n_triangles == 2 * (2 * nxq) * (2 * nyq)
+    assert full.n_triangles == pytest.approx(res.n_triangles(8.0), rel=0.05)
+    hx, hy = np.diff(quarter.xs), np.diff(quarter.ys)
+    assert np.all(np.diff(hx) < 0) and np.all(np.diff(hy) < 0)
+    g = TENSION_FIELD_GRADING
+    assert hx[0] / hx[-1] == pytest.approx(g.ratio_x, rel=0.05)
+    assert hy[0] / hy[-1] == pytest.approx(g.ratio_y, rel=0.1)  # 13 cells on the half width: coarse
+
+
+@pytest.mark.parametrize("quarter", [False, True], ids=["full", "quarter"])
+def test_structured_locator_matches_skfem(quarter: bool) -> None:
+    grid = tf.tension_field_grid(8.0, CI_COARSE, quarter=quarter)
     rng = np.random.default_rng(0)
     x, y = rng.uniform(-4.0, 4.0, 2000), rng.uniform(-0.5, 0.5, 2000)
-    np.testing.assert_array_equal(StructuredFinder(mesh)(x, y), mesh.element_finder()(x, y))
+    x, y = (np.abs(x), np.abs(y)) if quarter else (x, y)
+    np.testing.assert_array_equal(StructuredLocator(grid)(x, y), grid.mesh.element_finder()(x, y))
 
 
 def test_ribbon_ci_minus1_converges_schedule_independent() -> None:
