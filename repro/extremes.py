@@ -149,12 +149,8 @@ def _solve_in_child(q: Any, solver: str, scene: Scene, res: Resolution, parent: 
     from repro.observables import observe
 
     try:
-        s = get_solver(solver)
-        sol = s.solve(scene, res)
-        planar = None
-        if scene.state == "buckling":
-            planar = observe(s.solve(scene.replace(state="planar"), res))[1]
-        obs, _ = observe(sol, planar)
+        sol = get_solver(solver).solve(scene, res)
+        obs, _ = observe(sol)  # a buckling solution carries its planar prestress
         q.put(("done", bool(sol.meta.converged), sol.meta.message, obs, sol.meta.wall_time))
     except Exception as exc:  # noqa: BLE001 — reported as a clear failure
         q.put(("error", False, f"{type(exc).__name__}: {exc}"[:300], {}, 0.0))
