@@ -25,9 +25,9 @@ from typing import TYPE_CHECKING, Any, Iterable
 
 import numpy as np
 
+from repro.archive import pack_solution
 from repro.observables import TAUT_THRESHOLD, observe
 from repro.plan import Job
-from repro.archive import pack_solution
 from repro.results import Store
 from repro.versions import code_version, solver_version
 from solvers import SOLVER_NAMES, get_solver
