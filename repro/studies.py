@@ -239,18 +239,21 @@ def branch_summary(obs: pd.DataFrame, tier: str, solvers: tuple[str, ...] | list
             if rows.empty or default.empty or len(rows) < 2:
                 continue
             lam = rows.wrinkle_wavelength.astype(float)
-            distinct = {(int(c), f"{v:.3g}") for c, v in zip(rows.wrinkle_count, lam)}
-            low = rows.loc[rows.U.astype(float).idxmin()]
+            key = [(int(c), f"{v:.3g}") for c, v in zip(rows.wrinkle_count, lam)]
+            # one row per distinct minimum (its lowest-energy start)
+            minima = rows.assign(_minimum=key).sort_values("U").drop_duplicates("_minimum")
+            low = minima.iloc[0]
             d = default.iloc[0]
             finer = ladder[ladder.level == int(d.level) + 1]
             u_disc = (abs(float(finer.U.iloc[0]) - float(d.U)) if not finer.empty else math.nan)
-            near = rows[rows.U.astype(float) - float(low.U) <= u_disc] if math.isfinite(u_disc) else rows[:0]
+            near = (minima[minima.U.astype(float) - float(low.U) <= u_disc] if math.isfinite(u_disc)
+                    else minima[:0])
             spread = (float(near.wrinkle_wavelength.max() - near.wrinkle_wavelength.min())
                       if len(near) > 1 else 0.0)
             same = str(low.start) == "default" or math.isclose(float(low.U), float(d.U), rel_tol=1e-12)
             out.append({
                 "solver": solver, "eps": f"{sc.eps / 1e-6:.3g} ε_c", "starts": len(rows),
-                "distinct minima": len(distinct),
+                "distinct minima": len(minima),
                 "λ default path": float(d.wrinkle_wavelength), "λ lowest": float(low.wrinkle_wavelength),
                 "lowest from": str(low.start),
                 "U default − U lowest": float(d.U) - float(low.U), "u_disc(U)": u_disc,

@@ -76,11 +76,15 @@ def test_summary_finds_a_lower_branch_and_the_spread_within_the_discretization_e
 
 
 def test_summary_of_a_unique_minimum():
+    """Starts that reach one minimum (λ equal to rounding) have no spread, whatever u_disc."""
     eps = study_scenes("ci")[1].eps
-    obs = _obs([("default", BRANCH_LEVEL, -2.0, 0.09, 10), ("random", BRANCH_LEVEL, -2.0, 0.09, 10)], eps)
-    s = branch_summary(obs, "ci", ["fem"]).iloc[0]
+    rows = [("default", BRANCH_LEVEL, -2.0, 0.09, 10), ("random", BRANCH_LEVEL, -2.0 - 1e-19, 0.0900001, 10)]
+    s = branch_summary(_obs(rows, eps), "ci", ["fem"]).iloc[0]
     assert s["distinct minima"] == 1 and s["default path is lowest"] == "yes"
     assert math.isnan(s["u_disc(U)"]) and s["λ spread within u_disc"] == 0.0  # no finer level stored
+    s = branch_summary(_obs(rows + [("default", BRANCH_LEVEL + 1, -2.1, 0.091, 10)], eps), "ci",
+                       ["fem"]).iloc[0]
+    assert s["u_disc(U)"] == pytest.approx(0.1) and s["λ spread within u_disc"] == 0.0
 
 
 def test_cli_refuses_a_selection(capsys):
