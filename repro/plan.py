@@ -92,11 +92,7 @@ def reference_scenes(c: Claim, tier: str, scale_T: float = 1.0, whole: bool = Fa
 
 def jobs_for(claims: Iterable[Claim], solvers: Iterable[str], tier: str, scale_T: float = 1.0) -> list[Job]:
     """All (solver, scene, resolution) a set of claims needs, cheap first."""
-    jobs: dict[tuple, Job] = {}
-
-    def add(job: Job) -> None:
-        jobs.setdefault((job.solver, job.scene, job.resolution), job)
-
+    jobs: dict[Job, None] = {}  # a Job is its (solver, scene, resolution): insertion order, no repeats
     for name in solvers:
         states = get_solver(name).states
         for c in claims:
@@ -107,6 +103,6 @@ def jobs_for(claims: Iterable[Claim], solvers: Iterable[str], tier: str, scale_T
             for scenes in sets:
                 for level in LADDER:
                     for sc in scenes:
-                        add(Job(name, sc, resolution_for(name, c, tier, level)))
+                        jobs.setdefault(Job(name, sc, resolution_for(name, c, tier, level)))
     # cheap first: coarse levels, then by state
-    return sorted(jobs.values(), key=lambda j: (j.resolution.level, j.scene.state != "planar"))
+    return sorted(jobs, key=lambda j: (j.resolution.level, j.scene.state != "planar"))
