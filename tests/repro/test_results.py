@@ -135,6 +135,10 @@ def test_kill_and_resume(tmp_path):
     proc.wait()
     finished_before = len(Store(tmp_path / "res" / "ci").observations())  # must load: never a corrupt table
     assert 3 <= finished_before < 9
+    # A solve the kill caught between keeping its solution and writing its row is re-observed, not
+    # re-solved: the finished work is the solutions on disk (at least one per finished row).
+    solved_before = len(list((tmp_path / "res" / "ci" / "solutions").glob("*.sol")))
+    assert finished_before <= solved_before < 9
     from repro import run as R2
 
     fake = FakeSolver()
@@ -154,7 +158,7 @@ def test_kill_and_resume(tmp_path):
             m.get_solver = gs
             if cv is not None:
                 m.code_version = cv
-    assert fake.calls == 9 - finished_before
+    assert fake.calls == 9 - solved_before
     assert len(store.observations()) == 9
 
 
