@@ -18,6 +18,7 @@ from typing import Iterable
 
 import pandas as pd
 
+from repro.claims import Claim
 from repro.execute import run_jobs, versions
 from repro.plan import Job
 from repro.results import Store
@@ -26,7 +27,7 @@ from solvers import SOLVER_NAMES, get_solver
 from solvers.api import Resolution, Scene
 
 __all__ = ["BRANCH_LEVEL", "BRANCH_SCENES", "branch_starts", "default_jobs", "start_jobs",
-           "run_branch_study"]
+           "run_branch_study", "uses_branch_study"]
 
 #: Ladder level of the study (the middle of −2, −1, 0): six solves per ε and solver must stay cheap.
 BRANCH_LEVEL = -1
@@ -71,16 +72,25 @@ def start_jobs(store: Store, defaults: list[Job], version: dict[str, str]) -> li
 
 
 def run_branch_study(store: Store, tier: str = "ci", solvers: Iterable[str] = SOLVER_NAMES,
-                     n_workers: int = 1, quiet: bool = False) -> pd.DataFrame:
-    """Solve the study (what is stored is reused) and return its rows (``studies.branch_rows``)."""
+                     n_workers: int = 1, quiet: bool = False, executor=None) -> pd.DataFrame:
+    """Solve the study (what is stored is reused) and return its rows (``studies.branch_rows``);
+    ``executor`` as for ``execute.run_jobs``."""
     from repro.studies import branch_rows
 
     solvers = _capable(solvers)
     ver = versions(solvers)
     defaults = default_jobs(tier, solvers)
-    run_jobs(store, defaults, n_workers, quiet, ver)
-    run_jobs(store, start_jobs(store, defaults, ver), n_workers, quiet, ver)
+    run_jobs(store, defaults, n_workers, quiet, ver, executor)
+    run_jobs(store, start_jobs(store, defaults, ver), n_workers, quiet, ver, executor)
     return branch_rows(store.observations(), tier, solvers)
+
+
+def uses_branch_study(c: Claim, tier: str) -> bool:
+    """Whether claim ``c``'s verdict reads the study (``repro.evaluate``): a wrinkled claim with a scene
+    of the study among its own (at the claim's T̃)."""
+    from repro.plan import claim_scenes
+
+    return "wrinkled" in c.needs and bool(set(claim_scenes(c, tier)) & set(study_scenes(tier)))
 
 
 def study_scenes(tier: str) -> tuple[Scene, ...]:

@@ -150,10 +150,13 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None
     if c.fit == "mesh_variation":
         return _done(_mesh_variation(c, solver, tier, res, kind, lambda lv: rows(main_scenes, lv)[0]))
 
+    branches = _BranchTerms(c, solver, tier, store, main_scenes, scale_T)
+
     def at_level(observable: str, level: int) -> tuple[float, float]:
         main = rows(main_scenes, level)
         ys = np.array([_obs(r, observable) for r in main])
         u = np.array([_obs(r, observable + "_stderr") for r in main])
+        spread = branches.spread(observable)
         if c.combine == "profile_deviation":
             ref = rows(ref_scenes, level)
             ys = np.array([_profile_deviation(store.profiles(a["key"])[observable],
@@ -162,8 +165,13 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None
         elif c.combine:
             ref = rows(ref_scenes, level)
             ref_name = c.reference_observable or observable
-            ys = np.array([COMBINES[c.combine](_obs(a, observable), _obs(b, ref_name))
-                           for a, b in _pairs(main, ref)])
+            f = COMBINES[c.combine]
+            ys = np.array([f(_obs(a, observable), _obs(b, ref_name)) for a, b in _pairs(main, ref)])
+            # the branch spread of the observable, carried through the combine
+            spread = np.array([abs(f(_obs(a, observable) + ds, _obs(b, ref_name)) - y) if ds else 0.0
+                               for (a, b), ds, y in zip(_pairs(main, ref), spread, ys)])
+        if c.combine != "profile_deviation":
+            u = np.hypot(np.where(np.isfinite(u), u, 0.0), spread)
         xs = (np.array([_obs(r, c.x or SCENE_SETS[c.scenes].parameter) for r in main])
               if c.fit == "power_law" else ys)
         return claim_number(c.fit, xs, ys, u)
@@ -190,9 +198,11 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None
     d = V.decide(kind, value, res.uncertainty, c.paper_value, c.tolerance)
     res.verdict, res.reason = d.verdict, d.reason
     outside = dict(SCENE_SETS[c.scenes].outside_domain).get(tier)
-    if outside and res.verdict in (V.PASS, V.FAIL):
-        res.verdict, res.reason = (V.INCONCLUSIVE,
-                                   f"indicative only, would be {d.verdict} ({d.reason}): {outside}")
+    caveats = [outside] if outside else []
+    caveats += branches.higher_branch
+    if caveats and res.verdict in (V.PASS, V.FAIL):
+        res.verdict = V.INCONCLUSIVE
+        res.reason = f"indicative only, would be {d.verdict} ({d.reason}): {'; '.join(caveats)}"
     shown = ", ".join(f"{v:.6g}" for v in vals)
     order_text = (f"observed order {order:.2f}" if res.order_measured
                   else "observed order not measurable (GCI without an order)")
@@ -207,8 +217,53 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None
             ev.append(f"{comp} = {v:.6g} ± {V.combine(uf, ud):.2g} ({dc.verdict} against the same rule)")
         except (FitRefused, KeyError, ValueError) as exc:
             ev.append(f"{comp}: not available ({exc})")
+    ev += branches.evidence(c.observable)
     res.evidence = "; ".join(ev)
     return _done(res)
+
+
+class _BranchTerms:
+    """What the branch study (``repro.branches``) says about a claim's scenes, for one solver.
+
+    Issues 10–11: the claims use the lowest-energy minimum; where minima with different values differ in
+    energy by less than the energy's discretization error, the observable's uncertainty includes their
+    spread.  So at each main scene that the study covers (``studies.branch_minima``): ``spread`` adds the
+    spread of the observable over the near-degenerate minima to the point's error (every ladder level:
+    the spread is the scene's, measured on the study's level), and ``higher_branch`` says where the
+    default path — the claims' solves — sits above the lowest minimum by more than u_disc(U), which
+    makes a PASS or FAIL INCONCLUSIVE (the claim would be judged on a higher branch).  Scenes the study
+    does not cover (other T̃ or L̃, the small-strain twins) get no term."""
+
+    def __init__(self, c: Claim, solver: str, tier: str, store: Store, scenes: tuple, scale_T: float) -> None:
+        from repro.branches import study_scenes
+        from repro.studies import branch_minima
+
+        self.minima: list = [None] * len(scenes)
+        self.eps = [sc.eps for sc in scenes]
+        studied = set(study_scenes(tier)) if "wrinkled" in c.needs and scale_T == 1.0 else set()
+        if any(sc in studied for sc in scenes):
+            obs = store.observations()
+            self.minima = [branch_minima(obs, tier, solver, sc.eps) if sc in studied else None
+                           for sc in scenes]
+        self.higher_branch = [
+            f"at ε = {e:.3g} the default path is not the lowest-energy minimum (U higher by "
+            f"{float(b.default.U) - float(b.lowest.U):.2g} > u_disc(U) = {b.u_disc:.2g}; lowest from start "
+            f"{b.lowest.start}, λ = {float(b.lowest.wrinkle_wavelength):.4g})"
+            for e, b in zip(self.eps, self.minima) if b is not None and not b.default_is_near_lowest]
+
+    def spread(self, observable: str) -> np.ndarray:
+        """Per scene: the observable's spread over the near-degenerate minima (0 where not studied)."""
+        out = [b.spread(observable) if b is not None else 0.0 for b in self.minima]
+        return np.array([v if math.isfinite(v) else 0.0 for v in out])
+
+    def evidence(self, observable: str) -> list[str]:
+        studied = [(e, b) for e, b in zip(self.eps, self.minima) if b is not None]
+        if not studied:
+            return []
+        s = self.spread(observable)[[b is not None for b in self.minima]]
+        parts = ", ".join(f"ε = {e:.3g}: {len(b.minima)} minim{'um' if len(b.minima) == 1 else 'a'}, "
+                          f"spread {v:.2g}" for (e, b), v in zip(studied, s))
+        return [f"branch study ({observable} over minima within u_disc(U) of the lowest): {parts}"]
 
 
 def _pairs(main: list[dict], ref: list[dict]) -> list[tuple[dict, dict]]:

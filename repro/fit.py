@@ -142,9 +142,13 @@ def _spread(x: np.ndarray, y: np.ndarray, u: np.ndarray) -> tuple[float, float]:
 
 
 def _power_law(x: np.ndarray, y: np.ndarray, u: np.ndarray) -> tuple[float, float]:
-    """Exponent p of y ∝ x^p (``fit_power_law``)."""
+    """Exponent p of y ∝ x^p (``fit_power_law``), its regression error combined with the per-point
+    errors u_i propagated linearly: ∂p/∂(ln y_i) = (ln x_i − mean ln x)/S_xx (u_i = 0 where NaN)."""
     f = fit_power_law(x, y)
-    return f.value, f.stderr
+    lx = np.log(np.asarray(x, dtype=float))
+    w = (lx - lx.mean()) / float(((lx - lx.mean()) ** 2).sum())
+    rel = np.where(np.isfinite(u), u, 0.0) / np.asarray(y, dtype=float)
+    return f.value, math.hypot(f.stderr, float(np.sqrt(np.sum((w * rel) ** 2))))
 
 
 FITS = {"value": _value, "greater": _least, "less": _most, "spread": _spread, "power_law": _power_law}

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Iterable
 import pandas as pd
 
 from repro.agreement import apply_agreement, small_strain_limit
+from repro.branches import run_branch_study, uses_branch_study
 from repro.claims import CLAIMS, Claim
 from repro.evaluate import ClaimResult, evaluate
 from repro.execute import results_dir, run_jobs, solve_and_observe, versions
@@ -57,6 +58,8 @@ def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = S
         capable = s in c.solvers and set(c.needs) <= set(get_solver(s).states)
         if capable and s in wanted and not solved:
             run_jobs(store, jobs_for([c], [s], tier), n_workers, quiet, ver, executor)
+            if uses_branch_study(c, tier):
+                run_branch_study(store, tier, [s], n_workers, quiet, executor)
         r = evaluate(c, s, store, tier, ver[s])
         if s not in wanted and isinstance(r.reason, str) and r.reason.startswith("no stored observation"):
             absent.append(s)
@@ -101,6 +104,10 @@ def run(expr: str | None = None, tier: str = "ci", solvers: Iterable[str] = SOLV
     wanted = {c.id: [s for c2, s in pairs if c2 is c] for c in claims}
     # every solve of the selection in one batch, so that parallel workers (or a cluster) see all of it
     run_jobs(store, planned_jobs(claims, wanted, tier), n_workers, quiet, ver, executor)
+    studied = [s for s in SOLVER_NAMES
+               if any(uses_branch_study(c, tier) and s in wanted[c.id] for c in claims)]
+    if studied:  # before the verdicts, which read it (lowest-energy branch, branch spread)
+        run_branch_study(store, tier, studied, n_workers, quiet, executor)
     results: list[ClaimResult] = []
     for c in claims:
         rs = evaluate_claim(c, store, tier, wanted[c.id], n_workers, quiet, ver, executor, solved=True)

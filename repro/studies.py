@@ -6,6 +6,7 @@ the branch study of the wrinkled state.  Analysis lives here; ``repro.report`` o
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -16,8 +17,8 @@ from repro.fit import richardson
 from solvers.api import Scene
 
 __all__ = ["DEFAULT_SCENE", "select_scene", "resolution_study", "gl_departure", "tft_cross_check",
-           "wrinkled_cross_check", "branch_rows", "branch_summary", "BRANCH_COLUMNS",
-           "CONVERGED_REL"]
+           "wrinkled_cross_check", "branch_rows", "branch_summary", "branch_minima", "BranchMinima",
+           "BRANCH_COLUMNS", "CONVERGED_REL"]
 
 #: The catalogue's default scene (L̃ = 8, ν = 0.4, T̃ = 0.01, clamped, load control); a study picks its
 #: state by ``replace``.
@@ -220,44 +221,92 @@ def branch_rows(obs: pd.DataFrame, tier: str, solvers: tuple[str, ...] | list[st
     return t
 
 
+@dataclass(frozen=True)
+class BranchMinima:
+    """The distinct minima the branch study found for one solver and ε (one row per minimum: its
+    lowest-energy start, lowest energy first), the default path's row, and u_disc(U)."""
+
+    minima: pd.DataFrame
+    default: pd.Series
+    u_disc: float
+    starts: int
+
+    @property
+    def lowest(self) -> pd.Series:
+        return self.minima.iloc[0]
+
+    @property
+    def default_is_lowest(self) -> bool:
+        """The default path reached the lowest-energy minimum."""
+        low, d = self.lowest, self.default
+        return str(low.start) == "default" or math.isclose(float(low.U), float(d.U), rel_tol=1e-12)
+
+    @property
+    def default_is_near_lowest(self) -> bool:
+        """The default path's energy is within u_disc(U) of the lowest minimum's: on this mesh the two
+        cannot be told apart, and ``spread`` covers the difference."""
+        gap = float(self.default.U) - float(self.lowest.U)
+        return self.default_is_lowest or (math.isfinite(self.u_disc) and gap <= self.u_disc)
+
+    def near_degenerate(self) -> pd.DataFrame:
+        """The minima whose energy is within u_disc(U) of the lowest (none beside it without u_disc)."""
+        U = self.minima.U.astype(float)
+        if not math.isfinite(self.u_disc):
+            return self.minima[:1]
+        return self.minima[U - float(self.lowest.U) <= self.u_disc]
+
+    def spread(self, observable: str) -> float:
+        """max − min of ``observable`` over the near-degenerate minima: what a branch choice cannot
+        resolve on this mesh (0 with one such minimum; NaN where the observable is not stored)."""
+        near = self.near_degenerate()
+        if observable not in near:
+            return math.nan
+        v = near[observable].astype(float)
+        return float(v.max() - v.min()) if len(near) > 1 else 0.0
+
+
+def branch_minima(obs: pd.DataFrame, tier: str, solver: str, eps: float) -> BranchMinima | None:
+    """The branch study's minima of one solver at one ε of ``repro.branches.study_scenes`` (None where
+    the study has no default solve and at least one other start stored).  Minima are told apart by
+    wrinkle count and λ to three digits; u_disc(U) = |U(level) − U(level + 1)| of the default path (the
+    claims' ladder)."""
+    if obs.empty or "start" not in obs or "state" not in obs:
+        return None
+    rows, ladder = _study_rows(obs, tier, solver, eps)
+    rows = rows[rows.status.isin(["ok", "under-resolved"]) & np.isfinite(rows.U.astype(float))]
+    default = rows[rows.start == "default"]
+    if rows.empty or default.empty or len(rows) < 2:
+        return None
+    lam = rows.wrinkle_wavelength.astype(float)
+    key = [(int(c), f"{v:.3g}") for c, v in zip(rows.wrinkle_count, lam)]
+    minima = rows.assign(_minimum=key).sort_values("U").drop_duplicates("_minimum")
+    d = default.iloc[0]
+    finer = ladder[ladder.level == int(d.level) + 1]
+    u_disc = abs(float(finer.U.iloc[0]) - float(d.U)) if not finer.empty else math.nan
+    return BranchMinima(minima, d, u_disc, len(rows))
+
+
 def branch_summary(obs: pd.DataFrame, tier: str, solvers: tuple[str, ...] | list[str]) -> pd.DataFrame:
-    """Per solver and ε of the branch study: the distinct minima found (by wrinkle count and λ to three
-    digits), λ of the default path and of the lowest-energy minimum, their energy difference against the
-    energy's discretization error (|U(level) − U(level + 1)| of the default path: the claims' ladder), and
-    the spread of λ among the minima closer than that to the lowest — the λ uncertainty a branch choice
-    cannot resolve on this mesh."""
+    """Per solver and ε of the branch study: the distinct minima found, λ of the default path and of the
+    lowest-energy minimum, their energy difference against the energy's discretization error, and the
+    spread of λ among the minima closer than that to the lowest — the λ uncertainty a branch choice
+    cannot resolve on this mesh (``BranchMinima``; the claims add it, ``repro.evaluate``)."""
     from repro.branches import study_scenes
 
-    if obs.empty or "start" not in obs:
-        return pd.DataFrame()
     out = []
     for solver in solvers:
         for sc in study_scenes(tier):
-            rows, ladder = _study_rows(obs, tier, solver, sc.eps)
-            rows = rows[rows.status.isin(["ok", "under-resolved"]) & np.isfinite(rows.U.astype(float))]
-            default = rows[rows.start == "default"]
-            if rows.empty or default.empty or len(rows) < 2:
+            b = branch_minima(obs, tier, solver, sc.eps)
+            if b is None:
                 continue
-            lam = rows.wrinkle_wavelength.astype(float)
-            key = [(int(c), f"{v:.3g}") for c, v in zip(rows.wrinkle_count, lam)]
-            # one row per distinct minimum (its lowest-energy start)
-            minima = rows.assign(_minimum=key).sort_values("U").drop_duplicates("_minimum")
-            low = minima.iloc[0]
-            d = default.iloc[0]
-            finer = ladder[ladder.level == int(d.level) + 1]
-            u_disc = (abs(float(finer.U.iloc[0]) - float(d.U)) if not finer.empty else math.nan)
-            near = (minima[minima.U.astype(float) - float(low.U) <= u_disc] if math.isfinite(u_disc)
-                    else minima[:0])
-            spread = (float(near.wrinkle_wavelength.max() - near.wrinkle_wavelength.min())
-                      if len(near) > 1 else 0.0)
-            same = str(low.start) == "default" or math.isclose(float(low.U), float(d.U), rel_tol=1e-12)
+            low, d = b.lowest, b.default
             out.append({
-                "solver": solver, "eps": f"{sc.eps / 1e-6:.3g} ε_c", "starts": len(rows),
-                "distinct minima": len(minima),
+                "solver": solver, "eps": f"{sc.eps / 1e-6:.3g} ε_c", "starts": b.starts,
+                "distinct minima": len(b.minima),
                 "λ default path": float(d.wrinkle_wavelength), "λ lowest": float(low.wrinkle_wavelength),
                 "lowest from": str(low.start),
-                "U default − U lowest": float(d.U) - float(low.U), "u_disc(U)": u_disc,
-                "λ spread within u_disc": spread,
-                "default path is lowest": "yes" if same else "NO",
+                "U default − U lowest": float(d.U) - float(low.U), "u_disc(U)": b.u_disc,
+                "λ spread within u_disc": b.spread("wrinkle_wavelength"),
+                "default path is lowest": "yes" if b.default_is_lowest else "NO",
             })
     return pd.DataFrame(out)

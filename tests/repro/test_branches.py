@@ -6,9 +6,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pandas as pd
 import pytest
 
+from repro import verdict as V
 from repro.branches import BRANCH_LEVEL, branch_starts, default_jobs, start_jobs, study_scenes
 from repro.studies import branch_rows, branch_summary
 from solvers import get_solver
@@ -92,3 +94,80 @@ def test_cli_refuses_a_selection(capsys):
 
     assert main(["branches", "-k", "fem"]) == 2
     assert "restrict it with --solver" in capsys.readouterr().err
+
+
+# -- the claims use the branch study (repro.evaluate._BranchTerms) -----------------------------------
+
+def _wavelength_store(tmp_path, branch_rows: list[tuple[str, float, float]], eps_index: int = 0):
+    """A store with λ = 0.3·(ε/1e-6)^(1/4) on every scene and level of ``wrinkle_wavelength_eps`` (fem),
+    U = −1 − level·1e-4 (so u_disc(U) = 1e-4 at the study's level), and the extra starts
+    ``branch_rows`` (start, ΔU against the default, λ) at the study's level of scene ``eps_index``."""
+    from repro.claims import by_id
+    from repro.execute import SCENE_COLUMNS
+    from repro.plan import LADDER, Job, claim_scenes, resolution_for
+    from repro.results import Store
+
+    c = by_id("wrinkle_wavelength_eps")
+    store = Store(tmp_path / "ci")
+
+    def put(sc, res, U, lam):
+        row = {k: getattr(sc, k) for k in SCENE_COLUMNS}
+        row.update(key=Job("fem", sc, res).key("v"), solver="fem", level=res.level, status="ok",
+                   converged=True, U=U, wrinkle_wavelength=lam, wrinkle_count=round(1 / lam),
+                   iterations=1, residual=0.0, wall_time=1.0, message="")
+        store.put(row)
+
+    scenes = claim_scenes(c, "ci")
+    for lv in LADDER:
+        res = resolution_for("fem", c, "ci", lv)
+        for sc in scenes:
+            put(sc, res, -1.0 - res.level * 1e-4, 0.3 * (sc.eps / 1e-6) ** 0.25)
+    sc = study_scenes("ci")[eps_index]
+    res = resolution_for("fem", c, "ci", 0).__class__("ci", BRANCH_LEVEL)
+    for start, dU, lam in branch_rows:
+        put(sc.replace(start=start), res, -1.0 - BRANCH_LEVEL * 1e-4 + dU, lam)
+    return c, store
+
+
+def _evaluate(c, store):
+    from repro.evaluate import evaluate
+
+    return evaluate(c, "fem", store, "ci", version="v")
+
+
+def test_claim_uncertainty_includes_the_spread_of_near_degenerate_minima(tmp_path):
+    c, store = _wavelength_store(tmp_path, [])
+    alone = _evaluate(c, store)
+    assert alone.value == pytest.approx(0.25, abs=1e-12) and alone.u_fit == pytest.approx(0.0, abs=1e-12)
+    # a second minimum 0.5 u_disc(U) below the default path with λ 20 % longer: not resolvable on this mesh
+    lam0 = 0.3 * (study_scenes("ci")[0].eps / 1e-6) ** 0.25
+    c, store = _wavelength_store(tmp_path / "b", [("sine3", -0.5e-4, 1.2 * lam0)])
+    both = _evaluate(c, store)
+    assert both.value == pytest.approx(0.25, abs=1e-12)  # the value is the default path's
+    lx = np.log([sc.eps for sc in study_scenes("ci")])
+    w0 = (lx[0] - lx.mean()) / ((lx - lx.mean()) ** 2).sum()
+    assert both.u_fit == pytest.approx(abs(w0) * 0.2, rel=1e-9)  # ∂p/∂ln λ₀ · spread/λ₀
+    assert "branch study" in both.evidence and "2 minima" in both.evidence
+
+
+def test_a_default_path_above_the_lowest_minimum_cannot_pass_or_fail(tmp_path):
+    lam0 = 0.3 * (study_scenes("ci")[1].eps / 1e-6) ** 0.25
+    c, store = _wavelength_store(tmp_path, [("sine9", -5e-4, 0.7 * lam0)], eps_index=1)  # 5 u_disc lower
+    res = _evaluate(c, store)
+    assert res.verdict == V.INCONCLUSIVE and res.reason.startswith(f"indicative only, would be {V.PASS}")
+    assert "not the lowest-energy minimum" in res.reason and "sine9" in res.reason
+    # without the lower branch, the same claim is only outside the domain
+    c, store = _wavelength_store(tmp_path / "b", [("sine9", +5e-4, 0.7 * lam0)], eps_index=1)
+    assert "lowest-energy" not in _evaluate(c, store).reason
+
+
+def test_power_law_propagates_point_errors():
+    from repro.fit import FITS
+
+    x = np.array([1.0, 2.0, 4.0, 8.0, 16.0])
+    y = x**0.25
+    p, u = FITS["power_law"](x, y, np.full(5, np.nan))
+    assert p == pytest.approx(0.25) and u == pytest.approx(0.0, abs=1e-12)
+    p, u = FITS["power_law"](x, y, np.array([0.0, 0.0, 0.0, 0.0, 0.01 * y[-1]]))
+    lx = np.log(x)
+    assert u == pytest.approx(0.01 * (lx[-1] - lx.mean()) / ((lx - lx.mean()) ** 2).sum())
