@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 
 from repro import verdict as V
-from repro.execute import SCENE_COLUMNS
+from repro.execute import SCENE_COLUMNS, UNDER_RESOLVED
 from repro.fit import richardson
 from solvers.api import Scene
 
@@ -146,11 +146,13 @@ WRINKLED_CROSS = (("λ (wrinkle_wavelength)", "wrinkle_wavelength"),
 
 def wrinkled_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
     """λ, A, the energy gain and the peak compression of every wrinkled scene both solvers solved on
-    the default start: per solver the finest level ± its GCI error (``fit.richardson`` over the stored
-    levels), and ``verdict.agree``.  (U − U_TFT is a claim of its own, ``wrinkle_subdominant_energy``.)"""
+    the default start: per solver the finest level ± its GCI error (``fit.richardson`` over the last
+    three stored levels; as in the claims, only the finest two, without an order, when a coarser one
+    does not resolve λ), and ``verdict.agree``.  A solver whose finest level is under-resolved or not
+    converged is shown but not judged.  (U − U_TFT is a claim of its own, ``wrinkle_subdominant_energy``.)"""
     if obs.empty or "state" not in obs:
         return pd.DataFrame()
-    sel = obs[(obs.state == "wrinkled") & (obs.status == "ok")]
+    sel = obs[(obs.state == "wrinkled") & obs.status.isin(["ok", UNDER_RESOLVED])]
     if "start" in sel:
         sel = sel[sel.start == "default"]
     if sel.empty or sel.solver.nunique() < 2:
@@ -163,16 +165,30 @@ def wrinkled_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
             if name not in g:
                 continue
             row = {"scene": f"L̃={L:g} T̃={T:g} ε/ε_c={eps / 1e-6:.3g}", "observable": label}
-            est = {}
+            est: dict[str, tuple[float, float] | None] = {}
             for solver, h in g.groupby("solver"):
                 h = h.sort_values("level").tail(3)
                 vals = [float(v) for v in h[name]]
-                err, _, _ = richardson(vals) if len(vals) > 1 else (math.inf, math.nan, math.nan)
+                coarse_unresolved = bool((h.status.iloc[:-1] == UNDER_RESOLVED).any())
+                used = vals[-2:] if coarse_unresolved else vals
+                err, _, _ = richardson(used) if len(used) > 1 else (math.inf, math.nan, math.nan)
+                levels = "/".join(str(int(v)) for v in h.level)
+                fin = h.iloc[-1]
+                if fin.status == UNDER_RESOLVED or not bool(fin.get("converged", True)):
+                    why = ("under-resolved" if fin.status == UNDER_RESOLVED else "not converged")
+                    est[solver] = None
+                    row[solver] = f"{vals[-1]:.5g}, {why} on its finest level (levels {levels})"
+                    continue
                 est[solver] = (vals[-1], err)
-                row[solver] = f"{vals[-1]:.5g} ± {err:.2g} (levels {'/'.join(str(int(v)) for v in h.level)})"
-            (s1, (v1, u1)), (s2, (v2, u2)) = list(est.items())[:2]
-            ok = V.agree(v1, u1, v2, u2)
-            row["agreement"] = f"{'agree' if ok else 'DISAGREE'}: |Δ| = {abs(v1 - v2):.2g}"
+                row[solver] = f"{vals[-1]:.5g} ± {err:.2g} (levels {levels})"
+            judged = [(s_, e) for s_, e in est.items() if e is not None]
+            if len(judged) < 2:
+                row["agreement"] = ("not judged: " + ", ".join(s_ for s_, e in est.items() if e is None)
+                                    + " not resolved on its finest level")
+            else:
+                (_, (v1, u1)), (_, (v2, u2)) = judged[:2]
+                ok = V.agree(v1, u1, v2, u2)
+                row["agreement"] = f"{'agree' if ok else 'DISAGREE'}: |Δ| = {abs(v1 - v2):.2g}"
             rows.append(row)
     return pd.DataFrame(rows)
 

@@ -1,0 +1,48 @@
+"""The wrinkled cross-check of the two solvers (``studies.wrinkled_cross_check``) on synthetic rows with
+known answers: the GCI error per solver, the under-resolved rule, the agreement verdict."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from repro.fit import richardson
+from repro.studies import wrinkled_cross_check
+
+
+def _rows(solver: str, levels: list[int], lams: list[float], status: list[str]) -> list[dict]:
+    return [{"solver": solver, "state": "wrinkled", "L": 4.0, "T": 0.01, "eps": 2e-7, "start": "default",
+             "level": lv, "status": st, "converged": True, "wrinkle_wavelength": lam}
+            for lv, lam, st in zip(levels, lams, status)]
+
+
+def _lambda_row(obs: pd.DataFrame) -> pd.Series:
+    t = wrinkled_cross_check(obs)
+    return t[t.observable.str.startswith("λ")].iloc[0]
+
+
+def test_both_resolved_agree_within_their_errors():
+    fem = _rows("fem", [-1, 0, 1], [0.170, 0.162, 0.160], ["ok"] * 3)
+    dm = _rows("dmesh", [0, 1, 2], [0.150, 0.158, 0.1605], ["ok"] * 3)
+    r = _lambda_row(pd.DataFrame(fem + dm))
+    err, _, _ = richardson([0.170, 0.162, 0.160])
+    assert r["fem"] == f"0.16 ± {err:.2g} (levels -1/0/1)"
+    assert r["agreement"].startswith("agree")
+
+
+def test_a_coarse_unresolved_level_gives_the_two_level_error_and_a_disagreement_is_said():
+    fem = _rows("fem", [-1, 0, 1], [0.170, 0.162, 0.1610], ["ok"] * 3)
+    dm = _rows("dmesh", [0, 1, 2], [0.100, 0.1400, 0.1402], ["under-resolved", "ok", "ok"])
+    r = _lambda_row(pd.DataFrame(fem + dm))
+    err, order, _ = richardson([0.1400, 0.1402])  # the finest two, no order
+    assert err == pytest.approx(1.25 * 2e-4) and order != order
+    assert r["dmesh"] == f"0.1402 ± {err:.2g} (levels 0/1/2)"
+    assert r["agreement"].startswith("DISAGREE")
+
+
+def test_an_unresolved_finest_level_is_shown_not_judged():
+    fem = _rows("fem", [-1, 0, 1], [0.170, 0.162, 0.160], ["ok"] * 3)
+    dm = _rows("dmesh", [0, 1], [0.15, 0.158], ["under-resolved", "under-resolved"])
+    r = _lambda_row(pd.DataFrame(fem + dm))
+    assert "under-resolved on its finest level" in r["dmesh"]
+    assert r["agreement"] == "not judged: dmesh not resolved on its finest level"
