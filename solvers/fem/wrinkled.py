@@ -16,10 +16,11 @@ state is certified in the **full space** (no symmetry): the full-sheet Hessian w
 is factorized, and a Cholesky factor exists iff it has no negative (or zero) eigenvalue; otherwise the
 negative eigenvalues are counted by Sylvester inertia of a SuperLU LDLᵀ (``fem.eigen.inertia``).
 ``meta.converged`` is True only when the reduced Newton converged and that certificate holds.
-When every symmetric branch is a saddle (found on ci 0 of the ci default scene: both y-parities have one
-negative eigenvalue, a near-free shift of the pattern across the width), the lowest one is left by a
-minimization in the half space (ζ even in x, no parity in y, ``escape_class``), which is certified the
-same way and listed as a third branch.
+When the lowest symmetric branch is a saddle (found on ci 0 of the ci default scene: both y-parities have
+one negative eigenvalue, a near-free shift of the pattern across the width; and on ci 0 of the benchmark
+scene, where the y-odd saddle lies below the certified y-even minimum), it is left along its unstable
+direction by a minimization in the half space (ζ even in x, no parity in y, ``escape_class``), which is
+certified the same way and listed as a further branch.
 
 Starts (``Scene.start``):
   * ``"threshold"``: the threshold mode of the class (the largest ε-eigenvalue μ of −G v = μ A v about
@@ -71,6 +72,8 @@ __all__ = [
     "ClassSolve",
     "solve_class",
     "certify_full_space",
+    "saddle_to_escape",
+    "unstable_direction",
     "solve_wrinkled",
     "solve",
 ]
@@ -96,10 +99,15 @@ CERTIFICATE_RTOL = 1e-7
 #: NOTE: off.  Measured at t/W = 4e-5, ci −1, start "default": 200 (not converged) and 192 Newton
 #: iterations with it, 96 and 107 without; the shifted steps are made for the coupled system.
 IN_PLANE_RELAXATION = False
-#: When every symmetric branch is a saddle, minimize once more in the half space (``escape_class``),
-#: from the lowest saddle mixed with ESCAPE_MIX of the other parity's pattern.
+#: When the lowest symmetric branch is a saddle, minimize once more in the half space (``escape_class``),
+#: from that saddle displaced along its unstable direction by ESCAPE_MIX of its largest ζ.
 ESCAPE = True
 ESCAPE_MIX = 0.05
+#: A saddle is escaped when it lies below every certified minimum by more than this fraction of |U|
+#: (round-off of U), or when no branch is certified.
+LOWER_BY = 1e-12
+#: Eigenpairs nearest 0 searched for the saddle's unstable direction (``unstable_direction``).
+ESCAPE_EIGENPAIRS = 6
 #: Mesh sequencing: each solve starts on this level of its tier (at most SEQUENCE_MAX_STEPS below the
 #: requested one) and refines level by level (``sequence_levels``).
 #: NOTE: off by default (0 steps).  Measured at t/W = 4e-5 on ci −1 (benchmarks/RESULTS_wrinkled_fem.md):
@@ -238,6 +246,23 @@ def solve_class(
                       condition=cond, wall_time=time.perf_counter() - t0, info=info)
 
 
+def unstable_direction(problem: FvKProblem, q: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """(v, θ): the eigenvector of the most negative eigenvalue θ of the scaled Hessian S H S at q found
+    among the ``ESCAPE_EIGENPAIRS`` eigenvalues nearest 0 (shift-invert Lanczos about σ = 0, ARPACK with
+    a fixed start vector), returned in the unknowns q (v ← s ⊙ v); None when none of them is negative."""
+    import scipy.sparse.linalg as spla
+
+    S = sp.diags(s)
+    Hs = sp.csc_matrix(S @ problem.hessian(q) @ S)
+    k = min(ESCAPE_EIGENPAIRS, q.size - 2)
+    try:
+        theta, V = spla.eigsh(Hs, k=k, sigma=0.0, which="LM", v0=np.ones(q.size))
+    except (RuntimeError, spla.ArpackNoConvergence):
+        return None
+    i = int(np.argmin(theta))
+    return (s * V[:, i], float(theta[i])) if theta[i] < 0.0 else None
+
+
 def escape_class(
     scene: Scene,
     mesh: tuple[np.ndarray, np.ndarray],
@@ -248,32 +273,48 @@ def escape_class(
     deadline: float | None = None,
 ) -> ClassSolve:
     """Leave a symmetric saddle: minimize in the half space (ζ even in x, no parity in y) from the saddle
-    mixed with ``ESCAPE_MIX`` of the other y-parity branch's ζ (same maximum; cos + η sin is a shift of
-    the pattern across the width, the direction found unstable), or with seeded noise without one."""
+    displaced along its unstable direction (``unstable_direction`` in the half space: the start lies below
+    the saddle, so the minimum found does too), max |Δζ| = ``ESCAPE_MIX`` max |ζ|, the sign of lower U.
+    Where no negative eigenvalue is found near 0, the displacement is the other y-parity branch's ζ
+    (cos + η sin is a shift of the pattern across the width), or seeded noise without one."""
     t0 = time.perf_counter()
     x, y = mesh
     solver = SPDSolver()
     problem = FvKProblem(x, y, nu=scene.nu, T=scene.T, B=scene.bending_modulus, loading=scene.loading,
                          parities=state_parities(1, None))
     U_plane = problem.enthalpy(planar_state(problem, solver))
-    q0 = problem.from_raw(saddle.raw)
-    sz = problem.slices["zeta"]
-    if other is not None and np.abs(other.raw["zeta"]).max() > 0:
-        zeros = np.zeros_like(other.raw["zeta"])
-        dz = problem.from_raw({"ux": zeros, "uy": zeros, "zeta": other.raw["zeta"]})[sz]
-    else:
-        rng = np.random.default_rng(scene.seed)
-        dz = rng.standard_normal(sz.stop - sz.start)
-    dz *= np.abs(q0[sz]).max() / max(np.abs(dz).max(), 1e-300)
-    q0[sz] += ESCAPE_MIX * dz
+    q_s = problem.from_raw(saddle.raw)
     s = _scale(problem, scaling, None)
+    sz = problem.slices["zeta"]
+    unstable = unstable_direction(problem, q_s, s)
+    if unstable is not None:
+        dq = unstable[0]
+        how = f"unstable direction (θ = {unstable[1]:.2e})"
+    elif other is not None and np.abs(other.raw["zeta"]).max() > 0:
+        zeros = np.zeros_like(other.raw["zeta"])
+        dq = np.zeros(problem.n)
+        dq[sz] = problem.from_raw({"ux": zeros, "uy": zeros, "zeta": other.raw["zeta"]})[sz]
+        how = "other parity's pattern"
+    else:
+        dq = np.zeros(problem.n)
+        dq[sz] = np.random.default_rng(scene.seed).standard_normal(sz.stop - sz.start)
+        how = f"seeded noise (seed {scene.seed})"
+    dq *= ESCAPE_MIX * np.abs(q_s[sz]).max() / max(np.abs(dq[sz]).max(), 1e-300)
+    q0 = min((q_s + dq, q_s - dq), key=problem.enthalpy)
+    if unstable is not None:  # below the saddle: shorten the displacement until U(q0) < U(saddle)
+        U_s = problem.enthalpy(q_s)
+        for _ in range(12):
+            if problem.enthalpy(q0) < U_s:
+                break
+            dq *= 0.5
+            q0 = min((q_s + dq, q_s - dq), key=problem.enthalpy)
     res = minimize(problem, q0, s, energy_scale=energy_scale(scene), deadline=deadline, solver=solver)
     cond = math.nan
     if res.factor is not None and res.scaled_hessian is not None:
         cond = condition_estimate(res.scaled_hessian, res.factor)
-    return ClassSolve(parity_y=0, label=f"{saddle.label} → escaped, ζ y-free", problem=problem, result=res,
-                      raw=problem.raw(res.q), energy=res.energy, planar_energy=U_plane, eps_c=saddle.eps_c,
-                      condition=cond, wall_time=time.perf_counter() - t0,
+    return ClassSolve(parity_y=0, label=f"{saddle.label} → escaped along {how}, ζ y-free", problem=problem,
+                      result=res, raw=problem.raw(res.q), energy=res.energy, planar_energy=U_plane,
+                      eps_c=saddle.eps_c, condition=cond, wall_time=time.perf_counter() - t0,
                       info={"iterations_mesh_0": float(res.iterations)})
 
 
@@ -311,6 +352,19 @@ def certify_full_space(scene: Scene, x_nodes: np.ndarray, y_nodes: np.ndarray, r
                               certified=certified, note=note), info
 
 
+def saddle_to_escape(energies: list[float], converged: list[bool],
+                     certificates: list[MinimumCertificate]) -> int | None:
+    """Index of the branch to escape from: the lowest converged saddle (n_negative > 0), when it lies
+    below every certified minimum by more than ``LOWER_BY``·|U| or no branch is certified — a lower
+    minimum than any found lies beside it; else None."""
+    saddles = [i for i, c in enumerate(certificates) if converged[i] and c.n_negative > 0]
+    if not saddles:
+        return None
+    i = min(saddles, key=lambda k: energies[k])
+    minima = [energies[k] for k, c in enumerate(certificates) if c.certified]
+    return i if not minima or energies[i] < min(minima) - LOWER_BY * abs(min(minima)) else None
+
+
 def solve_wrinkled(
     scene: Scene,
     resolution: Resolution,
@@ -345,14 +399,12 @@ def solve_wrinkled(
 
     for cs in solves:
         record(cs)
-    if ESCAPE and not any(c.certified for c, _ in certs):
-        # every symmetric branch is a saddle (or unconverged): leave the lowest converged saddle
-        saddles = [i for i, (c, _) in enumerate(certs) if solves[i].result.converged and c.n_negative > 0]
-        if saddles:
-            i = min(saddles, key=lambda k: solves[k].energy)
-            other = next((s_ for j, s_ in enumerate(solves) if j != i), None)
-            solves.append(escape_class(scene, (x, y), solves[i], other, scaling=scaling, deadline=deadline))
-            record(solves[-1])
+    i = saddle_to_escape([s_.energy for s_ in solves], [s_.result.converged for s_ in solves],
+                         [c for c, _ in certs])
+    if ESCAPE and i is not None:
+        other = next((s_ for j, s_ in enumerate(solves) if j != i), None)
+        solves.append(escape_class(scene, (x, y), solves[i], other, scaling=scaling, deadline=deadline))
+        record(solves[-1])
     # the lowest-energy certified branch, else the lowest-energy one
     order = sorted(range(len(solves)), key=lambda i: (not certs[i][0].certified, solves[i].energy))
     best = order[0]

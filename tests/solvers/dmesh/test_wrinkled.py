@@ -234,3 +234,22 @@ def test_negative_direction_by_inertia_bracket():
     d = negative_direction(K, np.ones(n))
     assert d is not None
     assert d @ (K @ d) / (d @ d) == pytest.approx(-3e-9, rel=1e-3)
+
+
+def test_a_quarter_saddle_below_every_certified_minimum_is_continued_on_the_half_sheet() -> None:
+    from types import SimpleNamespace
+
+    from solvers.dmesh.wrinkled.driver import saddle_to_continue
+
+    def r(U: float, certified: bool, sectors: dict[str, int], converged: bool = True) -> SimpleNamespace:
+        return SimpleNamespace(energy=U, converged=converged, certificate={
+            "certified": certified, "inertia_reliable": True, "n_negative": sum(sectors.values()),
+            "per_sector": sectors})
+
+    ok, ys = {"++": 0, "+-": 0}, {"++": 0, "+-": 1}
+    low_saddle = r(-1.0 - 1e-8, False, ys)
+    assert saddle_to_continue([r(-1.0, True, ok), low_saddle]) is low_saddle
+    assert saddle_to_continue([r(-1.0, True, ok), r(-1.0 + 1e-8, False, ys)]) is None
+    assert saddle_to_continue([r(-1.0, True, ok), r(-1.0 - 1e-14, False, ys)]) is None  # round-off
+    assert saddle_to_continue([r(-1.0, True, ok), r(-2.0, False, {"++": 1, "+-": 0})]) is None  # not "+-"
+    assert saddle_to_continue([r(-1.0, False, ys), r(-2.0, False, ys, converged=False)]).energy == -1.0

@@ -160,3 +160,41 @@ def test_far_above_threshold_returns_the_planar_state() -> None:
     y = np.linspace(-0.5, 0.5, 41)
     assert np.abs(sol.sample_displacement(np.zeros_like(y), y)[2]).max() < 1e-9
     assert sol.diagnostics["eps_c_mesh"] < scene.eps
+
+
+def test_unstable_direction_descends_from_a_saddle_and_is_absent_at_a_minimum() -> None:
+    """Below threshold the planar state is a saddle: its unstable direction v has vᵀHv < 0 and lowers U
+    both ways (the gradient vanishes there); at a certified minimum none is found."""
+    x, y = MESH[0]
+    p = FvKProblem(x, y, nu=0.4, T=0.01, B=SCENE.bending_modulus, parities=state_parities(1, None))
+    q = planar_state(p, SPDSolver())
+    s = 1.0 / np.sqrt(p.reference_diagonal())
+    found = wr.unstable_direction(p, q, s)
+    assert found is not None
+    v, theta = found
+    assert theta < 0.0
+    assert float(v @ (p.hessian(q) @ v)) == pytest.approx(theta * float((v / s) @ (v / s)), rel=1e-6)
+    U0 = p.enthalpy(q)
+    # the quadratic range is narrow (θ ≈ −1e-6, the quartic term takes over at t ≈ 3e-5 here); at
+    # t = 2e-6 the drop ½|θ|t² ≈ 2e-18 is ≈ 50× the round-off of U and ≈ 100× the quartic term
+    t = 2e-6
+    drop = 0.5 * abs(theta) * t**2 * float((v / s) @ (v / s))
+    for sign in (1.0, -1.0):
+        assert U0 - p.enthalpy(q + sign * t * v) == pytest.approx(drop, rel=0.1)
+    good = wr.solve_class(SCENE, MESH, 1)
+    half = p.from_raw(good.raw)
+    assert wr.unstable_direction(p, half, s) is None
+
+
+def test_a_saddle_below_every_certified_minimum_is_escaped() -> None:
+    from solvers.api import MinimumCertificate
+
+    def cert(n_neg: int) -> MinimumCertificate:
+        return MinimumCertificate(gradient_norm=0.0, n_negative=n_neg, symmetry="t", certified=n_neg == 0)
+
+    U = [-1.0, -1.0 - 1e-8, -1.0 - 2e-8]
+    assert wr.saddle_to_escape(U, [True] * 3, [cert(0), cert(1), cert(1)]) == 2  # the lowest saddle
+    assert wr.saddle_to_escape(U, [True] * 3, [cert(1), cert(1), cert(0)]) is None  # the minimum is lowest
+    assert wr.saddle_to_escape(U, [True, True, False], [cert(0), cert(1), cert(1)]) == 1  # unconverged: no
+    assert wr.saddle_to_escape([-1.0, -1.0 - 1e-14], [True] * 2, [cert(0), cert(1)]) is None  # round-off
+    assert wr.saddle_to_escape([-1.0, -0.5], [True] * 2, [cert(1), cert(1)]) == 0  # none certified
