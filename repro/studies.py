@@ -148,8 +148,10 @@ def wrinkled_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
     """λ, A, the energy gain and the peak compression of every wrinkled scene both solvers solved on
     the default start: per solver the finest level ± its GCI error (``fit.richardson`` over the last
     three stored levels; as in the claims, only the finest two, without an order, when a coarser one
-    does not resolve λ), and ``verdict.agree``.  A solver whose finest level is under-resolved or not
-    converged is shown but not judged.  (U − U_TFT is a claim of its own, ``wrinkle_subdominant_energy``.)"""
+    does not resolve λ), and ``verdict.agree``.  A solver whose finest level is not converged is shown
+    but not judged; one whose finest level is under-resolved is judged, and the agreement says that its
+    error bar is then a two-level estimate short of the 1 % mesh, not a claim-grade one.
+    (U − U_TFT is a claim of its own, ``wrinkle_subdominant_energy``.)"""
     if obs.empty or "state" not in obs:
         return pd.DataFrame()
     sel = obs[(obs.state == "wrinkled") & obs.status.isin(["ok", UNDER_RESOLVED])]
@@ -166,6 +168,7 @@ def wrinkled_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
                 continue
             row = {"scene": f"L̃={L:g} T̃={T:g} ε/ε_c={eps / 1e-6:.3g}", "observable": label}
             est: dict[str, tuple[float, float] | None] = {}
+            unresolved = []
             for solver, h in g.groupby("solver"):
                 h = h.sort_values("level").tail(3)
                 vals = [float(v) for v in h[name]]
@@ -174,21 +177,27 @@ def wrinkled_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
                 err, _, _ = richardson(used) if len(used) > 1 else (math.inf, math.nan, math.nan)
                 levels = "/".join(str(int(v)) for v in h.level)
                 fin = h.iloc[-1]
-                if fin.status == UNDER_RESOLVED or not bool(fin.get("converged", True)):
-                    why = ("under-resolved" if fin.status == UNDER_RESOLVED else "not converged")
+                if not bool(fin.get("converged", True)):
                     est[solver] = None
-                    row[solver] = f"{vals[-1]:.5g}, {why} on its finest level (levels {levels})"
+                    row[solver] = f"{vals[-1]:.5g}, not converged on its finest level (levels {levels})"
                     continue
                 est[solver] = (vals[-1], err)
                 row[solver] = f"{vals[-1]:.5g} ± {err:.2g} (levels {levels})"
+                if fin.status == UNDER_RESOLVED:
+                    unresolved.append(solver)
+                    rows_h = float(fin.get("rows_per_wavelength", math.nan))
+                    row[solver] += f", under-resolved: 2λ/h = {rows_h:.3g}"
             judged = [(s_, e) for s_, e in est.items() if e is not None]
             if len(judged) < 2:
                 row["agreement"] = ("not judged: " + ", ".join(s_ for s_, e in est.items() if e is None)
-                                    + " not resolved on its finest level")
+                                    + " not converged on its finest level")
             else:
                 (_, (v1, u1)), (_, (v2, u2)) = judged[:2]
                 ok = V.agree(v1, u1, v2, u2)
                 row["agreement"] = f"{'agree' if ok else 'DISAGREE'}: |Δ| = {abs(v1 - v2):.2g}"
+                if unresolved:
+                    row["agreement"] += (f" (indicative: {', '.join(unresolved)} under-resolved on its "
+                                         "finest level, its error bar a two-level estimate)")
             rows.append(row)
     return pd.DataFrame(rows)
 

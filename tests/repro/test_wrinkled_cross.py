@@ -40,9 +40,15 @@ def test_a_coarse_unresolved_level_gives_the_two_level_error_and_a_disagreement_
     assert r["agreement"].startswith("DISAGREE")
 
 
-def test_an_unresolved_finest_level_is_shown_not_judged():
+def test_an_unresolved_finest_level_is_judged_as_indicative_an_unconverged_one_not_at_all():
     fem = _rows("fem", [-1, 0, 1], [0.170, 0.162, 0.160], ["ok"] * 3)
     dm = _rows("dmesh", [0, 1], [0.15, 0.158], ["under-resolved", "under-resolved"])
+    for r_ in dm:
+        r_["rows_per_wavelength"] = 18.0
     r = _lambda_row(pd.DataFrame(fem + dm))
-    assert "under-resolved on its finest level" in r["dmesh"]
-    assert r["agreement"] == "not judged: dmesh not resolved on its finest level"
+    assert r["dmesh"] == f"0.158 ± {1.25 * 0.008:.2g} (levels 0/1), under-resolved: 2λ/h = 18"
+    assert r["agreement"].startswith("agree") and "indicative: dmesh under-resolved" in r["agreement"]
+    dm[-1]["converged"] = False
+    r = _lambda_row(pd.DataFrame(fem + dm))
+    assert "not converged on its finest level" in r["dmesh"]
+    assert r["agreement"] == "not judged: dmesh not converged on its finest level"
