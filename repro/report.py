@@ -233,8 +233,9 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
                                                        "peak_compression_mid", "rows_per_wavelength"),
                                       scene=_default_wrinkled(tier))),
            "### Wrinkled state: do the two solvers agree?\n",
-           "λ, A, U − U_TFT and the peak compression of the shared wrinkled scenes, per solver "
-           "(finest level ± GCI error of its ladder), and the agreement rule.  "
+           "λ, A, the energy gain U_plane − U and the peak compression of the shared wrinkled scenes, "
+           "per solver (finest level ± GCI error of its ladder; a finest level short of the solver's "
+           "rows per wavelength makes the comparison indicative), and the agreement rule.  "
            "NOTE: `dmesh` is compared at the claim's T̃ "
            "(no small-strain twin for wrinkled scenes: README, \"Agreement\").\n",
            _md_table(wrinkled_cross_check(obs)),

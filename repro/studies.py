@@ -42,23 +42,27 @@ def resolution_study(obs: pd.DataFrame, state: str = "planar",
                      names: tuple[str, ...] = ("x_star_mid", "x_max_mid", "peak_compression_mid"),
                      scene: Scene | None = None) -> pd.DataFrame:
     """Per solver and observable of one scene (default: the state's default scene): values on the
-    ladder, observed order, error."""
+    ladder, observed order, error.  Wrinkled levels that do not resolve λ are shown (their 2λ/h is one
+    of the wrinkled ``names``); as in the claims, the error is then |finest − next| without an order."""
     if obs.empty:
         return pd.DataFrame()
     sel = select_scene(obs, scene or DEFAULT_SCENE.replace(state=state))
-    sel = sel[sel.status == "ok"]
+    sel = sel[sel.status.isin(["ok", UNDER_RESOLVED])]
     rows = []
     for solver, g in sel.groupby("solver"):
         g = g.sort_values("level")
+        unresolved = bool((g.status.iloc[:-1] == UNDER_RESOLVED).any())
         for name in names:
             if name not in g or len(g) < 2:
                 continue
             vals = [float(v) for v in g[name]]
-            err, order, extrap = richardson(vals)
+            err, order, extrap = richardson(vals[-2:] if unresolved else vals)
             rows.append({"solver": solver, "observable": name,
                          "triangles": " → ".join(str(int(n)) for n in g.n_triangles),
                          "values": " → ".join(f"{v:.6g}" for v in vals),
-                         "observed order": f"{order:.2f}" if math.isfinite(order) else "not monotone",
+                         "observed order": (f"{order:.2f}" if math.isfinite(order)
+                                            else "none (a coarse level under-resolved)" if unresolved
+                                            else "not monotone"),
                          "est. error of finest": f"{err:.2g}", "extrapolated": f"{extrap:.6g}",
                          "wall time [s]": " / ".join(f"{t:.2f}" for t in g.wall_time)})
     return pd.DataFrame(rows)

@@ -52,3 +52,17 @@ def test_an_unresolved_finest_level_is_judged_as_indicative_an_unconverged_one_n
     r = _lambda_row(pd.DataFrame(fem + dm))
     assert "not converged on its finest level" in r["dmesh"]
     assert r["agreement"] == "not judged: dmesh not converged on its finest level"
+
+
+def test_resolution_study_shows_unresolved_wrinkled_levels_with_the_two_level_error():
+    from repro.studies import DEFAULT_SCENE, resolution_study
+
+    sc = DEFAULT_SCENE.replace(state="wrinkled", eps=2e-7)
+    rows = [{"solver": "fem", "state": "wrinkled", "L": sc.L, "nu": sc.nu, "T": sc.T, "eps": sc.eps,
+             "loading": sc.loading, "clamp": sc.clamp, "start": "default", "level": lv, "status": st,
+             "wrinkle_wavelength": lam, "n_triangles": 100 * 4 ** (lv + 2), "wall_time": 1.0}
+            for lv, st, lam in [(-2, "under-resolved", 0.07), (-1, "ok", 0.0804), (0, "ok", 0.0806)]]
+    r = resolution_study(pd.DataFrame(rows), "wrinkled", ("wrinkle_wavelength",), scene=sc).iloc[0]
+    assert r["values"] == "0.07 → 0.0804 → 0.0806"
+    assert r["observed order"] == "none (a coarse level under-resolved)"
+    assert float(r["est. error of finest"]) == pytest.approx(1.25 * 2e-4, rel=1e-2)
