@@ -19,7 +19,7 @@ import numpy as np
 from repro import verdict as V
 from repro.claims import Claim
 from repro.execute import UNDER_RESOLVED
-from repro.fit import FitRefused, claim_number, richardson
+from repro.fit import FitRefused, claim_number, ladder_error
 from repro.plan import LADDER, Job, claim_scenes, ladder_text, reference_scenes, resolution_for
 from repro.results import Store, code_version
 from repro.scenes import SCENE_SETS
@@ -181,9 +181,7 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None
         for lv in LADDER:
             v, ufit = at_level(observable, lv)
             vals.append(v)
-        # NOTE: a coarse level that does not resolve λ is outside the asymptotic range, so no order is
-        # measured from it: the finest two levels give the no-order estimate safety·|f₃ − f₂|
-        udisc, order, _ = richardson(vals[-2:] if coarse_unresolved else vals)
+        udisc, order, _ = ladder_error(vals, bool(coarse_unresolved))
         return vals[-1], ufit, udisc, order, vals
 
     try:

@@ -110,6 +110,14 @@ def richardson(values_coarse_to_fine: list[float], ratio: float = 2.0,
     return safety * abs(d_fine), math.nan, f[-1]
 
 
+def ladder_error(values_coarse_to_fine: list[float], coarse_unresolved: bool) -> tuple[float, float, float]:
+    """``richardson`` of a wrinkled ladder: a coarse level that does not resolve λ is outside the
+    asymptotic range, so no order is measured from it — then only the finest two levels count, giving
+    the no-order estimate safety·|f_fine − f_prev| (the claims, the resolution study, the cross-check)."""
+    f = list(values_coarse_to_fine)
+    return richardson(f[-2:] if coarse_unresolved else f)
+
+
 # ---- the claims' fits, by name (``Claim.fit``) ----------------------------------------------------------
 # Each maps (x, y, u) — the sweep parameter, the observable and its per-point standard error (NaN where
 # none) — to (value, standard error).  ``mesh_variation`` is not a fit of a sweep (repro.evaluate).

@@ -13,7 +13,7 @@ import pandas as pd
 
 from repro import verdict as V
 from repro.execute import SCENE_COLUMNS, UNDER_RESOLVED
-from repro.fit import richardson
+from repro.fit import ladder_error, richardson
 from solvers.api import Scene
 
 __all__ = ["DEFAULT_SCENE", "select_scene", "resolution_study", "gl_departure", "tft_cross_check",
@@ -56,7 +56,7 @@ def resolution_study(obs: pd.DataFrame, state: str = "planar",
             if name not in g or len(g) < 2:
                 continue
             vals = [float(v) for v in g[name]]
-            err, order, extrap = richardson(vals[-2:] if unresolved else vals)
+            err, order, extrap = ladder_error(vals, unresolved)
             rows.append({"solver": solver, "observable": name,
                          "triangles": " → ".join(str(int(n)) for n in g.n_triangles),
                          "values": " → ".join(f"{v:.6g}" for v in vals),
@@ -176,9 +176,7 @@ def wrinkled_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
             for solver, h in g.groupby("solver"):
                 h = h.sort_values("level").tail(3)
                 vals = [float(v) for v in h[name]]
-                coarse_unresolved = bool((h.status.iloc[:-1] == UNDER_RESOLVED).any())
-                used = vals[-2:] if coarse_unresolved else vals
-                err, _, _ = richardson(used) if len(used) > 1 else (math.inf, math.nan, math.nan)
+                err, _, _ = ladder_error(vals, bool((h.status.iloc[:-1] == UNDER_RESOLVED).any()))
                 levels = "/".join(str(int(v)) for v in h.level)
                 fin = h.iloc[-1]
                 if not bool(fin.get("converged", True)):
@@ -237,7 +235,7 @@ def branch_rows(obs: pd.DataFrame, tier: str, solvers: tuple[str, ...] | list[st
     for solver in solvers:
         for sc in study_scenes(tier):
             rows, _ = _study_rows(obs, tier, solver, sc.eps)
-            rows = rows[rows.status.isin(["ok", "under-resolved"])]
+            rows = rows[rows.status.isin(["ok", UNDER_RESOLVED])]
             if rows.empty:
                 continue
             t = rows[["solver", "eps", "level", "start", "status",
@@ -295,14 +293,14 @@ class BranchMinima:
 
 
 def branch_minima(obs: pd.DataFrame, tier: str, solver: str, eps: float) -> BranchMinima | None:
-    """The branch study's minima of one solver at one ε of ``repro.branches.study_scenes`` (None where
-    the study has no default solve and at least one other start stored).  Minima are told apart by
+    """The branch study's minima of one solver at one ε of ``repro.branches.study_scenes`` (None
+    without a stored default solve and at least one other start).  Minima are told apart by
     wrinkle count and λ to three digits; u_disc(U) = |U(level) − U(level + 1)| of the default path (the
     claims' ladder)."""
     if obs.empty or "start" not in obs or "state" not in obs:
         return None
     rows, ladder = _study_rows(obs, tier, solver, eps)
-    rows = rows[rows.status.isin(["ok", "under-resolved"]) & np.isfinite(rows.U.astype(float))]
+    rows = rows[rows.status.isin(["ok", UNDER_RESOLVED]) & np.isfinite(rows.U.astype(float))]
     default = rows[rows.start == "default"]
     if rows.empty or default.empty or len(rows) < 2:
         return None
