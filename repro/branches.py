@@ -27,7 +27,7 @@ from solvers import SOLVER_NAMES, get_solver
 from solvers.api import Resolution, Scene
 
 __all__ = ["BRANCH_LEVEL", "BRANCH_SCENES", "branch_starts", "default_jobs", "start_jobs",
-           "run_branch_study", "uses_branch_study"]
+           "solve_branch_study", "run_branch_study", "uses_branch_study"]
 
 #: Ladder level of the study (the middle of −2, −1, 0): six solves per ε and solver must stay cheap.
 BRANCH_LEVEL = -1
@@ -71,18 +71,23 @@ def start_jobs(store: Store, defaults: list[Job], version: dict[str, str]) -> li
     return out
 
 
-def run_branch_study(store: Store, tier: str = "ci", solvers: Iterable[str] = SOLVER_NAMES,
-                     n_workers: int = 1, quiet: bool = False, executor=None) -> pd.DataFrame:
-    """Solve the study (what is stored is reused) and return its rows (``studies.branch_rows``);
-    ``executor`` as for ``execute.run_jobs``."""
-    from repro.studies import branch_rows
-
+def solve_branch_study(store: Store, tier: str = "ci", solvers: Iterable[str] = SOLVER_NAMES,
+                       n_workers: int = 1, quiet: bool = False, executor=None) -> None:
+    """Solve the study (what is stored is reused); ``executor`` as for ``execute.run_jobs``."""
     solvers = _capable(solvers)
     ver = versions(solvers)
     defaults = default_jobs(tier, solvers)
     run_jobs(store, defaults, n_workers, quiet, ver, executor)
     run_jobs(store, start_jobs(store, defaults, ver), n_workers, quiet, ver, executor)
-    return branch_rows(store.observations(), tier, solvers)
+
+
+def run_branch_study(store: Store, tier: str = "ci", solvers: Iterable[str] = SOLVER_NAMES,
+                     n_workers: int = 1, quiet: bool = False, executor=None) -> pd.DataFrame:
+    """Solve the study (``solve_branch_study``) and return its rows (``studies.branch_rows``)."""
+    from repro.studies import branch_rows
+
+    solve_branch_study(store, tier, solvers, n_workers, quiet, executor)
+    return branch_rows(store.observations(), tier, _capable(solvers))
 
 
 def uses_branch_study(c: Claim, tier: str) -> bool:

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Iterable
 import pandas as pd
 
 from repro.agreement import apply_agreement, small_strain_limit
-from repro.branches import run_branch_study, uses_branch_study
+from repro.branches import solve_branch_study, uses_branch_study
 from repro.claims import CLAIMS, Claim
 from repro.evaluate import ClaimResult, evaluate
 from repro.execute import results_dir, run_jobs, solve_and_observe, versions
@@ -59,7 +59,7 @@ def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = S
         if capable and s in wanted and not solved:
             run_jobs(store, jobs_for([c], [s], tier), n_workers, quiet, ver, executor)
             if uses_branch_study(c, tier):
-                run_branch_study(store, tier, [s], n_workers, quiet, executor)
+                solve_branch_study(store, tier, [s], n_workers, quiet, executor)
         r = evaluate(c, s, store, tier, ver[s])
         if s not in wanted and isinstance(r.reason, str) and r.reason.startswith("no stored observation"):
             absent.append(s)
@@ -107,7 +107,7 @@ def run(expr: str | None = None, tier: str = "ci", solvers: Iterable[str] = SOLV
     studied = [s for s in SOLVER_NAMES
                if any(uses_branch_study(c, tier) and s in wanted[c.id] for c in claims)]
     if studied:  # before the verdicts, which read it (lowest-energy branch, branch spread)
-        run_branch_study(store, tier, studied, n_workers, quiet, executor)
+        solve_branch_study(store, tier, studied, n_workers, quiet, executor)
     results: list[ClaimResult] = []
     for c in claims:
         rs = evaluate_claim(c, store, tier, wanted[c.id], n_workers, quiet, ver, executor, solved=True)

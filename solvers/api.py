@@ -45,6 +45,8 @@ __all__ = [
     "SolveMeta",
     "Spectrum",
     "MinimumCertificate",
+    "SADDLE_LOWER_BY",
+    "saddle_below_minima",
     "Branch",
     "Solution",
     "Solver",
@@ -292,6 +294,21 @@ class MinimumCertificate:
     certified: bool
     lowest_eigenvalue: float = math.nan
     note: str = ""
+
+
+#: A converged saddle is left (solved on in a larger space) when it lies below every certified minimum by
+#: more than this fraction of |U| — the round-off of U, so a tie is not a reason.
+SADDLE_LOWER_BY = 1e-12
+
+
+def saddle_below_minima(saddle_energy: float, minimum_energies: list[float]) -> bool:
+    """True when a converged saddle of energy ``saddle_energy`` lies below every certified minimum by
+    more than ``SADDLE_LOWER_BY``·|U|, or none is certified: a lower minimum than any found lies beside
+    it, so returning the lowest certified one would not be the lowest minimum the solve can reach."""
+    if not minimum_energies:
+        return True
+    low = min(minimum_energies)
+    return saddle_energy < low - SADDLE_LOWER_BY * abs(low)
 
 
 @dataclass(frozen=True)

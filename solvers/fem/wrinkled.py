@@ -52,7 +52,8 @@ from typing import Any, Callable
 import numpy as np
 import scipy.sparse as sp
 
-from solvers.api import Branch, MinimumCertificate, NotSupported, Resolution, Scene, Solution, SolveMeta
+from solvers.api import (Branch, MinimumCertificate, NotSupported, Resolution, Scene, Solution, SolveMeta,
+                         saddle_below_minima)
 from solvers.fem.eigen import inertia
 from solvers.fem.fvk import FvKProblem, state_parities
 from solvers.fem.linalg import SPDSolver, condition_estimate
@@ -103,9 +104,6 @@ IN_PLANE_RELAXATION = False
 #: from that saddle displaced along its unstable direction by ESCAPE_MIX of its largest ζ.
 ESCAPE = True
 ESCAPE_MIX = 0.05
-#: A saddle is escaped when it lies below every certified minimum by more than this fraction of |U|
-#: (round-off of U), or when no branch is certified.
-LOWER_BY = 1e-12
 #: Eigenpairs nearest 0 searched for the saddle's unstable direction (``unstable_direction``).
 ESCAPE_EIGENPAIRS = 6
 #: Mesh sequencing: each solve starts on this level of its tier (at most SEQUENCE_MAX_STEPS below the
@@ -300,14 +298,20 @@ def escape_class(
         dq[sz] = np.random.default_rng(scene.seed).standard_normal(sz.stop - sz.start)
         how = f"seeded noise (seed {scene.seed})"
     dq *= ESCAPE_MIX * np.abs(q_s[sz]).max() / max(np.abs(dq[sz]).max(), 1e-300)
-    q0 = min((q_s + dq, q_s - dq), key=problem.enthalpy)
+
+    def lower_side(dq: np.ndarray) -> tuple[np.ndarray, float]:
+        """q_s ± dq, the sign of lower U (+ on a tie), and its U."""
+        U_plus, U_minus = problem.enthalpy(q_s + dq), problem.enthalpy(q_s - dq)
+        return (q_s - dq, U_minus) if U_minus < U_plus else (q_s + dq, U_plus)
+
+    q0, U0 = lower_side(dq)
     if unstable is not None:  # below the saddle: shorten the displacement until U(q0) < U(saddle)
         U_s = problem.enthalpy(q_s)
         for _ in range(12):
-            if problem.enthalpy(q0) < U_s:
+            if U0 < U_s:
                 break
             dq *= 0.5
-            q0 = min((q_s + dq, q_s - dq), key=problem.enthalpy)
+            q0, U0 = lower_side(dq)
     res = minimize(problem, q0, s, energy_scale=energy_scale(scene), deadline=deadline, solver=solver)
     cond = math.nan
     if res.factor is not None and res.scaled_hessian is not None:
@@ -355,14 +359,13 @@ def certify_full_space(scene: Scene, x_nodes: np.ndarray, y_nodes: np.ndarray, r
 def saddle_to_escape(energies: list[float], converged: list[bool],
                      certificates: list[MinimumCertificate]) -> int | None:
     """Index of the branch to escape from: the lowest converged saddle (n_negative > 0), when it lies
-    below every certified minimum by more than ``LOWER_BY``·|U| or no branch is certified — a lower
-    minimum than any found lies beside it; else None."""
+    below every certified minimum or no branch is certified (``api.saddle_below_minima``); else None."""
     saddles = [i for i, c in enumerate(certificates) if converged[i] and c.n_negative > 0]
     if not saddles:
         return None
     i = min(saddles, key=lambda k: energies[k])
     minima = [energies[k] for k, c in enumerate(certificates) if c.certified]
-    return i if not minima or energies[i] < min(minima) - LOWER_BY * abs(min(minima)) else None
+    return i if saddle_below_minima(energies[i], minima) else None
 
 
 def solve_wrinkled(

@@ -82,3 +82,13 @@ def test_solution_fields_are_typed():
     for name in ("reference_planar_energy", "certificate", "branches", "h_across", "rows_needed",
                  "diagnostics", "sample_stress", "sample_displacement", "spectrum", "confinement"):
         assert name in hints, name
+
+
+def test_a_saddle_is_left_only_when_it_lies_below_every_certified_minimum_beyond_round_off():
+    """The one rule both wrinkled solvers use to decide that the lowest minimum lies beside a saddle."""
+    from solvers.api import SADDLE_LOWER_BY, saddle_below_minima
+
+    assert saddle_below_minima(-1.0, [])  # nothing certified: go on
+    assert saddle_below_minima(-1.0 - 1e-9, [-1.0, -0.5])
+    assert not saddle_below_minima(-1.0 - 0.5 * SADDLE_LOWER_BY, [-1.0])  # a tie at round-off
+    assert not saddle_below_minima(-0.9, [-1.0, -0.5])  # the lowest minimum is lower

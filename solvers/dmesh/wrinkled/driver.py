@@ -10,7 +10,8 @@ import time
 
 import numpy as np
 
-from solvers.api import Branch, MinimumCertificate, Resolution, Scene, Solution, SolveMeta
+from solvers.api import (Branch, MinimumCertificate, Resolution, Scene, Solution, SolveMeta,
+                         saddle_below_minima)
 from solvers.dmesh.bending import bending_stencil
 from solvers.dmesh.mesh import TriangleLocator, mirror_quarter, vertex_average
 from solvers.dmesh.planar import planar_mesh, solve_planar
@@ -20,7 +21,7 @@ from solvers.dmesh.tension_field.continuation import coarser_level as _coarser_l
 from solvers.dmesh.wrinkled.parity import ParityResult, solve_half, solve_parity
 from solvers.dmesh.wrinkled.problem import WrinkledProblem, build_wrinkled_problem
 
-__all__ = ["ROWS_NEEDED", "CONTINUATION_H", "LOWER_BY", "coarser_level", "saddle_to_continue", "solve",
+__all__ = ["ROWS_NEEDED", "CONTINUATION_H", "coarser_level", "saddle_to_continue", "solve",
            "solve_wrinkled"]
 
 #: Rows per wavelength (λ/h_across, λ the full period) that λ, A and U need for 1 %.  Measured by the
@@ -32,16 +33,12 @@ ROWS_NEEDED = 20.0
 #: Coarsest nominal mesh size (units of W) used as a continuation level: ci 0 (h = 0.041 at L̃ = 8) is,
 #: ci −1 (h = 0.083: under 2 rows per wavelength at ε/ε_c ≤ 0.2) is not.
 CONTINUATION_H = 0.045
-#: A saddle is continued on the half sheet when it lies below every certified minimum by more than this
-#: fraction of |U| (round-off of U), or when no parity is certified.
-LOWER_BY = 1e-12
 
 
 def saddle_to_continue(results: list[ParityResult]) -> ParityResult | None:
     """The quarter solve to continue on the half sheet, where the y-symmetry is not imposed: the lowest
     converged quarter minimum that is a saddle only to y-asymmetric perturbations (sector "+-"), when it
-    lies below every certified minimum by more than ``LOWER_BY``·|U| or none is certified — a lower
-    minimum than any found lies beside it; else None."""
+    lies below every certified minimum or none is certified (``api.saddle_below_minima``); else None."""
     saddles = [r for r in results if r.converged and not r.certificate["certified"]
                and r.certificate["inertia_reliable"] and r.certificate["n_negative"] > 0
                and set(k for k, v in r.certificate["per_sector"].items() if v) <= {"+-"}]
@@ -49,7 +46,7 @@ def saddle_to_continue(results: list[ParityResult]) -> ParityResult | None:
         return None
     r0 = min(saddles, key=lambda r: r.energy)
     minima = [r.energy for r in results if r.certificate["certified"]]
-    return r0 if not minima or r0.energy < min(minima) - LOWER_BY * abs(min(minima)) else None
+    return r0 if saddle_below_minima(r0.energy, minima) else None
 
 
 def _center_profile(loc: TriangleLocator, zeta: np.ndarray, n: int = 4001) -> tuple[np.ndarray, np.ndarray]:
