@@ -2,6 +2,7 @@
 
     python benchmarks/bench_wrinkled_cross.py [--results results/cross] [--L 4] [--eps-ratios 0.1 0.2 0.4]
                                               [--fem-levels -1 0 1] [--dmesh-levels 0 1 2]
+                                              [--no-tft] [--matched]
 
 Scenes: L̃ (default 4: on a shorter sheet λ is longer, so dmesh, which needs 20 rows per period for 1 %,
 resolves it at ci +2), T̃ = 0.01, ν = 0.4, clamped, load control, ε = r·1e-6 for each r; both solvers at
@@ -9,13 +10,18 @@ that T̃ (the agreement rule of the wrinkled claims: no small-strain twin, see `
 The solves go through the harness (``execute.run_jobs``: the same observables, rows and resolution
 honesty as the claims) into their own store (``<results>/ci``: reruns reuse what is stored), and the
 table is ``studies.wrinkled_cross_check``: per solver the finest level ± its GCI error, and the
-agreement (``verdict.agree``).  Prints Markdown (the table, then every row's level, 2λ/h, status and
-wall time).
+agreement (``verdict.agree``).  The tension-field state of (L̃, T̃) is solved on the same levels, so
+that U − U_TFT is compared too (each solver's own TFT row of the same level; ``--no-tft`` leaves it out).
+``--matched`` also solves the threshold on the same levels and fem at ε·ε_c^fem/ε_c^dmesh (finest
+levels), and prints a second table that pairs dmesh at ε with fem at the same ε/ε_c of its own model.
+Prints Markdown (the tables, then every row's level, 2λ/h, status and wall time).
 """
 
 from __future__ import annotations
 
 import argparse
+
+import pandas as pd
 
 from repro.execute import run_jobs, versions
 from repro.plan import Job
@@ -32,20 +38,51 @@ def main() -> None:
     ap.add_argument("--eps-ratios", type=float, nargs="+", default=[0.1, 0.2, 0.4])
     ap.add_argument("--fem-levels", type=int, nargs="+", default=[-1, 0, 1])
     ap.add_argument("--dmesh-levels", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--no-tft", action="store_true", help="leave out the tension-field solves (U − U_TFT)")
+    ap.add_argument("--matched", action="store_true", help="also compare at equal ε/ε_c (see docstring)")
     args = ap.parse_args()
-    scenes = [Scene(state="wrinkled", eps=r * 1e-6, T=0.01, nu=0.4, L=args.L) for r in args.eps_ratios]
-    jobs = [Job(s, sc, Resolution("ci", lv)) for s, levels in (("fem", args.fem_levels),
-                                                               ("dmesh", args.dmesh_levels))
-            for lv in levels for sc in scenes]
+    levels = {"fem": args.fem_levels, "dmesh": args.dmesh_levels}
+    base = Scene(T=0.01, nu=0.4, L=args.L)
+    scenes = [base.replace(state="wrinkled", eps=r * 1e-6) for r in args.eps_ratios]
+    extra = ([] if args.no_tft else [base.replace(state="tension_field")])
+    extra += [base.replace(state="buckling")] if args.matched else []
     store = Store(f"{args.results}/ci")
-    run_jobs(store, sorted(jobs, key=lambda j: j.resolution.level), 1, False, versions(["fem", "dmesh"]))
-    obs = store.observations()
-    obs = obs[(obs.state == "wrinkled") & (abs(obs.L - args.L) < 1e-12)]
-    print(_md_table(wrinkled_cross_check(obs)))
+
+    def solve(by_solver: dict[str, list[Scene]]) -> pd.DataFrame:
+        jobs = [Job(s, sc, Resolution("ci", lv)) for s, scs in by_solver.items() for lv in levels[s]
+                for sc in scs]
+        run_jobs(store, sorted(jobs, key=lambda j: j.resolution.level), 1, False, versions(list(levels)))
+        obs = store.observations()
+        return obs[abs(obs.L - args.L) < 1e-12]
+
+    obs = solve({s: scenes + extra for s in levels})
+    shown = obs[obs.eps.isin([sc.eps for sc in scenes]) | (obs.state != "wrinkled")]
+    print(_md_table(wrinkled_cross_check(shown)))
     print()
-    cols = ["solver", "eps", "level", "status", "rows_per_wavelength", "wrinkle_wavelength", "converged",
-            "wall_time"]
-    print(_md_table(obs[[c for c in cols if c in obs]].sort_values(["solver", "eps", "level"])))
+    if args.matched:
+        print(matched_table(obs, scenes, solve))
+        print()
+    cols = ["solver", "state", "eps", "level", "status", "rows_per_wavelength", "wrinkle_wavelength", "U",
+            "eps_c", "converged", "wall_time"]
+    print(_md_table(obs[[c for c in cols if c in obs]].sort_values(["solver", "state", "eps", "level"])))
+
+
+def matched_table(obs: pd.DataFrame, scenes: list[Scene], solve) -> str:
+    """fem at ε·ε_c^fem/ε_c^dmesh against dmesh at ε: the cross-check at equal distance to each model's
+    own threshold (ε_c of the finest buckling level of each solver)."""
+    bk = obs[(obs.state == "buckling") & (obs.status == "ok")].sort_values("level")
+    eps_c = {s: float(bk[bk.solver == s].eps_c.iloc[-1]) for s in ("fem", "dmesh")}
+    factor = eps_c["fem"] / eps_c["dmesh"]
+    matched = {sc.eps: sc.replace(eps=sc.eps * factor) for sc in scenes}
+    obs = solve({"fem": list(matched.values())})
+    fem = obs[(obs.solver == "fem") & (obs.state == "wrinkled")
+              & obs.eps.isin([m.eps for m in matched.values()])].copy()
+    fem["eps"] = fem.eps.map({m.eps: e for e, m in matched.items()})  # paired with dmesh's ε
+    rest = obs[~((obs.solver == "fem") & (obs.state == "wrinkled"))]
+    rest = rest[(rest.state != "wrinkled") | rest.eps.isin(list(matched))]
+    table = wrinkled_cross_check(pd.concat([fem, rest], ignore_index=True))
+    return (f"At equal ε/ε_c: ε_c = {eps_c['fem']:.5g} (fem), {eps_c['dmesh']:.5g} (dmesh); fem solved at "
+            f"ε × {factor:.5f} (the scene column names dmesh's ε)\n\n" + _md_table(table))
 
 
 if __name__ == "__main__":

@@ -17,8 +17,8 @@ from repro.fit import ladder_error, richardson
 from solvers.api import Scene
 
 __all__ = ["DEFAULT_SCENE", "select_scene", "resolution_study", "gl_departure", "tft_cross_check",
-           "wrinkled_cross_check", "branch_rows", "branch_summary", "branch_minima", "BranchMinima",
-           "BRANCH_COLUMNS", "CONVERGED_REL"]
+           "wrinkled_cross_check", "with_energy_over_tft", "branch_rows", "branch_summary", "branch_minima",
+           "BranchMinima", "BRANCH_COLUMNS", "CONVERGED_REL"]
 
 #: The catalogue's default scene (L̃ = 8, ν = 0.4, T̃ = 0.01, clamped, load control); a study picks its
 #: state by ``replace``.
@@ -145,7 +145,26 @@ def tft_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
 WRINKLED_CROSS = (("λ (wrinkle_wavelength)", "wrinkle_wavelength"),
                   ("A (wrinkle_amplitude)", "wrinkle_amplitude"),
                   ("U − U_plane (−energy_gain)", "energy_gain"),
-                  ("peak compression (peak_compression_mid)", "peak_compression_mid"))
+                  ("peak compression (peak_compression_mid)", "peak_compression_mid"),
+                  ("U − U_TFT (U_minus_tft)", "U_minus_tft"))
+#: Scene columns that pair a wrinkled row with the tension-field row of the same solver and level.
+TFT_PAIR = ("solver", "L", "nu", "T", "loading", "clamp", "level")
+
+
+def with_energy_over_tft(obs: pd.DataFrame) -> pd.DataFrame:
+    """The wrinkled rows with ``U_minus_tft`` = U − U_TFT: the tension-field row of the same solver, L̃,
+    ν, T̃, loading, clamp and level (each state on its solve's own mesh of that level, the rule of the
+    claim ``wrinkle_subdominant_energy``); NaN where no such row is stored."""
+    wr = obs[obs.state == "wrinkled"].copy()
+    tft = obs[(obs.state == "tension_field") & (obs.status == "ok")]
+    keys = [k for k in TFT_PAIR if k in wr and k in tft]
+    if wr.empty or tft.empty or "U" not in tft or "level" not in keys:
+        wr["U_minus_tft"] = math.nan
+        return wr
+    ref = tft[keys + ["U"]].drop_duplicates(keys).rename(columns={"U": "_U_tft"})
+    wr = wr.merge(ref, on=keys, how="left")
+    wr["U_minus_tft"] = wr["U"].astype(float) - wr["_U_tft"].astype(float)
+    return wr.drop(columns="_U_tft")
 
 
 def wrinkled_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
@@ -155,10 +174,12 @@ def wrinkled_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
     does not resolve λ), and ``verdict.agree``.  A solver whose finest level is not converged is shown
     but not judged; one whose finest level is under-resolved is judged, and the agreement says that its
     error bar is then a two-level estimate short of the 1 % mesh, not a claim-grade one.
-    (U − U_TFT is a claim of its own, ``wrinkle_subdominant_energy``.)"""
+    U − U_TFT (``with_energy_over_tft``) is compared where both solvers' tension-field rows are stored.
+    """
     if obs.empty or "state" not in obs:
         return pd.DataFrame()
-    sel = obs[(obs.state == "wrinkled") & obs.status.isin(["ok", UNDER_RESOLVED])]
+    sel = with_energy_over_tft(obs)
+    sel = sel[sel.status.isin(["ok", UNDER_RESOLVED])]
     if "start" in sel:
         sel = sel[sel.start == "default"]
     if sel.empty or sel.solver.nunique() < 2:
@@ -168,12 +189,14 @@ def wrinkled_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
         if g.solver.nunique() < 2:
             continue
         for label, name in WRINKLED_CROSS:
-            if name not in g:
+            if name not in g or g.groupby("solver")[name].apply(lambda v: v.notna().any()).sum() < 2:
                 continue
             row = {"scene": f"L̃={L:g} T̃={T:g} ε/ε_c={eps / 1e-6:.3g}", "observable": label}
             est: dict[str, tuple[float, float] | None] = {}
             unresolved = []
             for solver, h in g.groupby("solver"):
+                if name == "U_minus_tft":  # only the levels with a tension-field row
+                    h = h[h[name].notna()]
                 h = h.sort_values("level").tail(3)
                 vals = [float(v) for v in h[name]]
                 err, _, _ = ladder_error(vals, bool((h.status.iloc[:-1] == UNDER_RESOLVED).any()))

@@ -66,3 +66,32 @@ def test_resolution_study_shows_unresolved_wrinkled_levels_with_the_two_level_er
     assert r["values"] == "0.07 → 0.0804 → 0.0806"
     assert r["observed order"] == "none (a coarse level under-resolved)"
     assert float(r["est. error of finest"]) == pytest.approx(1.25 * 2e-4, rel=1e-2)
+
+
+def test_u_minus_tft_pairs_each_wrinkled_level_with_the_tension_field_row_of_its_solver_and_level():
+    from repro.studies import with_energy_over_tft
+
+    def state_rows(solver: str, state: str, levels: list[int], Us: list[float]) -> list[dict]:
+        return [{"solver": solver, "state": state, "L": 4.0, "nu": 0.4, "T": 0.01, "eps": 2e-7 if
+                 state == "wrinkled" else 0.0, "loading": "load", "clamp": "clamped", "start": "default",
+                 "level": lv, "status": "ok", "converged": True, "U": U, "wrinkle_wavelength": 0.1}
+                for lv, U in zip(levels, Us)]
+
+    rows = (state_rows("fem", "wrinkled", [-1, 0, 1], [-1.0, -1.1, -1.12])
+            + state_rows("fem", "tension_field", [-1, 0, 1], [-1.5, -1.4, -1.38])
+            + state_rows("dmesh", "wrinkled", [0, 1, 2], [-2.0, -2.1, -2.12])
+            + state_rows("dmesh", "tension_field", [1, 2], [-2.4, -2.38]))
+    w = with_energy_over_tft(pd.DataFrame(rows))
+    fem = w[w.solver == "fem"].sort_values("level").U_minus_tft.tolist()
+    assert fem == pytest.approx([0.5, 0.3, 0.26])
+    dm = w[w.solver == "dmesh"].sort_values("level").U_minus_tft.tolist()
+    assert dm[0] != dm[0] and dm[1:] == pytest.approx([0.3, 0.26])  # no TFT row at level 0: NaN
+    t = wrinkled_cross_check(pd.DataFrame(rows))
+    r = t[t.observable.str.startswith("U − U_TFT")].iloc[0]
+    err_fem, _, _ = richardson([-1.0 + 1.5, -1.1 + 1.4, -1.12 + 1.38])  # as computed
+    err_dm, _, _ = richardson([-2.1 + 2.4, -2.12 + 2.38])
+    assert r["fem"] == f"0.26 ± {err_fem:.2g} (levels -1/0/1)"
+    assert r["dmesh"] == f"0.26 ± {err_dm:.2g} (levels 1/2)"  # the level without a TFT row left out
+    # without any tension-field row the observable is not shown
+    t = wrinkled_cross_check(pd.DataFrame([r_ for r_ in rows if r_["state"] == "wrinkled"]))
+    assert not t.observable.str.startswith("U − U_TFT").any()
