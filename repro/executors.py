@@ -27,18 +27,19 @@ energy may differ in its last bit (summation order), which no verdict can see.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import multiprocessing as mp
 import os
 import signal
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from typing import TYPE_CHECKING, Any, Callable, Protocol
+from typing import TYPE_CHECKING, Any, Callable, Iterator, Protocol
 
 if TYPE_CHECKING:
     from repro.plan import Job
 
 __all__ = ["EXECUTORS", "ExecutorError", "MissingExtra", "Executor", "LocalExecutor", "DaskExecutor",
-           "make_executor"]
+           "make_executor", "THREAD_VARIABLES", "single_threaded_children"]
 
 #: Names accepted by ``--executor``.
 EXECUTORS = ("local", "dask")
@@ -88,6 +89,27 @@ def _worker_init(parent: int) -> None:
     exit_with_parent(parent)
 
 
+#: Thread counts of the BLAS/OpenMP libraries, set to 1 for pool workers (as Dask's nanny does).
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@contextlib.contextmanager
+def single_threaded_children() -> Iterator[None]:
+    """While open, processes started from here get one BLAS/OpenMP thread (``THREAD_VARIABLES`` = 1
+    where the user has not set them); this process's own libraries, loaded already, are not affected.
+
+    NOTE: measured (benchmarks/RESULTS_wrinkled_fem.md, section 9): two workers on two cores with a
+    two-thread OpenBLAS each under CHOLMOD factor the same matrix at a median 0.24 s against a best of
+    0.05 s — oversubscribed threads spin; one thread per worker does not."""
+    added = [k for k in THREAD_VARIABLES if k not in os.environ]
+    os.environ.update({k: "1" for k in added})
+    try:
+        yield
+    finally:
+        for k in added:
+            os.environ.pop(k, None)
+
+
 class LocalExecutor:
     """Solves here: serially for ``n_workers == 1`` (or a batch of one), else in a process pool.
 
@@ -101,8 +123,9 @@ class LocalExecutor:
 
     def run_batch(self, batch: list[Job], finish: Finish) -> None:
         if self.n_workers > 1 and len(batch) > 1:
-            with ProcessPoolExecutor(max_workers=self.n_workers, mp_context=mp.get_context("spawn"),
-                                     initializer=_worker_init, initargs=(os.getpid(),)) as pool:
+            with single_threaded_children(), \
+                    ProcessPoolExecutor(max_workers=self.n_workers, mp_context=mp.get_context("spawn"),
+                                        initializer=_worker_init, initargs=(os.getpid(),)) as pool:
                 futures = {pool.submit(solve_job, j): j for j in batch}
                 for fut in as_completed(futures):
                     finish(futures[fut], *fut.result())

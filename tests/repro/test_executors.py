@@ -291,3 +291,21 @@ def test_job_that_kills_every_worker_is_an_error_row(tmp_path):
     assert len(bad) == 1 and bad["T"].iloc[0] == 0.005 and bad["level"].iloc[0] == 0
     assert "KilledWorker: 1 Dask workers died running this scene" in bad.message.iloc[0]
     assert (rows.status == "ok").sum() == len(jobs) - 1
+
+
+def test_pool_workers_get_one_blas_thread_unless_the_user_chose(monkeypatch):
+    import subprocess
+
+    from repro.executors import THREAD_VARIABLES, single_threaded_children
+
+    def child_sees() -> list[str]:
+        code = "import os; print(' '.join(os.environ.get(k, '-') for k in %r))" % (THREAD_VARIABLES,)
+        return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                              check=True).stdout.split()
+
+    for k in THREAD_VARIABLES:
+        monkeypatch.delenv(k, raising=False)
+    monkeypatch.setenv("MKL_NUM_THREADS", "3")  # the user's choice is kept
+    with single_threaded_children():
+        assert child_sees() == ["1", "1", "3"]
+    assert child_sees() == ["-", "-", "3"]  # restored
