@@ -86,8 +86,9 @@ def run_branch_study(store: Store, tier: str = "ci", solvers: Iterable[str] = SO
     """Solve the study (``solve_branch_study``) and return its rows (``studies.branch_rows``)."""
     from repro.studies import branch_rows
 
+    solvers = _capable(solvers)
     solve_branch_study(store, tier, solvers, n_workers, quiet, executor)
-    return branch_rows(store.observations(), tier, _capable(solvers))
+    return branch_rows(store.observations(), tier, solvers)
 
 
 def uses_branch_study(c: Claim, tier: str) -> bool:
