@@ -98,9 +98,8 @@ def single_threaded_children() -> Iterator[None]:
     """While open, processes started from here get one BLAS/OpenMP thread (``THREAD_VARIABLES`` = 1
     where the user has not set them); this process's own libraries, loaded already, are not affected.
 
-    NOTE: measured (benchmarks/RESULTS_wrinkled_fem.md, section 9): two workers on two cores with a
-    two-thread OpenBLAS each under CHOLMOD factor the same matrix at a median 0.24 s against a best of
-    0.05 s — oversubscribed threads spin; one thread per worker does not."""
+    NOTE: measured (benchmarks/RESULTS_wrinkled_fem.md, section 9): two workers on two cores factor the
+    fem wrinkled ci 0 Hessian under CHOLMOD in 0.21 s each on one OpenBLAS thread, 0.22–0.23 s on two."""
     added = [k for k in THREAD_VARIABLES if k not in os.environ]
     os.environ.update({k: "1" for k in added})
     try:
