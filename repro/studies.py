@@ -189,7 +189,7 @@ def wrinkled_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
         if g.solver.nunique() < 2:
             continue
         for label, name in WRINKLED_CROSS:
-            if name not in g or g.groupby("solver")[name].apply(lambda v: v.notna().any()).sum() < 2:
+            if name not in g or g.dropna(subset=[name]).solver.nunique() < 2:
                 continue
             row = {"scene": f"L̃={L:g} T̃={T:g} ε/ε_c={eps / 1e-6:.3g}", "observable": label}
             est: dict[str, tuple[float, float] | None] = {}
