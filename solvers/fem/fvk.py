@@ -262,10 +262,20 @@ class FvKProblem:
 
     def hessian(self, q: np.ndarray) -> sp.csr_matrix:
         """∇²U (n, n), symmetric: element-by-element tensor contractions (``ElementAssembler``)."""
+        return self.hessian_at(self.at_quadrature(q))
+
+    def hessian_at(self, state: QuadratureState) -> sp.csr_matrix:
+        """∇²U in this space's unknowns at a state given by its quadrature values (∂ζ, N).
+
+        The state need not lie in this space: at a mirror-symmetric state the Hessian restricted to
+        another parity sector on the same quadrature points is ``sector.hessian_at(cls.at_quadrature(q))``
+        (the integrand of the second variation is even for every sector; ``wrinkled.certify_full_space``).
+        """
         if self._assembler is None:
-            self._assembler = ElementAssembler(self)
-        s = self.at_quadrature(q)
-        return self._assembler.hessian(s) + self._BA
+            self._assembler = ElementAssembler.cached(self)
+        if state.zx.shape != self.w.shape:
+            raise ValueError(f"state has {state.zx.size} quadrature points, this space {self.w.size}")
+        return self._assembler.hessian(self, state) + self._BA
 
     def reference_diagonal(self) -> np.ndarray:
         """Diagonal of a positive reference Hessian, for the Jacobi scaling of the unknowns.
@@ -353,6 +363,37 @@ class ElementAssembler:
     coefficient ±1, by construction of the bases (checked).  The CSR pattern is fixed and precomputed.
     """
 
+    #: Structures kept per process, keyed by ``structure_key`` (least recently used first): the solves of
+    #: a sweep over ε or T̃ on one mesh, and the mirror sectors of every full-space certificate
+    #: (``wrinkled.mirror_sectors``: 8 quadrant structures for the two y-classes, 2 more for the half
+    #: space), reuse them.  Bounded by the bytes of their index arrays (a ci 0 quadrant entry ≈ 70 MB).
+    CACHE_BYTES = 1.5e9
+    _cache: dict[tuple, "ElementAssembler"] = {}
+
+    @staticmethod
+    def structure_key(p: FvKProblem) -> tuple:
+        """What the index structure depends on: mesh, parities, grip, Gauss rule (not ν, T̃, B)."""
+        par = tuple(sorted((p.parities or {}).items()))
+        return (p.x_nodes.tobytes(), p.y_nodes.tobytes(), par, p.has_grip, p.n_gauss)
+
+    @classmethod
+    def cached(cls, p: FvKProblem) -> "ElementAssembler":
+        """The assembler of p's structure, built once per process (``CACHE_SIZE`` most recent kept)."""
+        key = cls.structure_key(p)
+        asm = cls._cache.pop(key, None)
+        if asm is None:
+            asm = cls(p)
+        cls._cache[key] = asm
+        while len(cls._cache) > 1 and sum(a.nbytes for a in cls._cache.values()) > cls.CACHE_BYTES:
+            cls._cache.pop(next(iter(cls._cache)))
+        return asm
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the index arrays."""
+        return int(sum(a.nbytes for a in (self.gather, self.sign_sorted, self.starts, *self.pattern,
+                                          self.col, self.coef)))
+
     def __init__(self, problem: FvKProblem) -> None:
         p = problem
         sx, sy = p.space_x, p.space_y
@@ -418,10 +459,13 @@ class ElementAssembler:
         flat = (((i_row // 16) * 3 + j_col // 16) * n_el + e) * 256 + (i_row % 16) * 16 + (j_col % 16)
         self.gather = flat[order]
         self.sign_sorted = self.sign[order]
-        self.problem = p
+        self.n = p.n
+        del self.keep, self.sign, self.order  # only the gather/reduce structure is needed from here on
 
-    def hessian(self, s: QuadratureState) -> sp.csr_matrix:
-        p = self.problem
+    def hessian(self, p: FvKProblem, s: QuadratureState) -> sp.csr_matrix:
+        """∇²U − B·A of problem p (whose structure this is) at the quadrature state s."""
+        if p.n != self.n:
+            raise ValueError(f"assembler built for {self.n} unknowns, problem has {p.n}")
         c11, c12, c33 = p._C
         w = p.w
         one = np.ones_like(w)

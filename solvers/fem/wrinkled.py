@@ -13,8 +13,11 @@ without a nodal line at x = 0), and ζ even **or** odd in y (``Y_PARITIES``; whi
 is not known in advance: the number of wrinkles across the width decides it).  Each class is solved,
 each gives a ``Branch``; the lower-energy one is returned.  Whatever class was solved, the returned
 state is certified in the **full space** (no symmetry): the full-sheet Hessian with the clamps imposed
-is factorized, and a Cholesky factor exists iff it has no negative (or zero) eigenvalue; otherwise the
-negative eigenvalues are counted by Sylvester inertia of a SuperLU LDLᵀ (``fem.eigen.inertia``).
+has no negative (or zero) eigenvalue.  It is block diagonal in the mirror sectors of the symmetric state
+(``mirror_sectors``: every field's x- and/or y-parity flipped), so each sector's Hessian is factorized —
+a Cholesky factor exists iff it has no negative (or zero) eigenvalue — and otherwise its negative
+eigenvalues are counted by Sylvester inertia of a SuperLU LDLᵀ (``fem.eigen.inertia``); the counts add
+up to the full sheet's (Sylvester; tested against the assembled full-sheet Hessian).
 ``meta.converged`` is True only when the reduced Newton converged and that certificate holds.
 When the lowest symmetric branch is a saddle (found on ci 0 of the ci default scene: both y-parities have
 one negative eigenvalue, a near-free shift of the pattern across the width; and on ci 0 of the benchmark
@@ -73,6 +76,7 @@ __all__ = [
     "ClassSolve",
     "solve_class",
     "certify_full_space",
+    "mirror_sectors",
     "saddle_to_escape",
     "unstable_direction",
     "solve_wrinkled",
@@ -322,34 +326,73 @@ def escape_class(
                       info={"iterations_mesh_0": float(res.iterations)})
 
 
-def certify_full_space(scene: Scene, x_nodes: np.ndarray, y_nodes: np.ndarray, raw: dict[str, np.ndarray],
-                       reduced: MinimizeResult, symmetry: str) -> tuple[MinimumCertificate, dict[str, float]]:
-    """Full-space (no symmetry) minimum certificate of the state ``raw`` (see module docstring)."""
-    full = FvKProblem(x_nodes, y_nodes, nu=scene.nu, T=scene.T, B=scene.bending_modulus,
-                      loading=scene.loading, parities=None)
-    q = full.from_raw(raw)
-    s = 1.0 / np.sqrt(full.reference_diagonal())
-    S = sp.diags(s)
-    Hs = sp.csr_matrix(S @ full.hessian(q) @ S)
-    gs = s * full.gradient(q)
-    factor = SPDSolver().factor(Hs)
-    info: dict[str, float] = {"full_space_dofs": float(full.n)}
-    note = ""
-    if factor is not None:
-        n_neg = 0
-        dec = math.sqrt(max(float(gs @ factor(gs)), 0.0) / energy_scale(scene))
-        grad = dec
-        note = "full-space Hessian positive definite (Cholesky); gradient_norm = relative Newton decrement"
-    else:
+def mirror_sectors(parities: dict[str, tuple[int, int | None]]) -> list[dict[str, tuple[int, int | None]]]:
+    """The parity sectors of the full space at a state of the class ``parities`` (its own first).
+
+    At a state invariant under the mirror x ↦ −x (ζ of parity p_x, u_x odd, u_y even in x) the Hessian
+    commutes with that reflection, so a perturbation space splits into the reflection-even part (the
+    class's own parities) and the reflection-odd one (every field's x-parity flipped); likewise in y.
+    The sectors' bases together are a basis of the full space, mutually orthogonal and H-orthogonal, so
+    (Sylvester) the full-space Hessian's inertia is the sum of the sectors' — 4 sectors for a quadrant
+    class, 2 for the half space (no y-parity), 1 for the full space."""
+    flips_x = (1, -1) if all(par[0] is not None for par in parities.values()) else (1,)
+    flips_y = (1, -1) if all(par[1] is not None for par in parities.values()) else (1,)
+    return [{f: (None if sx is None else a * sx, None if sy is None else b * sy)
+             for f, (sx, sy) in parities.items()} for a in flips_x for b in flips_y]
+
+
+def certify_full_space(scene: Scene, problem: FvKProblem, q: np.ndarray, reduced: MinimizeResult,
+                       symmetry: str) -> tuple[MinimumCertificate, dict[str, float]]:
+    """Full-space (no symmetry) minimum certificate of the state q of the class ``problem``.
+
+    The full-space Hessian is not assembled: its inertia is the sum over the mirror sectors
+    (``mirror_sectors``) of the sector Hessians at the state, each a Cholesky factorization (PD) or,
+    where that fails, a SuperLU LDLᵀ inertia count (``fem.eigen.inertia``).  The class's own sector is the
+    Newton matrix at q: its factor from ``reduced`` is reused when it exists.  The gradient of the full
+    space lies in the class's sector (the state is symmetric), so where every sector is positive definite
+    the full-space Newton decrement is the class's.  (Equal to the direct full-space computation:
+    tests/solvers/fem/test_wrinkled.py.)"""
+    state = problem.at_quadrature(q)
+    es = energy_scale(scene)
+    info: dict[str, float] = {}
+    n_neg, counted, dofs, dec = 0, False, 0, math.nan
+    failures: list[str] = []
+    sectors = mirror_sectors(dict(problem.parities)) if problem.parities else [None]
+    for k, parities in enumerate(sectors):
+        sector = problem if k == 0 else FvKProblem(
+            problem.x_nodes, problem.y_nodes, nu=problem.nu, T=problem.T, B=problem.B,
+            loading=problem.loading, parities=parities, n_gauss=problem.n_gauss)
+        dofs += sector.n
+        s = 1.0 / np.sqrt(sector.reference_diagonal())
+        if k == 0 and reduced.factor is not None and reduced.converged:
+            dec = reduced.decrement  # δ at q and μ = 0: the factor at q exists, the sector is PD
+            continue
+        Hs = sp.diags(s) @ sector.hessian_at(state) @ sp.diags(s)
+        factor = SPDSolver().factor(Hs)
+        if factor is not None:
+            if k == 0:
+                gs = s * problem.gradient(q)
+                dec = math.sqrt(max(float(gs @ factor(gs)), 0.0) / es)
+            continue
+        counted = True
         try:
-            n_neg, n_zero, _ = inertia(Hs)
-            n_neg += n_zero
-            note = "full-space Hessian indefinite (SuperLU LDLᵀ inertia)"
+            neg, zero, _ = inertia(sp.csr_matrix(Hs))
+            n_neg += neg + zero
         except RuntimeError as exc:
-            n_neg = 1
-            note = f"full-space Hessian not positive definite (Cholesky failed; inertia count failed: {exc})"
-        fs = np.linalg.norm(s * full.f) or 1.0
-        grad = float(np.linalg.norm(gs) / fs)
+            n_neg += 1
+            failures.append(f"sector {k}: Cholesky failed, inertia count failed: {exc}")
+    info["full_space_dofs"] = float(dofs)
+    info["mirror_sectors"] = float(len(sectors))
+    if not counted:
+        grad = dec
+        note = (f"full-space Hessian positive definite (Cholesky of its {len(sectors)} mirror sectors); "
+                "gradient_norm = relative Newton decrement")
+    else:
+        note = (f"full-space Hessian not positive definite: negative eigenvalues counted over its "
+                f"{len(sectors)} mirror sectors (SuperLU LDLᵀ inertia)" + "".join(f"; {m}" for m in failures))
+        s0 = 1.0 / np.sqrt(problem.reference_diagonal())
+        fs = np.linalg.norm(s0 * problem.f) or 1.0
+        grad = float(np.linalg.norm(s0 * problem.gradient(q)) / fs)
     info["full_space_gradient"] = grad
     certified = bool(reduced.converged and n_neg == 0 and grad <= CERTIFICATE_RTOL)
     return MinimumCertificate(gradient_norm=grad, n_negative=int(n_neg), symmetry=symmetry,
@@ -393,7 +436,7 @@ def solve_wrinkled(
     def record(cs: ClassSolve) -> None:
         sym = ("half: ζ x-even, y-free" if cs.parity_y == 0
                else f"quadrant: ζ x-even, y-{'even' if cs.parity_y == 1 else 'odd'}")
-        cert, info = certify_full_space(scene, x, y, cs.raw, cs.result, sym)
+        cert, info = certify_full_space(scene, cs.problem, cs.result.q, cs.result, sym)
         certs.append((cert, info))
         field_ = WrinkledField(x, y, cs.raw, scene.nu)
         lam, n_half = wrinkle_count(*field_.center_profile())

@@ -7,9 +7,11 @@ import math
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
 
 from solvers.api import Resolution, Scene
 from solvers.fem import wrinkled as wr
+from solvers.fem.eigen import inertia
 from solvers.fem.fvk import FvKProblem, state_parities
 from solvers.fem.linalg import SPDSolver
 from solvers.fem.newton import minimize
@@ -130,11 +132,60 @@ def test_certificate_rejects_a_saddle() -> None:
     p = FvKProblem(x, y, nu=0.4, T=0.01, B=SCENE.bending_modulus, parities=state_parities(1, 1))
     q = planar_state(p, SPDSolver())
     stationary = minimize(p, q, 1.0 / np.sqrt(p.reference_diagonal()), energy_scale=1e-3, max_iterations=0)
-    cert, _ = wr.certify_full_space(SCENE, x, y, p.raw(q), stationary, "test")
+    cert, _ = wr.certify_full_space(SCENE, p, q, stationary, "test")
     assert cert.n_negative > 0 and not cert.certified
+    assert cert.n_negative == direct_full_space_inertia(p, q)[0]
     good = wr.solve_class(SCENE, MESH, 1)
-    cert, _ = wr.certify_full_space(SCENE, x, y, good.raw, good.result, "test")
+    cert, _ = wr.certify_full_space(SCENE, good.problem, good.result.q, good.result, "test")
     assert cert.certified and cert.n_negative == 0
+    assert direct_full_space_inertia(good.problem, good.result.q)[0] == 0
+
+
+def direct_full_space_inertia(cls: FvKProblem, q: np.ndarray) -> tuple[int, int, int]:
+    """(negative, zero, positive) eigenvalue counts of the assembled full-space Hessian at the state q of
+    the class ``cls`` (the reference the sector certificate replaces)."""
+    full = FvKProblem(cls.x_nodes, cls.y_nodes, nu=cls.nu, T=cls.T, B=cls.B, loading=cls.loading)
+    return inertia(full.hessian(full.from_raw(cls.raw(q))))
+
+
+def sector_basis(full: FvKProblem, sector: FvKProblem) -> np.ndarray:
+    """P (full.n, sector.n): the full-space unknowns of each sector unknown (a linear map)."""
+    zero = full.from_raw(sector.raw(np.zeros(sector.n)))
+    return np.column_stack([full.from_raw(sector.raw(e)) - zero for e in np.eye(sector.n)])
+
+
+@pytest.mark.parametrize("space", ["y-even", "y-odd", "half"])
+@pytest.mark.parametrize("loading", ["load", "displacement"])
+def test_mirror_sectors_block_diagonalize_the_full_space_hessian(space: str, loading: str) -> None:
+    """At a symmetric state each sector's Hessian (``hessian_at`` the class's quadrature state) is the
+    full-space Hessian restricted to the sector (Pᵀ H P), the sector bases together span the full space
+    and are H-orthogonal, so the sectors' inertias add up to the full space's (Sylvester).  The state (a large
+    random ζ of the class, B small) has several negative eigenvalues, so the count is not trivially 0."""
+    cls = small_problem(space, loading, B=1e-6)
+    full = small_problem("full", loading, B=1e-6)
+    q = 0.05 * np.random.default_rng(4).standard_normal(cls.n)
+    state = cls.at_quadrature(q)
+    H = full.hessian(full.from_raw(cls.raw(q))).toarray()
+    sectors = wr.mirror_sectors(dict(cls.parities))
+    assert sectors[0] == dict(cls.parities) and len(sectors) == (2 if space == "half" else 4)
+    bases, counts = [], np.zeros(3, int)
+    for parities in sectors:
+        sec = FvKProblem(cls.x_nodes, cls.y_nodes, nu=cls.nu, T=cls.T, B=cls.B, loading=loading,
+                         parities=parities)
+        P = sector_basis(full, sec)
+        Hs = sec.hessian_at(state).toarray()
+        assert np.abs(Hs - P.T @ H @ P).max() <= 1e-11 * np.abs(H).max()
+        bases.append(P)
+        counts += inertia(sp.csr_matrix(Hs))
+    Pall = np.hstack(bases)
+    assert Pall.shape == (full.n, full.n) and np.linalg.matrix_rank(Pall) == full.n
+    off = Pall.T @ H @ Pall
+    for i, Pi in enumerate(bases):  # H-orthogonal: the off-diagonal blocks vanish
+        for j, Pj in enumerate(bases):
+            if i != j:
+                assert np.abs(Pi.T @ H @ Pj).max() <= 1e-11 * np.abs(off).max()
+    assert tuple(counts) == inertia(sp.csr_matrix(H))
+    assert counts[0] > 0
 
 
 def test_solution_contract_and_determinism() -> None:
