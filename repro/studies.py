@@ -18,7 +18,7 @@ from solvers.api import Scene
 
 __all__ = ["DEFAULT_SCENE", "select_scene", "resolution_study", "gl_departure", "tft_cross_check",
            "wrinkled_cross_check", "with_energy_over_tft", "branch_rows", "branch_summary", "branch_minima",
-           "BranchMinima", "BRANCH_COLUMNS", "CONVERGED_REL"]
+           "BranchMinima", "BRANCH_COLUMNS", "CONVERGED_REL", "FVK_T_POWER", "as_small_strain_twin"]
 
 #: The catalogue's default scene (L̃ = 8, ν = 0.4, T̃ = 0.01, clamped, load control); a study picks its
 #: state by ``replace``.
@@ -149,6 +149,28 @@ WRINKLED_CROSS = (("λ (wrinkle_wavelength)", "wrinkle_wavelength"),
                   ("U − U_TFT (U_minus_tft)", "U_minus_tft"))
 #: Scene columns that pair a wrinkled row with the tension-field row of the same solver and level.
 TFT_PAIR = ("solver", "L", "nu", "T", "loading", "clamp", "level")
+#: The power p of T̃ with which each observable of the wrinkled cross-check (and the energies it pairs)
+#: scales at fixed ε in the FvK model (Part II, Sec. II: with B = ε T̃ W² the FvK equations are
+#: homogeneous, u ∝ T̃, ζ ∝ √T̃, σ ∝ T̃, U ∝ T̃²; λ and σ/T̃ do not change).
+FVK_T_POWER = {"wrinkle_wavelength": 0.0, "wrinkle_amplitude": 0.5, "energy_gain": 2.0,
+               "peak_compression_mid": 0.0, "U": 2.0, "U_plane": 2.0}
+
+
+def as_small_strain_twin(rows: pd.DataFrame, T: float, factor: float) -> pd.DataFrame:
+    """Rows solved at T̃′ = factor·T̃ restated at T̃ by FvK homogeneity (``FVK_T_POWER``): the small-strain
+    limit of a Green–Lagrange solver (its departure from FvK is O(T̃′)), comparable with a small-strain
+    solver at T̃ — the agreement rule of ``repro.agreement`` (there extrapolated linearly from T̃ and T̃′;
+    here T̃′ alone, which leaves O(factor·T̃) of the departure).  Only the rows at T̃′ are returned, with
+    T = T̃ and ``T_solved`` = T̃′; columns not in ``FVK_T_POWER`` are kept as they are, except U_minus_tft,
+    which ``with_energy_over_tft`` recomputes from the restated energies."""
+    Tp = factor * T
+    out = rows[np.isclose(rows["T"].astype(float), Tp, rtol=1e-9, atol=0.0)].copy()
+    for name, power in FVK_T_POWER.items():
+        if name in out and power:
+            out[name] = out[name].astype(float) * (T / Tp) ** power
+    out["T_solved"] = out["T"]
+    out["T"] = T
+    return out.drop(columns=["U_minus_tft"], errors="ignore")
 
 
 def with_energy_over_tft(obs: pd.DataFrame) -> pd.DataFrame:

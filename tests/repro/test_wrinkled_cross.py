@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from repro.fit import richardson
-from repro.studies import wrinkled_cross_check
+from repro.studies import FVK_T_POWER, as_small_strain_twin, with_energy_over_tft, wrinkled_cross_check
 
 
 def _rows(solver: str, levels: list[int], lams: list[float], status: list[str]) -> list[dict]:
@@ -95,3 +95,33 @@ def test_u_minus_tft_pairs_each_wrinkled_level_with_the_tension_field_row_of_its
     # without any tension-field row the observable is not shown
     t = wrinkled_cross_check(pd.DataFrame([r_ for r_ in rows if r_["state"] == "wrinkled"]))
     assert not t.observable.str.startswith("U − U_TFT").any()
+
+
+def _fem_rows(T: float) -> pd.DataFrame:
+    """fem's wrinkled and tension-field rows (the harness's observables) at T̃ on a tiny mesh."""
+    from repro.observables import observe
+    from solvers import get_solver
+    from solvers.api import Resolution, Scene
+
+    rows = []
+    for state, extra in (("wrinkled", {"eps": 4e-7}), ("tension_field", {})):
+        scene = Scene(state=state, T=T, L=4.0, **extra)
+        sol = get_solver("fem").solve(scene, Resolution("ci", -2))
+        scalars, _ = observe(sol)
+        rows.append({"solver": "fem", "state": state, "L": 4.0, "nu": 0.4, "T": T, "eps": scene.eps,
+                     "loading": "load", "clamp": "clamped", "level": -2, "status": "ok", "start": "default",
+                     "converged": sol.meta.converged, **scalars})
+    return pd.DataFrame(rows)
+
+
+def test_small_strain_twin_restates_an_fvk_solution_exactly():
+    """FvK is homogeneous in T̃ at fixed ε, so fem (exactly FvK) solved at T̃·1e-4 and restated at T̃ by
+    ``as_small_strain_twin`` gives fem's own values at T̃: the powers of FVK_T_POWER are the right ones."""
+    at_T, at_fT = _fem_rows(0.01), _fem_rows(1e-6)
+    twin = as_small_strain_twin(at_fT, 0.01, 1e-4)
+    assert len(twin) == 2 and (twin["T"] == 0.01).all() and (twin["T_solved"] == 1e-6).all()
+    a, b = with_energy_over_tft(at_T), with_energy_over_tft(twin)
+    for name in [*FVK_T_POWER, "U_minus_tft"]:
+        if name in a:
+            assert float(b[name].iloc[0]) == pytest.approx(float(a[name].iloc[0]), rel=1e-9, abs=1e-18), name
+    assert as_small_strain_twin(at_T, 0.01, 1e-4).empty  # rows at T̃ itself are not twins
