@@ -6,7 +6,8 @@
 
 Scenes: L̃ (default 4: on a shorter sheet λ is longer, so dmesh, which needs 20 rows per period for 1 %,
 resolves it at ci +2), T̃ = 0.01, ν = 0.4, clamped, load control, ε = r·1e-6 for each r; both solvers at
-that T̃ (the agreement rule of the wrinkled claims: no small-strain twin, see ``repro.run.needs_twin``).
+that T̃ by default (both models as they are; ``--small-strain`` for the agreement rule of the claims,
+``repro.run.needs_twin``).
 The solves go through the harness (``execute.run_jobs``: the same observables, rows and resolution
 honesty as the claims) into their own store (``<results>/ci``: reruns reuse what is stored), and the
 table is ``studies.wrinkled_cross_check``: per solver the finest level ± its GCI error, and the

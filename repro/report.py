@@ -236,8 +236,12 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
            "λ, A, the energy gain U_plane − U and the peak compression of the shared wrinkled scenes, "
            "per solver (finest level ± GCI error of its ladder; a finest level short of the solver's "
            "rows per wavelength makes the comparison indicative), and the agreement rule.  "
-           "NOTE: `dmesh` is compared at the claim's T̃ "
-           "(no small-strain twin for wrinkled scenes: README, \"Agreement\").\n",
+           "NOTE: `dmesh` is compared here at the claim's T̃, as it is: its Green–Lagrange departure from "
+           "FvK is not small in the wrinkled state (at T̃ = 0.01 fem's energy gain, A and U − U_TFT are "
+           "28–34 %, 11–14 % and 33–37 % above dmesh's), while its small-strain twin agrees with fem within "
+           "1–4 % (`benchmarks/bench_wrinkled_cross.py --small-strain`, "
+           "`benchmarks/RESULTS_wrinkled_cross.md`); the claims' agreement column uses that twin wherever "
+           "dmesh has a value (README, \"Agreement\").\n",
            _md_table(wrinkled_cross_check(obs)),
            "### Wrinkled state: which minima the starts reach (branch study)\n",
            "`python -m repro branches` (part of `all`): the default wrinkled scene at each ε of the tier's "

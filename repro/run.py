@@ -6,6 +6,7 @@ verdicts (``evaluate``) → the cross-solver check (``agreement``).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Iterable
 
@@ -25,19 +26,37 @@ if TYPE_CHECKING:
 
 __all__ = ["LADDER", "Job", "ClaimResult", "jobs_for", "solve_and_observe", "run_jobs", "evaluate",
            "apply_agreement", "evaluate_claim", "run", "select", "results_dir", "versions", "claim_scenes",
-           "resolution_for", "SMALL_STRAIN_FACTOR", "needs_twin", "planned_jobs"]
+           "resolution_for", "SMALL_STRAIN_FACTOR", "needs_twin", "late_twin", "twin_comparable",
+           "planned_jobs"]
 
 
 def needs_twin(c: Claim, solver: str) -> bool:
     """Whether the cross-solver check needs this solver's small-strain twin of claim ``c``.
 
-    NOTE: no twin for tension-field or wrinkled claims: a dmesh solve of either costs as much at
-    T̃·1e-4 as at T̃ (tens of seconds each, the whole ladder again), and the small-strain limit of the
-    relaxed sheet is itself what tft_contraction_exponent asks about; there the solvers are compared at
-    the claim's T̃ as they are, and the report says so.
+    NOTE: no twin for the tension-field claims: a dmesh tension-field ladder costs as much at T̃·1e-4 as
+    at T̃ (ci 0, +1, +2: ≈ 2, 15, 100 s), and the small-strain limit of the relaxed sheet is itself what
+    tft_contraction_exponent asks about; there the solvers are compared at the claim's T̃ as they are,
+    and the report says so.  The wrinkled claims do get one (their tension-field rows too): at T̃ = 0.01
+    the Green–Lagrange departure of the wrinkled state is not small — fem's energy gain, A and U − U_TFT
+    are 28–34 %, 11–14 % and 33–37 % above dmesh's there, while dmesh's small-strain twin agrees with fem
+    within 1–4 % on each (benchmarks/RESULTS_wrinkled_cross.md, "Against dmesh's small-strain twin").
     """
-    return (not get_solver(solver).small_strain and "tension_field" not in c.needs
-            and "wrinkled" not in c.needs)
+    return (not get_solver(solver).small_strain
+            and ("tension_field" not in c.needs or "wrinkled" in c.needs))
+
+
+def late_twin(c: Claim, solver: str) -> bool:
+    """Whether the twin of (c, solver) is solved only once the claim's own value is known: the wrinkled
+    claims, whose rows are often under-resolved and then have no value to compare (``twin_comparable``).
+    NOTE: measured on ci, where every dmesh wrinkled claim is under-resolved: their 30 twin solves cost
+    189 s and changed nothing in the claims table."""
+    return needs_twin(c, solver) and "wrinkled" in c.needs
+
+
+def twin_comparable(c: Claim, r: ClaimResult) -> bool:
+    """Whether a twin of claim c can serve the cross-solver check of the result r: the check compares
+    finite values only (``agreement.apply_agreement``), so a wrinkled claim without one needs no twin."""
+    return not late_twin(c, r.solver) or math.isfinite(r.value)
 
 
 def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = SOLVER_NAMES,
@@ -65,7 +84,7 @@ def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = S
             absent.append(s)
             continue
         results.append(r)
-        if capable and needs_twin(c, s):
+        if capable and needs_twin(c, s) and twin_comparable(c, r):
             if s in wanted and not solved:
                 run_jobs(store, jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR), n_workers, quiet, ver,
                          executor)
@@ -108,6 +127,12 @@ def run(expr: str | None = None, tier: str = "ci", solvers: Iterable[str] = SOLV
                if any(uses_branch_study(c, tier) and s in wanted[c.id] for c in claims)]
     if studied:  # before the verdicts, which read it (lowest-energy branch, branch spread)
         solve_branch_study(store, tier, studied, n_workers, quiet, executor)
+    # the wrinkled claims' twins, where the claim has a value to compare (one more batch)
+    late = [j for c in claims for s in wanted[c.id] if late_twin(c, s)
+            and twin_comparable(c, evaluate(c, s, store, tier, ver[s]))
+            for j in jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR)]
+    run_jobs(store, sorted(dict.fromkeys(late), key=lambda j: j.resolution.level), n_workers, quiet, ver,
+             executor)
     results: list[ClaimResult] = []
     for c in claims:
         rs = evaluate_claim(c, store, tier, wanted[c.id], n_workers, quiet, ver, executor, solved=True)
@@ -125,6 +150,6 @@ def planned_jobs(claims: Iterable[Claim], wanted: dict[str, list[str]], tier: st
             if s not in c.solvers or not set(c.needs) <= set(get_solver(s).states):
                 continue
             jobs.update(dict.fromkeys(jobs_for([c], [s], tier)))
-            if needs_twin(c, s):
+            if needs_twin(c, s) and not late_twin(c, s):
                 jobs.update(dict.fromkeys(jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR)))
     return sorted(jobs, key=lambda j: (j.resolution.level, j.scene.state != "planar"))
