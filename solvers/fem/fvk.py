@@ -378,7 +378,8 @@ class ElementAssembler:
 
     @classmethod
     def cached(cls, p: FvKProblem) -> "ElementAssembler":
-        """The assembler of p's structure, built once per process (``CACHE_SIZE`` most recent kept)."""
+        """The assembler of p's structure, built once per process (the least recently used dropped
+        while the cache holds more than ``CACHE_BYTES``)."""
         key = cls.structure_key(p)
         asm = cls._cache.pop(key, None)
         if asm is None:

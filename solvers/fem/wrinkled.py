@@ -363,10 +363,10 @@ def certify_full_space(scene: Scene, problem: FvKProblem, q: np.ndarray, reduced
             problem.x_nodes, problem.y_nodes, nu=problem.nu, T=problem.T, B=problem.B,
             loading=problem.loading, parities=parities, n_gauss=problem.n_gauss)
         dofs += sector.n
-        s = 1.0 / np.sqrt(sector.reference_diagonal())
         if k == 0 and reduced.factor is not None and reduced.converged:
             dec = reduced.decrement  # δ at q and μ = 0: the factor at q exists, the sector is PD
             continue
+        s = 1.0 / np.sqrt(sector.reference_diagonal())
         Hs = sp.diags(s) @ sector.hessian_at(state) @ sp.diags(s)
         factor = SPDSolver().factor(Hs)
         if factor is not None:
