@@ -47,6 +47,7 @@ condition estimate of the scaled Hessian at the solution is reported (``diagnost
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -359,9 +360,7 @@ def certify_full_space(scene: Scene, problem: FvKProblem, q: np.ndarray, reduced
     failures: list[str] = []
     sectors = mirror_sectors(dict(problem.parities)) if problem.parities else [None]
     for k, parities in enumerate(sectors):
-        sector = problem if k == 0 else FvKProblem(
-            problem.x_nodes, problem.y_nodes, nu=problem.nu, T=problem.T, B=problem.B,
-            loading=problem.loading, parities=parities, n_gauss=problem.n_gauss)
+        sector = problem if k == 0 else dataclasses.replace(problem, parities=parities)
         dofs += sector.n
         if k == 0 and reduced.factor is not None and reduced.converged:
             dec = reduced.decrement  # δ at q and μ = 0: the factor at q exists, the sector is PD
