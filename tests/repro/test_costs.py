@@ -1,0 +1,58 @@
+"""The generated cost table (repro/costs.py): sums, medians, the branch-study split, the README block."""
+
+from __future__ import annotations
+
+import math
+
+import pandas as pd
+import pytest
+
+from repro.costs import BEGIN, END, cost_markdown, cost_table, update_readme
+
+
+def _obs() -> pd.DataFrame:
+    return pd.DataFrame({
+        "tier": ["ci"] * 5,
+        "state": ["planar", "planar", "wrinkled", "wrinkled", "wrinkled"],
+        "solver": ["fem", "fem", "fem", "fem", "dmesh"],
+        "start": ["default", "default", "default", "sine6", "default"],
+        "wall_time": [1.0, 3.0, 20.0, 50.0, 4.0],
+    })
+
+
+def test_totals_medians_and_branch_split():
+    t = cost_table(_obs(), pd.DataFrame({"tier": ["ci"], "solver": ["fem"], "wall_time": [7.0]}))
+    row = t.set_index(["part", "solver"])
+    assert row.loc[("planar", "fem"), "solves"] == 2
+    assert row.loc[("planar", "fem"), "median_s"] == pytest.approx(2.0)
+    assert row.loc[("planar", "fem"), "max_s"] == pytest.approx(3.0)
+    assert row.loc[("wrinkled", "fem"), "total_s"] == pytest.approx(20.0)
+    assert row.loc[("wrinkled (branch study)", "fem"), "total_s"] == pytest.approx(50.0)
+    assert row.loc[("extreme scenes", "fem"), "total_s"] == pytest.approx(7.0)
+    whole = row.loc[("whole job", "all")]
+    assert whole["total_s"] == pytest.approx(1 + 3 + 20 + 50 + 4 + 7)
+    assert whole["solves"] == 6
+    assert math.isnan(whole["median_s"])
+
+
+def test_empty_store_gives_empty_table():
+    assert cost_table(pd.DataFrame(columns=["tier", "state", "solver", "wall_time"])).empty
+
+
+def test_markdown_and_readme_block(tmp_path):
+    md = cost_markdown(cost_table(_obs()), label="from a test store")
+    assert md.splitlines()[0].startswith("| tier | state | solver |")
+    assert "| `ci` | whole job | all | 5 |  | 78 s |" in md
+    readme = tmp_path / "README.md"
+    readme.write_text(f"intro\n{BEGIN}\nold\n{END}\noutro\n")
+    assert update_readme(readme, md)
+    text = readme.read_text()
+    assert "old" not in text and md in text and text.startswith("intro") and text.endswith("outro\n")
+    assert not update_readme(readme, md)  # idempotent
+
+
+def test_readme_without_markers_is_refused(tmp_path):
+    readme = tmp_path / "README.md"
+    readme.write_text("no block here\n")
+    with pytest.raises(ValueError, match="costs:begin"):
+        update_readme(readme, "x")
