@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import platform
 import time
 
@@ -124,6 +125,7 @@ def main() -> None:
         _emit(out, a.md)
         return
     rows = []
+    t_start, load_start = time.time(), os.getloadavg()[0]
     for label, Tp, levels in (("T=0.01", None, a.levels),
                               ("T=1e-6", 1e-6, a.levels if a.linear_levels is None else a.linear_levels)):
         guess = None
@@ -135,7 +137,10 @@ def main() -> None:
                 guess = r["values"][0]
             print(json.dumps({k: r[k] for k in ("sweep", "level", "n_free", "wall_s", "certified")}
                              | {"eps_c": r["values"][0] if r["values"] else None}), flush=True)
-    out = {"scene": scene.as_dict(), "machine": platform.processor() or platform.machine(), "rows": rows}
+    out = {"scene": scene.as_dict(), "machine": platform.processor() or platform.machine(), "rows": rows,
+           # the run's conditions, for the rendered Summary (a timing is a headline figure only at load < 1.2)
+           "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime(t_start)),
+           "loadavg": {"start": load_start, "end": os.getloadavg()[0]}}
     for label in ("T=0.01", "T=1e-6"):
         rs = [r for r in rows if r["sweep"] == label and r["values"]]
         if len(rs) >= 3:
@@ -158,6 +163,7 @@ def _emit(out: dict, md: str | None) -> None:
             f.write("# dmesh buckling threshold: refinement benchmark\n\n"
                     "Rendered by `benchmarks/bench_buckling_dmesh.py` from its JSON; "
                     "do not edit by hand.\n\n")
+            f.write(summary(out) + "\n")
             f.write(f"Scene: {json.dumps(out['scene'])}; tier ci; machine: 2 shared cores.\n")
             f.write(text + "\n")
 
@@ -188,6 +194,57 @@ def split_estimate(out: dict) -> dict[str, float] | None:
         corr += res[f"correction_{name}"]
     res["estimate"] = v_f - corr
     return res
+
+
+def _reference(out: dict, label: str) -> float:
+    """The ε_c each level's error is measured against: the split-corrected estimate at T̃ = 0.01 when the
+    split is there, otherwise the plain Richardson value of the three finest levels (NaN if none)."""
+    est = split_estimate(out) if label == "T=0.01" else None
+    if est is not None:
+        return est["estimate"]
+    return out.get(f"richardson {label}", {}).get("extrapolated", float("nan"))
+
+
+def summary(out: dict) -> str:
+    """The ``## Summary`` block that opens the Markdown: the finest level's ε_c and its error, the cheapest
+    level within 0.5 %, the run's conditions, and what is open — all read off ``out`` (nothing typed)."""
+    if "date" in out:
+        la = out.get("loadavg", {})
+        cond = (f"Run of {out['date']} on 2 shared cores, load average {la.get('start', float('nan')):.1f} "
+                f"at the start and {la.get('end', float('nan')):.1f} at the end\n(a wall time is a headline "
+                f"figure only below 1.2).")
+    else:
+        cond = ("Run on 2 shared cores; its date and load average are not recorded in the JSON (written\n"
+                "before those fields existed), so the wall times are indicative.")
+    lines = ["## Summary", "", cond]
+    open_items = []
+    for label in ("T=0.01", "T=1e-6"):
+        rs = [r for r in out["rows"] if r["sweep"] == label and r["values"]]
+        if not rs:
+            continue
+        ref, fin = _reference(out, label), rs[-1]
+        kind = "split-corrected extrapolation" if label == "T=0.01" and split_estimate(out) else "Richardson"
+        head = (f"* **prestress at {label}**, finest level {fin['level']} ({fin['n_triangles']} triangles):\n"
+                f"  ε_c = {fin['values'][0]:.5e}, certified {fin['certified']}, {fin['wall_s']:.1f} s")
+        if math.isfinite(ref):
+            lines.append(f"{head}; {fin['values'][0] / ref - 1.0:+.2%} from the {kind} {ref:.5e}.")
+            within = [abs(r["values"][0] / ref - 1.0) <= 5e-3 for r in rs]
+            if within[-1]:  # the first level from which every finer one is within 0.5 %
+                c = rs[next(i for i in range(len(rs)) if all(within[i:]))]
+                lines.append(f"  Within 0.5 % of it at every level from {c['level']} on (level {c['level']}: "
+                             f"{c['n_triangles']} triangles, {c['wall_s']:.1f} s).")
+        else:
+            lines.append(f"{head}; no extrapolation (the sequence is not monotone).")
+            open_items.append(f"no reference for the {label} sweep")
+        rich = out.get(f"richardson {label}", {})
+        if rich and not (math.isfinite(rich["order"]) and rich["order"] > 0) and math.isfinite(ref):
+            open_items.append(f"plain Richardson at {label} fails (order {rich['order']:.2f}: not "
+                              f"monotone),\n  so the error column rests on the prestress/buckling split")
+        bad = [r["level"] for r in rs if not r["certified"]]
+        if bad:
+            open_items.append(f"levels {bad} at {label} not certified")
+    lines.append("* **Open**: " + ("; ".join(open_items) if open_items else "nothing recorded") + ".")
+    return "\n".join(lines) + "\n"
 
 
 def render(out: dict) -> str:
