@@ -25,6 +25,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Protocol, runtime_checkable
 
@@ -38,6 +39,8 @@ __all__ = [
     "PAPER_TRIANGLES_AT_L8",
     "STARTS",
     "start_wavenumber",
+    "T_RANGE",
+    "SEED_MAX",
     "SceneError",
     "NotSupported",
     "Scene",
@@ -72,7 +75,8 @@ STARTS = ("default", "threshold", "random")
 
 def start_wavenumber(start: str) -> int | None:
     """k of a ``"sine<k>"`` start (k full periods of ζ₀ across the width), else None."""
-    if isinstance(start, str) and start.startswith("sine") and start[4:].isdigit():
+    # ASCII digits only: str.isdigit also accepts "³" and "٣", which int() refuses or reads as 3
+    if isinstance(start, str) and start.startswith("sine") and start[4:].isascii() and start[4:].isdigit():
         k = int(start[4:])
         return k if 1 <= k <= 200 else None
     return None
@@ -86,14 +90,42 @@ class NotSupported(NotImplementedError):
     """The solver does not implement the requested state (the claim is then *skipped* for it)."""
 
 
-def _finite(name: str, value: float) -> float:
+#: Valid range of T̃ = T/Y.  NOTE: the floor is numerical, not physical: U ∝ T̃² (the observables report
+#: U/T̃²), which underflows to 0 below T̃ ≈ 1e-154 (T̃ = 1e-200 divided by zero); 1e-12 keeps T̃² and
+#: ε T̃² far inside the normal doubles, six decades below the smallest T̃ any claim or extreme uses (1e-6).
+T_RANGE = (1e-12, 0.5)
+#: Valid seeds: NumPy's classic seed range [0, 2³² − 1] (``default_rng`` refuses negative seeds).
+SEED_MAX = 2**32 - 1
+
+
+def _finite(name: str, value: float, valid: str = "") -> float:
+    """``value`` as a plain float, -0.0 read as 0.0 (so that equal values give one key); a bool, a
+    string or a non-finite value raises SceneError naming ``name`` (and its ``valid`` range)."""
+    what = f"a real number in {valid}" if valid else "a finite real number"
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise SceneError(f"{name} must be {what}, got {value!r}")
     try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise SceneError(f"{name} must be a real number, got {value!r}") from None
+        v = float(value) + 0.0  # + 0.0: -0.0 becomes 0.0
+    except (TypeError, ValueError, OverflowError):
+        raise SceneError(f"{name} must be {what}, got {value!r}") from None
     if not math.isfinite(v):
-        raise SceneError(f"{name} must be finite, got {value!r}")
+        raise SceneError(f"{name} must be finite ({what}), got {value!r}")
     return v
+
+
+def _integer(name: str, value: Any, lo: int, hi: int) -> int:
+    """``value`` as a plain int in [lo, hi] (NumPy integers accepted, bools and floats refused)."""
+    if (isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer))
+            or not lo <= int(value) <= hi):
+        raise SceneError(f"{name} must be an integer in [{lo}, {hi}], got {value!r}")
+    return int(value)
+
+
+def _choice(name: str, value: Any, options: tuple[str, ...]) -> str:
+    """``value`` as a plain str, one of ``options``."""
+    if not isinstance(value, str) or value not in options:
+        raise SceneError(f"{name} must be one of {options}, got {value!r}")
+    return str(value)
 
 
 @dataclass(frozen=True)
@@ -102,6 +134,10 @@ class Scene:
 
     Parameters
     ----------
+    Real parameters take int, float or NumPy reals (not bools or strings), integer ones int or NumPy
+    integers (not bools or floats); each is stored as a plain Python value, so that equal scenes have
+    one ``key()``.  Anything else raises ``SceneError`` naming the parameter and its valid range.
+
     state : {"planar", "buckling", "tension_field", "wrinkled"}
         Which state is asked for.
     L : float
@@ -109,7 +145,8 @@ class Scene:
     nu : float
         Poisson ratio ν, valid range [0, 0.5).
     T : float
-        Tensile strain T̃ = T/Y, valid range (0, 0.5).
+        Tensile strain T̃ = T/Y, valid range [1e-12, 0.5) (``T_RANGE``; the floor keeps U ∝ T̃² a normal
+        double).
     eps : float
         Inverse bendability ε = B/(T W²) ≥ 0.  ``wrinkled`` needs ε > 0, ``tension_field`` means ε = 0;
         ``planar`` does not depend on ε (Part I) and ``buckling`` computes ε_c, so both ignore it.
@@ -120,7 +157,8 @@ class Scene:
     n_modes : int
         Number of buckling modes to compute (≥ 1), for ``buckling``.
     seed : int
-        Seed of any random perturbation (initial guesses of ``tension_field``/``wrinkled``).
+        Seed of any random perturbation (initial guesses of ``tension_field``/``wrinkled``), in
+        [0, 2³² − 1].
     start : str
         Start of the nonlinear ``wrinkled`` solve (a path, not physics: wrinkle-number selection is
         path dependent, so a branch study solves one scene from several starts): ``"default"`` (the
@@ -141,50 +179,52 @@ class Scene:
     start: str = "default"
 
     def __post_init__(self) -> None:
-        if self.state not in STATES:
-            raise SceneError(f"state must be one of {STATES}, got {self.state!r}")
-        if self.loading not in LOADINGS:
-            raise SceneError(f"loading must be one of {LOADINGS}, got {self.loading!r}")
-        if self.clamp not in CLAMPS:
-            raise SceneError(f"clamp must be one of {CLAMPS}, got {self.clamp!r}")
-        L = _finite("L (aspect ratio L̃)", self.L)
-        nu = _finite("nu (Poisson ratio ν)", self.nu)
-        T = _finite("T (tensile strain T̃)", self.T)
-        eps = _finite("eps (ε = B/(T W²))", self.eps)
+        # Every field is normalised to a plain Python value (str, float, int), -0.0 to 0.0 and "sine07" to
+        # "sine7", so that equal scenes get one key; anything else is refused naming the parameter.
+        # NOTE: an already-valid scene's values are unchanged, and so is its key (results are keyed by it).
+        state = _choice("state", self.state, STATES)
+        loading = _choice("loading", self.loading, LOADINGS)
+        clamp = _choice("clamp", self.clamp, CLAMPS)
+        L = _finite("L (aspect ratio L̃)", self.L, "[1, 1000]")
+        nu = _finite("nu (Poisson ratio ν)", self.nu, "[0, 0.5)")
+        T = _finite("T (tensile strain T̃)", self.T, f"[{T_RANGE[0]:g}, {T_RANGE[1]:g})")
+        eps = _finite("eps (ε = B/(T W²))", self.eps, "[0, ∞)")
         if not 1.0 <= L <= 1000.0:
             raise SceneError(f"L (aspect ratio L̃) must lie in [1, 1000], got {self.L!r}")
         if not 0.0 <= nu < 0.5:
             raise SceneError(f"nu (Poisson ratio ν) must lie in [0, 0.5), got {self.nu!r}")
-        if not 0.0 < T < 0.5:
-            raise SceneError(f"T (tensile strain T̃) must lie in (0, 0.5), got {self.T!r}")
+        if not T_RANGE[0] <= T < T_RANGE[1]:
+            raise SceneError(f"T (tensile strain T̃) must lie in [{T_RANGE[0]:g}, {T_RANGE[1]:g}), "
+                             f"got {self.T!r}")
         if eps < 0.0:
             raise SceneError(f"eps (ε = B/(T W²)) must be ≥ 0, got {self.eps!r}")
-        if self.state == "wrinkled" and eps <= 0.0:
+        if state == "wrinkled" and eps <= 0.0:
             raise SceneError("eps (ε) must be > 0 for state 'wrinkled' (ε = 0 is 'tension_field')")
-        if self.state == "tension_field" and eps != 0.0:
+        if state == "tension_field" and eps != 0.0:
             raise SceneError("eps (ε) must be 0 for state 'tension_field' (use 'wrinkled' for ε > 0)")
-        if not isinstance(self.n_modes, (int, np.integer)) or not 1 <= int(self.n_modes) <= 200:
-            raise SceneError(f"n_modes must be an integer in [1, 200], got {self.n_modes!r}")
-        if not isinstance(self.seed, (int, np.integer)):
-            raise SceneError(f"seed must be an integer, got {self.seed!r}")
-        if start_wavenumber(self.start) is None and self.start not in STARTS:
+        n_modes = _integer("n_modes", self.n_modes, 1, 200)
+        seed = _integer("seed", self.seed, 0, SEED_MAX)
+        k = start_wavenumber(self.start) if isinstance(self.start, str) else None
+        if k is None and not (isinstance(self.start, str) and self.start in STARTS):
             raise SceneError(f"start must be one of {STARTS} or 'sine<k>' with k in [1, 200], "
                              f"got {self.start!r}")
-        for name, v in (("L", L), ("nu", nu), ("T", T), ("eps", eps)):
+        start = f"sine{k}" if k is not None else str(self.start)
+        for name, v in (("state", state), ("loading", loading), ("clamp", clamp), ("L", L), ("nu", nu),
+                        ("T", T), ("eps", eps), ("n_modes", n_modes), ("seed", seed), ("start", start)):
             object.__setattr__(self, name, v)
 
     @classmethod
     def from_thickness(cls, t_over_W: float, *, T: float = 0.01, nu: float = 0.4, **kw: Any) -> Scene:
         """Scene from a thickness t/W: B = Y t²/(12(1−ν²)) ⇒ ε = (t/W)²/(12(1−ν²)T̃)."""
-        t = _finite("t_over_W (thickness t/W)", t_over_W)
+        t = _finite("t_over_W (thickness t/W)", t_over_W, "(0, 1)")
         if not 0.0 < t < 1.0:
             raise SceneError(f"t_over_W (thickness t/W) must lie in (0, 1), got {t_over_W!r}")
-        nu_ = _finite("nu (Poisson ratio ν)", nu)
-        T_ = _finite("T (tensile strain T̃)", T)
+        nu_ = _finite("nu (Poisson ratio ν)", nu, "[0, 0.5)")
+        T_ = _finite("T (tensile strain T̃)", T, f"[{T_RANGE[0]:g}, {T_RANGE[1]:g})")
         if not 0.0 <= nu_ < 0.5:
             raise SceneError(f"nu (Poisson ratio ν) must lie in [0, 0.5), got {nu!r}")
-        if not 0.0 < T_ < 0.5:
-            raise SceneError(f"T (tensile strain T̃) must lie in (0, 0.5), got {T!r}")
+        if not T_RANGE[0] <= T_ < T_RANGE[1]:
+            raise SceneError(f"T (tensile strain T̃) must lie in [{T_RANGE[0]:g}, {T_RANGE[1]:g}), got {T!r}")
         return cls(T=T_, nu=nu_, eps=t * t / (12.0 * (1.0 - nu_ * nu_) * T_), **kw)
 
     @property
@@ -220,13 +260,17 @@ class Resolution:
     triangles: int | None = None
 
     def __post_init__(self) -> None:
-        if self.tier not in TIERS:
-            raise SceneError(f"tier must be one of {tuple(TIERS)}, got {self.tier!r}")
-        if not isinstance(self.level, (int, np.integer)) or not -6 <= int(self.level) <= 4:
-            raise SceneError(f"level must be an integer in [-6, 4], got {self.level!r}")
-        if self.triangles is not None and (not isinstance(self.triangles, (int, np.integer))
-                                           or not 8 <= int(self.triangles) <= 10**8):
-            raise SceneError(f"triangles must be an integer in [8, 1e8] or None, got {self.triangles!r}")
+        # normalised to plain str / int (one key per resolution), else refused naming the parameter
+        tier = _choice("tier", self.tier, tuple(TIERS))
+        level = _integer("level", self.level, -6, 4)
+        triangles = self.triangles
+        if triangles is not None:
+            if (isinstance(triangles, (bool, np.bool_)) or not isinstance(triangles, (int, np.integer))
+                    or not 8 <= int(triangles) <= 10**8):
+                raise SceneError(f"triangles must be an integer in [8, 1e8] or None, got {triangles!r}")
+            triangles = int(triangles)
+        for name, v in (("tier", tier), ("level", level), ("triangles", triangles)):
+            object.__setattr__(self, name, v)
 
     @classmethod
     def budget(cls, n_triangles: int, tier: str = "ci") -> "Resolution":
