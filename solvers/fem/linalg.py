@@ -60,6 +60,10 @@ class SPDSolver:
         self.method = "cholmod" if self._analyze is not None else "splu"
         self._symbolic: Any = None
         self._key: tuple[int, int] | None = None
+        #: Counters (load-independent cost): symbolic analyses, numeric factorizations tried, failed.
+        self.analyses = 0
+        self.factorizations = 0
+        self.failed = 0
 
     def factor(self, K: sp.spmatrix) -> Factor | None:
         """A solve function for K, or ``None`` if K is not (numerically) positive definite."""
@@ -71,17 +75,23 @@ class SPDSolver:
             key = (K.shape[0], K.nnz)
             if self._symbolic is None or self._key != key:
                 self._symbolic, self._key = self._analyze(K), key
+                self.analyses += 1
+            self.factorizations += 1
             try:
                 return self._symbolic.cholesky(K)
             except CholmodNotPositiveDefiniteError:
+                self.failed += 1
                 return None
+        self.factorizations += 1
         try:
             lu = spla.splu(K, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                            options=dict(SymmetricMode=True))
         except RuntimeError:  # exactly singular pivot
+            self.failed += 1
             return None
         d = lu.U.diagonal()
         if not np.array_equal(lu.perm_r, lu.perm_c) or np.any(d <= 0.0):
+            self.failed += 1
             return None
         return lu.solve
 

@@ -64,6 +64,15 @@ MU_FIRST = 1e-8
 ARMIJO = 1e-4
 #: Step lengths tried after an accepted full step (see the NOTE in ``minimize``).
 EXPANSION = (1.5, 2.0, 3.0, 4.0)
+#: Negative-curvature steps (``negative_curvature_step``): off by default (see the NOTE in ``minimize``);
+#: the Lanczos tolerance and the first step length along v (scaled unknowns, relative to ‖p‖).
+NEGATIVE_CURVATURE = False
+#: Skip the shifts that the previous step's lowest eigenvalue θ predicts to fail (μ < −θ·INERTIA_MARGIN);
+#: needs the eigenpair, so it is used with ``NEGATIVE_CURVATURE``.  Off by default.
+INERTIA_SHIFT = False
+INERTIA_MARGIN = 1.05
+NC_TOL = 1e-3
+NC_FIRST = 1e-3
 
 
 class Energy(Protocol):
@@ -79,7 +88,8 @@ class MinimizeResult:
     ``decrement`` is the last relative Newton decrement δ/√energy_scale (computed at μ = 0; NaN if the
     Hessian was never positive definite), ``shift`` the last μ, ``factor`` the Cholesky factor of the
     scaled Hessian at ``q`` when it is positive definite (for condition estimates), ``history`` one
-    record per iteration (U, δ, μ, α).
+    record per iteration (U, δ, μ, α); ``factorizations`` / ``failed_factorizations`` the numeric
+    factorizations tried (the final one at the converged iterate included) and those that failed.
     """
 
     q: np.ndarray
@@ -92,6 +102,8 @@ class MinimizeResult:
     history: list[dict[str, float]] = field(default_factory=list)
     factor: Factor | None = None
     scaled_hessian: sp.csr_matrix | None = None
+    factorizations: int = 0
+    failed_factorizations: int = 0
 
 
 def minimize(
@@ -105,6 +117,8 @@ def minimize(
     deadline: float | None = None,
     solver: SPDSolver | None = None,
     relax: Callable[[np.ndarray], np.ndarray] | None = None,
+    negative_curvature: bool | None = None,
+    inertia_shift: bool | None = None,
 ) -> MinimizeResult:
     """Local minimizer of ``problem.enthalpy`` from q0 by shifted Newton in the unknowns p = q / scale.
 
@@ -126,8 +140,20 @@ def minimize(
         Exact minimization over a subset of the unknowns in which U is quadratic (for FvK: the in-plane
         field at fixed ζ), applied to the start, to every trial point of the line search and so to
         every iterate: the Newton step then acts on the reduced energy min_u U (nonlinear elimination).
+    negative_curvature : bool, optional
+        After a shifted step (Ĥ indefinite), also step along the lowest eigenvector of Ĥ
+        (``negative_curvature_step``); default ``NEGATIVE_CURVATURE``.
+    inertia_shift : bool, optional
+        Start the shift search above −θ of the previous step's lowest eigenvalue θ < 0 (computed for the
+        negative-curvature step) instead of retrying the shifts below it; default ``INERTIA_SHIFT``.
     """
+    use_theta = INERTIA_SHIFT if inertia_shift is None else bool(inertia_shift)
+    theta_prev: float | None = None
+    nc = NEGATIVE_CURVATURE if negative_curvature is None else bool(negative_curvature)
+    nc_v: np.ndarray | None = None
+    nc_steps = 0
     solver = solver or SPDSolver()
+    n_fact0, n_fail0 = solver.factorizations, solver.failed
     s = np.asarray(scale, float)
     S = sp.diags(s)
     q = np.array(q0, float)
@@ -145,6 +171,9 @@ def minimize(
         eye = sp.identity(q.size, format="csr")
         factor = None
         mu_try = mu
+        if use_theta and theta_prev is not None and theta_prev < 0.0:
+            while mu_try < -INERTIA_MARGIN * theta_prev:
+                mu_try = MU_FIRST if mu_try == 0.0 else 10.0 * mu_try
         while factor is None:
             factor = solver.factor(Hs + mu_try * eye if mu_try > 0 else Hs)
             if factor is None:
@@ -161,7 +190,8 @@ def minimize(
             decrement = math.sqrt(max(dec2, 0.0) / energy_scale)
             if decrement <= rtol:
                 history.append({"U": U, "decrement": decrement, "mu": 0.0, "alpha": 0.0})
-                return MinimizeResult(q, True, it, decrement, 0.0, "converged", U, history, factor, Hs)
+                return MinimizeResult(q, True, it, decrement, 0.0, "converged", U, history, factor, Hs,
+                                      solver.factorizations - n_fact0, solver.failed - n_fail0)
         if it == max_iterations:
             message = f"not converged after {max_iterations} iterations (decrement {decrement:.1e})"
             break
@@ -195,12 +225,63 @@ def minimize(
                     alpha, U_new, q_new = trial, U_try, q_try
             q = q_new
             U = U_new
-        history.append({"U": U, "decrement": decrement, "mu": mu, "alpha": alpha})
+        nc_t = 0.0
+        theta_prev = None
+        if (nc or use_theta) and mu > 0.0:
+            pair = lowest_eigenpair(Hs, mu, factor, nc_v)
+            theta_prev = pair[0] if pair is not None else None
+            nc_v = pair[1] if pair is not None else nc_v
+        if nc and mu > 0.0:
+            if pair is not None and pair[0] < 0.0:
+                q, U, nc_t = negative_curvature_step(problem, rx, q, U, s * pair[1], np.abs(q / s).max())
+                nc_steps += nc_t > 0.0
+        history.append({"U": U, "decrement": decrement, "mu": mu, "alpha": alpha, "nc": nc_t})
         if alpha >= 1.0:
             mu = 0.0 if mu <= MU_FIRST else mu / (10.0 if alpha == 1.0 else 100.0)
         elif alpha < 0.25:
             mu = max(MU_FIRST, 10.0 * mu)
-    return MinimizeResult(q, False, len(history), decrement, mu, message, U, history)
+    return MinimizeResult(q, False, len(history), decrement, mu, message, U, history,
+                          factorizations=solver.factorizations - n_fact0,
+                          failed_factorizations=solver.failed - n_fail0)
+
+
+def lowest_eigenpair(Hs: sp.spmatrix, mu: float, factor: Factor,
+                     v0: np.ndarray | None = None) -> tuple[float, np.ndarray] | None:
+    """(θ, v): the lowest eigenpair of the scaled Hessian Ĥ when Ĥ + μI is positive definite, by
+    shift-invert Lanczos about σ = −μ with the factor of Ĥ + μI that the step already has (ARPACK,
+    ``OPinv``).  Every eigenvalue exceeds −μ, so the one nearest −μ is the lowest (negative ones lie
+    within μ of −μ, positive ones farther).  ‖v‖₂ = 1; None when Lanczos does not converge."""
+    import scipy.sparse.linalg as spla
+
+    n = Hs.shape[0]
+    op = spla.LinearOperator((n, n), matvec=lambda b: factor(np.asarray(b, float).ravel()), dtype=float)
+    try:
+        theta, V = spla.eigsh(Hs, k=1, sigma=-mu, which="LM", OPinv=op, tol=NC_TOL,
+                              v0=v0 if v0 is not None else np.ones(n))
+    except (RuntimeError, spla.ArpackNoConvergence):
+        return None
+    v = V[:, 0]
+    return float(theta[0]), v / np.linalg.norm(v)
+
+
+def negative_curvature_step(problem: Energy, relax: Callable[[np.ndarray], np.ndarray], q: np.ndarray,
+                            U: float, v: np.ndarray, size: float) -> tuple[np.ndarray, float, float]:
+    """q + t v with t > 0 or < 0 and |t| = ``NC_FIRST``·size·2^k the best of a doubling search while U
+    decreases (a direction of negative curvature: U(q + t v) = U + t gᵀv + ½ θ t² + O(t³), θ < 0, lowers
+    U for small |t| on the side gᵀv ≤ 0, and on both at a saddle).  Returns (q', U', t), t = 0 if neither
+    side lowers U (Surface Evolver's ``saddle``; Moré & Sorensen, Math. Program. 16, 1 (1979))."""
+    best = (q, U, 0.0)
+    t0 = NC_FIRST * max(size, 1e-300)
+    for sign in (1.0, -1.0):
+        t = sign * t0
+        while abs(t) < 1e6 * t0:
+            q_t = relax(q + t * v)
+            U_t = problem.enthalpy(q_t)
+            if not U_t < best[1]:
+                break
+            best = (q_t, U_t, t)
+            t *= 2.0
+    return best
 
 
 def summary(result: MinimizeResult) -> dict[str, Any]:

@@ -429,6 +429,16 @@ def solve_wrinkled(
     solver = SPDSolver()
     solves = [solve_class(scene, meshes, py, scaling=scaling, scale_perturbation_seed=scale_perturbation_seed,
                           deadline=deadline, solver=solver) for py in parities]
+    return finish_wrinkled(scene, resolution, (x, y), solves, scaling=scaling, t0=t0, deadline=deadline)
+
+
+def classify_branches(scene: Scene, mesh: tuple[np.ndarray, np.ndarray], solves: list[ClassSolve], *,
+                      scaling: str = "jacobi", deadline: float | None = None,
+                      ) -> tuple[list[ClassSolve], list[tuple[MinimumCertificate, dict[str, float]]],
+                                 list[Branch]]:
+    """Certify each class solve on ``mesh`` in the full space, escape from the lowest saddle when it lies
+    below every certified minimum (``ESCAPE``), and list the branches: (solves, certificates, branches)."""
+    x, y = mesh
     branches: list[Branch] = []
     certs: list[tuple[MinimumCertificate, dict[str, float]]] = []
 
@@ -450,9 +460,23 @@ def solve_wrinkled(
         other = next((s_ for j, s_ in enumerate(solves) if j != i), None)
         solves.append(escape_class(scene, (x, y), solves[i], other, scaling=scaling, deadline=deadline))
         record(solves[-1])
+    return solves, certs, branches
+
+
+def best_branch(solves: list[ClassSolve], certs: list[tuple[MinimumCertificate, dict[str, float]]]) -> int:
+    """Index of the lowest-energy certified branch, else of the lowest-energy one."""
+    return sorted(range(len(solves)), key=lambda i: (not certs[i][0].certified, solves[i].energy))[0]
+
+
+def finish_wrinkled(scene: Scene, resolution: Resolution, mesh: tuple[np.ndarray, np.ndarray],
+                    solves: list[ClassSolve], *, scaling: str, t0: float, deadline: float | None,
+                    extra: dict[str, Any] | None = None, diagnostics_extra: dict[str, float] | None = None,
+                    ) -> Solution:
+    """The Solution of the class solves on ``mesh`` (``classify_branches``, then the lowest branch)."""
+    x, y = mesh
+    solves, certs, branches = classify_branches(scene, mesh, solves, scaling=scaling, deadline=deadline)
     # the lowest-energy certified branch, else the lowest-energy one
-    order = sorted(range(len(solves)), key=lambda i: (not certs[i][0].certified, solves[i].energy))
-    best = order[0]
+    best = best_branch(solves, certs)
     cs, (cert, info) = solves[best], certs[best]
     wfield = WrinkledField(x, y, cs.raw, scene.nu)
     p, t = tensor_triangles(x, y, np.ones((x.size - 1, y.size - 1), dtype=bool))
@@ -470,6 +494,7 @@ def solve_wrinkled(
         "nx": float(x.size - 1),
         "ny": float(y.size - 1),
         **info,
+        **(diagnostics_extra or {}),
     }
     for s_ in solves:
         tag = {1: "even", -1: "odd", 0: "free"}[s_.parity_y]
@@ -493,7 +518,7 @@ def solve_wrinkled(
         wall_time=time.perf_counter() - t0,
         message="; ".join(messages),
         extra={"element": "BFS (bicubic Hermite) for u_x, u_y, ζ; tensor mesh", "nx": x.size - 1,
-               "ny": y.size - 1, "scaling": scaling},
+               "ny": y.size - 1, "scaling": scaling, **(extra or {})},
     )
     return Solution(
         scene=scene,

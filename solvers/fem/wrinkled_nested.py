@@ -1,0 +1,121 @@
+"""Nested iteration of the fem wrinkled state on a wavelength-sized ladder (issue 19).
+
+``solve_nested``: the symmetry classes (ζ x-even, y-even / y-odd, and the half-space escape from a
+saddle below the minima) are solved on the coarsest level of ``wrinkled_ladder.ladder_levels`` — a
+level that already has the rows per period a usable start needs — then the lowest branch (certified
+first) is carried to each finer level (``wrinkled_field.prolong``: Hermite interpolation, exact for fields
+of the coarse space on a nested fine mesh) and its Newton there is a polish in that branch's own symmetry
+space.  On the finest level the state is certified in the full space as in ``wrinkled.solve_wrinkled``
+(and escaped from, if it turned into a saddle there).  A coarse λ farther than ``RESEED_TOLERANCE`` from
+λ_exp is a reason to re-seed the coarse level with the expected wavelength (``sine<k>`` starts), not to
+continue.  The Solution records each level's rows per period, Newton steps, numeric factorizations
+(tried, failed) and wall time (``meta.extra["ladder"]`` and ``diagnostics["ladder_*"]``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from typing import Any
+
+from solvers.api import NotSupported, Resolution, Scene, Solution
+from solvers.fem.fvk import FvKProblem
+from solvers.fem.linalg import SPDSolver
+from solvers.fem.newton import minimize
+from solvers.fem.wrinkled import (CERTIFICATE_RTOL, TIME_BUDGET, Y_PARITIES, ClassSolve, _scale, best_branch,
+                                  classify_branches, energy_scale, finish_wrinkled, solve_class)
+from solvers.fem.wrinkled_field import prolong
+from solvers.fem.wrinkled_ladder import LadderLevel, expected_wavelength, ladder_levels
+from solvers.fem.wrinkled_starts import planar_state
+
+__all__ = ["LADDER_ROWS", "RESEED_TOLERANCE", "refine_branch", "solve_nested"]
+
+#: Rows per period of the levels (coarse to fine): the finest one ``wrinkled.ROWS_NEEDED``.
+LADDER_ROWS: tuple[float, ...] = (6.0, 10.8)
+#: |λ_coarse/λ_exp − 1| beyond which the coarse level is re-seeded with the expected wavelength.
+RESEED_TOLERANCE = 0.3
+
+
+def refine_branch(scene: Scene, branch: ClassSolve, coarse: tuple, level: LadderLevel, *,
+                  deadline: float | None = None, scaling: str = "jacobi") -> ClassSolve:
+    """The branch's state prolonged from the mesh ``coarse`` to ``level`` and minimized there in the
+    branch's own symmetry space (its ``FvKProblem.parities``)."""
+    t0 = time.perf_counter()
+    p = branch.problem
+    problem = FvKProblem(level.x, level.y, nu=p.nu, T=p.T, B=p.B, loading=p.loading, parities=p.parities)
+    solver = SPDSolver()
+    U_plane = problem.enthalpy(planar_state(problem, solver))
+    q0 = problem.from_raw(prolong(branch.raw, coarse, (level.x, level.y)))
+    res = minimize(problem, q0, _scale(problem, scaling, None), energy_scale=energy_scale(scene),
+                   deadline=deadline, solver=solver)
+    return ClassSolve(parity_y=branch.parity_y, label=f"{branch.label} → refined", problem=problem,
+                      result=res, raw=problem.raw(res.q), energy=res.energy, planar_energy=U_plane,
+                      eps_c=branch.eps_c, wall_time=time.perf_counter() - t0,
+                      info={"iterations_mesh_0": float(res.iterations)})
+
+
+def _record(levels_out: list[dict[str, Any]], level: LadderLevel, solves: list[ClassSolve], wall: float,
+            wavelength: float) -> None:
+    its = sum(s.result.iterations for s in solves)
+    hist = solves[-1].result.history
+    to_cert = next((i for i, h in enumerate(hist) if h["mu"] == 0.0 and h["decrement"] <= CERTIFICATE_RTOL),
+                   -1)
+    fact = sum(s.result.factorizations for s in solves)
+    levels_out.append({"nx": level.nx, "ny": level.ny, "rows_per_period": level.rows_per_period,
+                       "dofs": sum(s.problem.n for s in solves), "steps": its, "factorizations": fact,
+                       "failed_factorizations": sum(s.result.failed_factorizations for s in solves),
+                       "wall_time": wall, "wavelength": wavelength, "steps_to_certificate_rtol": to_cert,
+                       "classes": [s.label for s in solves]})
+
+
+def solve_nested(scene: Scene, resolution: Resolution, *, rows: tuple[float, ...] = LADDER_ROWS,
+                 x_cells_per_y: float | tuple[float, ...] | None = None, reseed: bool = True,
+                 scaling: str = "jacobi") -> Solution:
+    """The wrinkled state by nested iteration on a λ-sized ladder (module docstring).  ``resolution`` is
+    recorded in the Solution; the meshes come from ``rows`` (rows per period per level)."""
+    if scene.clamp != "clamped":
+        raise NotSupported("fem wrinkled: only clamped short edges (u_y = 0) are implemented")
+    t0 = time.perf_counter()
+    deadline = t0 + TIME_BUDGET
+    kw = {} if x_cells_per_y is None else {"x_cells_per_y": x_cells_per_y}
+    levels = ladder_levels(scene, rows, **kw)
+    lam_exp = expected_wavelength(scene)
+    out: list[dict[str, Any]] = []
+    # coarsest level: every class, the escape, certificates
+    lev0 = levels[0]
+    mesh0 = (lev0.x, lev0.y)
+    tl = time.perf_counter()
+    solves = [solve_class(scene, [mesh0], py, scaling=scaling, deadline=deadline) for py in Y_PARITIES]
+    solves, certs, branches = classify_branches(scene, mesh0, solves, scaling=scaling, deadline=deadline)
+    best = best_branch(solves, certs)
+    lam0 = branches[best].wavelength
+    reseeded = 0.0
+    if reseed and len(levels) > 1 and not (abs(lam0 / lam_exp - 1.0) <= RESEED_TOLERANCE):
+        k = max(1, round(1.0 / (2.0 * lam_exp)))
+        seeded = dataclasses.replace(scene, start=f"sine{k}")
+        more = [solve_class(seeded, [mesh0], py, scaling=scaling, deadline=deadline) for py in Y_PARITIES]
+        more, c2, b2 = classify_branches(scene, mesh0, more, scaling=scaling, deadline=deadline)
+        solves, certs, branches = solves + more, certs + c2, branches + b2
+        best = best_branch(solves, certs)
+        lam0 = branches[best].wavelength
+        reseeded = float(k)
+    _record(out, lev0, solves, time.perf_counter() - tl, lam0)
+    branch, mesh = solves[best], mesh0
+    for lev in levels[1:]:
+        tl = time.perf_counter()
+        branch = refine_branch(scene, branch, mesh, lev, deadline=deadline, scaling=scaling)
+        mesh = (lev.x, lev.y)
+        _record(out, lev, [branch], time.perf_counter() - tl, math.nan)
+    diag: dict[str, float] = {"ladder_levels": float(len(levels)), "ladder_expected_wavelength": lam_exp,
+                              "ladder_reseeded_k": reseeded}
+    for i, rec in enumerate(out):
+        for key in ("nx", "ny", "rows_per_period", "dofs", "steps", "factorizations", "failed_factorizations",
+                    "wall_time", "wavelength"):
+            diag[f"ladder_{i}_{key}"] = float(rec[key])
+    if len(levels) == 1:
+        return finish_wrinkled(scene, resolution, mesh, solves, scaling=scaling, t0=t0, deadline=deadline,
+                               extra={"ladder": out}, diagnostics_extra=diag)
+    sol = finish_wrinkled(scene, resolution, mesh, [branch], scaling=scaling, t0=t0, deadline=deadline,
+                          extra={"ladder": out}, diagnostics_extra=diag)
+    return sol
