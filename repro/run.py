@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Iterable
+from typing import TYPE_CHECKING, Callable, Iterable
 
 import pandas as pd
 
@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 __all__ = ["LADDER", "Job", "ClaimResult", "jobs_for", "solve_and_observe", "run_jobs", "evaluate",
            "apply_agreement", "evaluate_claim", "run", "select", "results_dir", "versions", "claim_scenes",
            "resolution_for", "SMALL_STRAIN_FACTOR", "needs_twin", "late_twin", "twin_comparable",
-           "planned_jobs"]
+           "planned_jobs", "ClaimReads"]
 
 
 def needs_twin(c: Claim, solver: str) -> bool:
@@ -113,37 +113,164 @@ def run(expr: str | None = None, tier: str = "ci", solvers: Iterable[str] = SOLV
         executor: Executor | None = None) -> pd.DataFrame:
     """Run the selected claims on ``tier``: solve what is missing, evaluate, store and return the table.
 
-    ``executor`` runs the solves (``repro.executors``: default local with ``n_workers`` processes; a
-    ``DaskExecutor`` for a cluster); the caller closes it.
+    Each claim is judged and stored in ``claims.csv`` as soon as everything its verdict reads is in
+    (``ClaimReads``: its scenes and reference scenes on every capable solver's ladder, their small-strain
+    twins, the branch study), while the other solves go on: an interrupted run keeps the verdict of every
+    claim whose solves had finished.  The solves still go in three batches (every job of the selection;
+    the branch study; the wrinkled claims' late twins), so that parallel workers or a cluster see all of
+    each.  ``executor`` runs the solves (``repro.executors``: default local with ``n_workers`` processes;
+    a ``DaskExecutor`` for a cluster); the caller closes it.  On the standard tier the store's manifest
+    (``results/standard/ARCHIVE.json``, ``repro.archive_audit``) is rewritten at the end, interrupted or
+    not, so that the store can be committed as it is.
     """
-    pairs = select(expr, CLAIMS, tuple(solvers))
     store = Store(results_dir(tier, base))
+    try:
+        return _run(store, expr, tier, tuple(solvers), n_workers, quiet, executor)
+    finally:
+        if tier == "standard":  # the committed store is sealed at the end of every sitting
+            _seal(store)
+
+
+def _seal(store: Store) -> None:
+    """Rewrite the archive's manifest (``archive_audit.write_manifest``) if the folder holds tables; a
+    table that fails its checksum is left to the audit (the run's own error, if any, is the one raised)."""
+    from repro.archive_audit import write_manifest
+    from repro.results import ResultsError
+
+    if any(store.root.glob("*.csv")):
+        try:
+            write_manifest(store.root)
+        except ResultsError:
+            pass
+
+
+def _run(store: Store, expr: str | None, tier: str, solvers: tuple[str, ...], n_workers: int, quiet: bool,
+         executor: Executor | None) -> pd.DataFrame:
+    from repro.executors import LocalExecutor
+
+    pairs = select(expr, CLAIMS, solvers)
     ver = versions()
     claims = list(dict.fromkeys(c for c, _ in pairs))
     wanted = {c.id: [s for c2, s in pairs if c2 is c] for c in claims}
-    # every solve of the selection in one batch, so that parallel workers (or a cluster) see all of it
-    run_jobs(store, planned_jobs(claims, wanted, tier), n_workers, quiet, ver, executor)
+    jobs = planned_jobs(claims, wanted, tier)
     studied = [s for s in SOLVER_NAMES
                if any(uses_branch_study(c, tier) and s in wanted[c.id] for c in claims)]
+    judge = _Judge(claims, wanted, store, tier, ver, studied,
+                   lambda c: evaluate_claim(c, store, tier, wanted[c.id], n_workers, quiet, ver, executor,
+                                            solved=True))
+    notifying = _Notifying(executor if executor is not None else LocalExecutor(n_workers), judge)
+    judge.expect(jobs)
+    # every solve of the selection in one batch, so that parallel workers (or a cluster) see all of it
+    run_jobs(store, jobs, n_workers, quiet, ver, notifying)
     if studied:  # before the verdicts, which read it (lowest-energy branch, branch spread)
-        solve_branch_study(store, tier, studied, n_workers, quiet, executor)
+        solve_branch_study(store, tier, studied, n_workers, quiet, notifying)
+    judge.study_done()
     # the wrinkled claims' twins, where the claim has a value to compare (one more batch)
     late = [j for c in claims for s in wanted[c.id] if late_twin(c, s)
             and twin_comparable(c, evaluate(c, s, store, tier, ver[s]))
             for j in jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR)]
-    run_jobs(store, sorted(dict.fromkeys(late), key=lambda j: j.resolution.level), n_workers, quiet, ver,
-             executor)
-    results: list[ClaimResult] = []
-    for c in claims:
-        rs = evaluate_claim(c, store, tier, wanted[c.id], n_workers, quiet, ver, executor, solved=True)
-        store.write_claims(pd.DataFrame([r.record() for r in rs]))  # each claim as soon as it is judged
-        results += rs
+    late = sorted(dict.fromkeys(late), key=lambda j: j.resolution.level)
+    judge.expect(late, late_planned=True)
+    run_jobs(store, late, n_workers, quiet, ver, notifying)
+    judge.check(refresh=True)
+    results = [r for c in claims for r in judge.results[c.id]]
+    # once more as one merge in the claims' order: the table's row order does not depend on which
+    # claim was ready first (the rows are those stored above)
+    store.write_claims(pd.DataFrame([r.record() for r in results]))
     return pd.DataFrame([r.record() for r in results])
 
 
+class ClaimReads:
+    """What the verdict of one claim reads (``evaluate_claim``: every capable solver's rows, the asked
+    ones for the verdict, the others for the cross-solver check): the observation keys of its scenes and
+    reference scenes on each capable solver's ladder (``jobs``), of their small-strain twins (``twins``),
+    and the solvers whose branch study it reads (``study``)."""
+
+    def __init__(self, c: Claim, tier: str, version: dict[str, str]) -> None:
+        capable = [s for s in SOLVER_NAMES if s in c.solvers and set(c.needs) <= set(get_solver(s).states)]
+        self.jobs = {j.key(version[j.solver]) for j in jobs_for([c], capable, tier)}
+        twinned = [s for s in capable if needs_twin(c, s)]
+        self.twins = {j.key(version[j.solver]) for j in jobs_for([c], twinned, tier, SMALL_STRAIN_FACTOR)}
+        self.study = set(capable) if uses_branch_study(c, tier) else set()
+
+
+class _Judge:
+    """Judges each claim of a run once nothing its verdict reads (``ClaimReads``) can still change:
+    no job it reads is planned and not yet stored, the branch study of its solvers is done (where it
+    reads one), and the late twins are planned (where it reads a twin that could be one)."""
+
+    def __init__(self, claims: list[Claim], wanted: dict[str, list[str]], store: Store, tier: str,
+                 version: dict[str, str], studied: list[str], judge: Callable[[Claim], list[ClaimResult]]
+                 ) -> None:
+        self.claims, self.store, self.version, self.judge = claims, store, version, judge
+        self.reads = {c.id: ClaimReads(c, tier, version) for c in claims}
+        self.pending_study = set(studied)
+        # every twin that the late batch could solve (it solves those whose claim has a value)
+        self.maybe_late = {j.key(version[j.solver]) for c in claims for s in wanted[c.id] if late_twin(c, s)
+                           for j in jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR)}
+        self.outstanding: set[str] = set()
+        self.results: dict[str, list[ClaimResult]] = {}
+
+    def expect(self, jobs: Iterable[Job], late_planned: bool = False) -> None:
+        """Jobs about to be run: each one a claim reads holds it back until it is stored."""
+        self.outstanding |= {j.key(self.version[j.solver]) for j in jobs}
+        if late_planned:
+            self.maybe_late = set()
+        self.check(refresh=True)
+
+    def stored(self, job: Job) -> None:
+        self.outstanding.discard(job.key(self.version[job.solver]))
+        self.check()
+
+    def study_done(self) -> None:
+        self.pending_study = set()
+        self.check(refresh=True)
+
+    def ready(self, c: Claim) -> bool:
+        r = self.reads[c.id]
+        return not (r.jobs & self.outstanding or r.twins & self.outstanding or r.study & self.pending_study
+                    or r.twins & self.maybe_late)
+
+    def check(self, refresh: bool = False) -> None:
+        """Judge and store every claim that is ready and not judged yet (``refresh``: first drop from
+        the outstanding jobs those the store holds, e.g. re-observed from a stored solution)."""
+        if refresh:
+            self.outstanding = {k for k in self.outstanding if self.store.get(k) is None}
+        for c in self.claims:
+            if c.id not in self.results and self.ready(c):
+                rs = self.judge(c)
+                self.store.write_claims(pd.DataFrame([r.record() for r in rs]))
+                self.results[c.id] = rs
+
+
+class _Notifying:
+    """An executor that tells the ``_Judge`` of every stored job (and, before a batch, of the jobs
+    ``run_jobs`` has just re-observed from stored solutions); everything else is the wrapped executor's."""
+
+    def __init__(self, inner: Executor, judge: _Judge) -> None:
+        self.inner, self.judge = inner, judge
+
+    def run_batch(self, batch: list[Job], finish: Callable[..., None]) -> None:
+        self.judge.check(refresh=True)
+
+        def finished(job: Job, *rest: object) -> None:
+            finish(job, *rest)
+            self.judge.stored(job)
+
+        self.inner.run_batch(batch, finished)
+
+    def close(self) -> None:
+        self.inner.close()
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self.inner, name)
+
+
 def planned_jobs(claims: Iterable[Claim], wanted: dict[str, list[str]], tier: str) -> list[Job]:
-    """The jobs of every (claim, wanted solver) pair and of their small-strain twins, without repeats,
-    cheap first (``plan.jobs_for``'s order)."""
+    """The jobs of every (claim, wanted solver) pair and of their small-strain twins, without repeats:
+    every job of a state other than the wrinkled one first, then the wrinkled ones, each group cheap
+    first (``plan.jobs_for``'s order).  So the claims of the planar, threshold and tension-field states,
+    judged as soon as their solves are in (``run``), do not wait for the wrinkled solves' finest level."""
     jobs: dict[Job, None] = {}
     for c in claims:
         for s in wanted[c.id]:
@@ -152,4 +279,5 @@ def planned_jobs(claims: Iterable[Claim], wanted: dict[str, list[str]], tier: st
             jobs.update(dict.fromkeys(jobs_for([c], [s], tier)))
             if needs_twin(c, s) and not late_twin(c, s):
                 jobs.update(dict.fromkeys(jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR)))
-    return sorted(jobs, key=lambda j: (j.resolution.level, j.scene.state != "planar"))
+    return sorted(jobs, key=lambda j: (j.scene.state == "wrinkled", j.resolution.level,
+                                       j.scene.state != "planar"))
