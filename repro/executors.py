@@ -27,19 +27,24 @@ energy may differ in its last bit (summation order), which no verdict can see.
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
+import json
+import logging
 import math
 import multiprocessing as mp
 import os
 import signal
+import threading
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Iterator, Protocol
 
 if TYPE_CHECKING:
     from repro.plan import Job
 
 __all__ = ["EXECUTORS", "ExecutorError", "MissingExtra", "Executor", "LocalExecutor", "DaskExecutor",
-           "make_executor", "THREAD_VARIABLES", "single_threaded_children"]
+           "make_executor", "scheduler_kwargs", "THREAD_VARIABLES", "single_threaded_children"]
 
 #: Names accepted by ``--executor``.
 EXECUTORS = ("local", "dask")
@@ -178,17 +183,19 @@ class DaskExecutor:
             distributed = _distributed()
             try:
                 if self.scheduler:
-                    kw = ({"scheduler_file": self.scheduler} if self.scheduler.endswith(".json")
-                          else {"address": self.scheduler})
+                    kw = scheduler_kwargs(self.scheduler)  # spelling and file checked before connecting
                     self._client = distributed.Client(**kw)  # waits distributed.comm.timeouts.connect (30 s)
                 else:
                     # NOTE: no dashboard (a fixed port collides with other users' clusters on one machine);
-                    # one thread per worker: the solves use their own BLAS/OpenMP threads.
-                    self._cluster = distributed.LocalCluster(n_workers=self.n_workers, threads_per_worker=1,
-                                                             processes=self.processes, dashboard_address=None,
-                                                             silence_logs=40)
+                    # one thread per worker: the solves use their own BLAS/OpenMP threads.  The workers are
+                    # spawned with Ctrl-C ignored: the terminal sends SIGINT to the whole process group, and
+                    # each worker printed a 34-line KeyboardInterrupt traceback; this process reports it.
+                    with _children_ignore_sigint():
+                        self._cluster = distributed.LocalCluster(
+                            n_workers=self.n_workers, threads_per_worker=1, processes=self.processes,
+                            dashboard_address=None, silence_logs=40)
                     self._client = distributed.Client(self._cluster)
-            except (OSError, TimeoutError) as exc:
+            except (OSError, TimeoutError, ValueError) as exc:
                 self.close()
                 where = f"the Dask scheduler at {self.scheduler}" if self.scheduler else "a Dask LocalCluster"
                 raise ExecutorError(f"cannot connect to {where}: {exc}") from None
@@ -216,7 +223,8 @@ class DaskExecutor:
                 finish(job, *self._outcome(job, fut, distributed, code_version, job_error_row))
         finally:
             try:
-                client.cancel([f for f in futures if not f.done()])
+                with _quiet_loggers():  # after a Ctrl-C or a lost scheduler its complaints are expected
+                    client.cancel([f for f in futures if not f.done()])
             except Exception:  # noqa: BLE001 — the cluster may be gone already; nothing left to cancel
                 pass
 
@@ -232,7 +240,7 @@ class DaskExecutor:
             n = 1 + int(_config("distributed.scheduler.allowed-failures", 3))
             return job_error_row(job, f"KilledWorker: {n} Dask workers died running this scene (out of "
                                       f"memory? a crash in native code?): {exc}"), {}, {}, None
-        except (distributed.client.FuturesCancelledError, OSError) as exc:
+        except (*_cancelled_errors(distributed), OSError) as exc:
             raise ExecutorError(f"lost the Dask cluster ({type(exc).__name__}: {exc}); finished rows are "
                                 f"kept, rerun to resume") from None
         except Exception as exc:  # noqa: BLE001 — solve_and_observe catches solver errors: this is the worker
@@ -248,11 +256,17 @@ class DaskExecutor:
         return row, prof, fields, packed
 
     def close(self) -> None:
-        """Close the client (and shut down the LocalCluster) this executor started."""
-        if self._owned_client and self._client is not None:
-            self._client.close()
-        if self._cluster is not None:
-            self._cluster.close()
+        """Close the client (and shut down the LocalCluster) this executor started, with the cluster's
+        loggers silenced: after a Ctrl-C or a lost scheduler their shutdown errors (workers killed
+        mid-solve, comms closed) are expected, and the command's one line says what happened."""
+        with _quiet_loggers():
+            try:
+                if self._owned_client and self._client is not None:
+                    self._client.close()
+                if self._cluster is not None:
+                    self._cluster.close()
+            except (OSError, TimeoutError, RuntimeError):  # a scheduler already gone: nothing to close
+                pass
         self._client, self._cluster, self._owned_client = None, None, False
 
     def __enter__(self) -> DaskExecutor:
@@ -264,6 +278,78 @@ class DaskExecutor:
     def __repr__(self) -> str:
         where = self.scheduler or f"LocalCluster(n_workers={self.n_workers}, processes={self.processes})"
         return f"DaskExecutor({where})"
+
+
+def _cancelled_errors(distributed: Any) -> tuple[type[BaseException], ...]:
+    """The exceptions of a future cancelled because its scheduler is gone: ``FuturesCancelledError``
+    (distributed < 2026.11), ``FutureCancelledError`` (2026.11 on), both ``concurrent.futures``'
+    ``CancelledError``, which is also caught, whatever the next release calls it."""
+    names = ("FuturesCancelledError", "FutureCancelledError", "CancelledError")
+    found = tuple(getattr(distributed.client, n) for n in names if hasattr(distributed.client, n))
+    return (*found, concurrent.futures.CancelledError)
+
+
+def scheduler_kwargs(scheduler: str) -> dict[str, str]:
+    """``distributed.Client`` keywords for ``--scheduler``: a scheduler file (``*.json``, or any
+    existing file) or an address ``[protocol://]host:port``.  A missing or unreadable file or a
+    malformed address raises ``ExecutorError`` at once (``Client`` waited forever for a missing file,
+    and raised a bare ValueError for an address without a port)."""
+    path = Path(scheduler).expanduser()
+    if scheduler.endswith(".json") or path.is_file():
+        if not path.is_file():
+            raise ExecutorError(f"scheduler file {path} not found: start the scheduler with `dask scheduler "
+                                f"--scheduler-file {path}`, or pass its address (tcp://host:8786)")
+        try:
+            address = json.loads(path.read_text()).get("address")
+        except (OSError, ValueError, AttributeError) as exc:
+            raise ExecutorError(f"scheduler file {path} is not a Dask scheduler file "
+                                f"({type(exc).__name__}: {exc})") from None
+        if not isinstance(address, str) or not address:
+            raise ExecutorError(f"scheduler file {path} names no scheduler address (no \"address\" key)")
+        return {"scheduler_file": str(path)}
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    try:
+        scheme, loc = parse_address(scheduler)
+        if scheme in ("tcp", "tls", "ws", "wss"):
+            host, _ = parse_host_port(loc)
+            if not host or any(c.isspace() for c in host):
+                raise ValueError(f"no host name in {scheduler!r}")
+    except ValueError as exc:
+        raise ExecutorError(f"--scheduler {scheduler!r} is neither a Dask scheduler address "
+                            f"(tcp://host:8786) nor a scheduler file (*.json): {exc}") from None
+    return {"address": scheduler}
+
+
+@contextlib.contextmanager
+def _children_ignore_sigint() -> Iterator[None]:
+    """While open, SIGINT is ignored here, so that processes spawned meanwhile inherit SIG_IGN (Python
+    keeps an ignored SIGINT ignored); this process's handler is restored on leaving.  Only in the main
+    thread (elsewhere signals cannot be set, and nothing changes)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous if previous is not None else signal.default_int_handler)
+
+
+@contextlib.contextmanager
+def _quiet_loggers() -> Iterator[None]:
+    """While open, the loggers of ``distributed`` (and of the event loop under it) print nothing."""
+    names = ["distributed", "tornado", "asyncio"]
+    names += [n for n in logging.root.manager.loggerDict if n.startswith(("distributed.", "tornado."))]
+    loggers = [logging.getLogger(n) for n in names]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels):
+            lg.setLevel(level)
 
 
 def _config(key: str, default: Any) -> Any:
@@ -283,5 +369,7 @@ def make_executor(name: str = "local", n_workers: int = 1, scheduler: str | None
         return LocalExecutor(n_workers)
     if name == "dask":
         _distributed()
+        if scheduler:
+            scheduler_kwargs(scheduler)  # a missing file or a malformed address: refused before any work
         return DaskExecutor(scheduler, n_workers)
     raise ValueError(f"executor must be one of {EXECUTORS}, got {name!r}")
