@@ -1,4 +1,4 @@
-"""Command line: ``python -m repro list | run | report | extremes | bench | branches | all | export``.
+"""Command line: ``python -m repro list | run | report | extremes | bench | branches | all | export | audit``.
 
     python -m repro list [-k EXPR] [--solver S]              the claims (and which solvers can run them)
     python -m repro run [--tier ci] [-k EXPR] [--solver S] [--jobs 2] [--report]
@@ -11,6 +11,10 @@
                                                              (the main job)
     python -m repro export [--tier ci] [-k EXPR] [--solver S] [--level N] [--format vtu] [--out DIR]
                                                              stored fields as .vtu files, for ParaView
+    python -m repro audit [--results DIR] [--no-resolve] [--seal]
+                                                             the committed standard-tier store: checksums,
+                                                             provenance, a re-solve per solver (exit 3 on
+                                                             a corrupt or irreproducible row)
 
 ``--executor dask`` runs the solves of ``run``/``all`` on Dask (extra ``distributed``): a LocalCluster of
 ``--jobs`` workers, or the cluster whose scheduler is at ``--scheduler`` (``tcp://host:8786`` or a
@@ -162,6 +166,13 @@ def _parser() -> argparse.ArgumentParser:
                            help="seconds per scene and solver, > 0, or 'none' for no limit (default 60)")
         if name in ("run", "report", "all"):
             q.add_argument("--out", default=None, help="report folder (default: ./report/<tier>)")
+    a = sub.add_parser("audit", help="audit the archived standard-tier store (repro.archive_audit)")
+    a.add_argument("--results", default="results",
+                   help="the folder that holds standard/ (default: ./results, the committed archive)")
+    a.add_argument("--no-resolve", action="store_true",
+                   help="checksums and provenance only: do not solve the cheapest wrinkled rows again")
+    a.add_argument("--seal", action="store_true",
+                   help="rewrite standard/ARCHIVE.json for the tables as they are (after recomputing them)")
     return p
 
 
@@ -323,7 +334,23 @@ def _export(args: argparse.Namespace, expr: str | None, solvers: tuple[str, ...]
     return 0
 
 
+def _audit(args: argparse.Namespace) -> int:
+    """``audit``: the archive's report in words; 3 (``EXIT_RESULTS``) on a corrupt or irreproducible row
+    (stale rows and pending claims do not fail)."""
+    from repro import archive_audit
+
+    base = Path(args.results)
+    folder = base if base.name == "standard" and not (base / "standard").is_dir() else base / "standard"
+    if args.seal:
+        archive_audit.write_manifest(folder)
+    rep = archive_audit.audit(folder, resolve=not args.no_resolve, quiet=False)
+    print("\n".join(rep.lines()))
+    return 0 if rep.ok else EXIT_RESULTS
+
+
 def _dispatch(args: argparse.Namespace) -> int:
+    if args.cmd == "audit":  # takes none of the other commands' options
+        return _audit(args)
     _check_selection(args)
     expr = _expr(args)
     solvers = tuple(dict.fromkeys(args.solver or SOLVER_NAMES))

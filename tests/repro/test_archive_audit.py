@@ -1,0 +1,144 @@
+"""The audit of the committed standard-tier store (issue 20): checksums and provenance of every archived
+table, and a re-solve of an archived row compared with it (U to 1e-9 relative, λ and A to 1e-6).
+
+The committed archive is audited as it is (it may hold few or no rows); the failure paths run on a tiny
+archive built here by real cheap solves (planar, standard tier, level −4: 339 triangles, < 1 s each)."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import pytest
+
+from repro import archive_audit as A
+from repro import cli
+from repro import execute
+from repro.plan import Job
+from repro.results import Store
+from solvers import SOLVER_NAMES
+from solvers.api import Resolution, Scene
+
+ROOT = Path(__file__).resolve().parents[2]
+COMMITTED = ROOT / "results" / "standard"
+
+
+def test_the_committed_archive_passes_its_audit():
+    """What CI checks: every archived table matches the manifest, and the cheapest wrinkled row per
+    solver re-solves to its stored values where its code version is current (stale ones are reported)."""
+    rep = A.audit(COMMITTED)
+    assert rep.ok, "\n".join(rep.lines())
+    assert (COMMITTED / A.MANIFEST).is_file()  # committed, even while the archive is empty
+    if not rep.tables:
+        assert any(line.startswith("archive empty: all ") for line in rep.lines())
+
+
+def _tiny_archive(tmp_path: Path) -> Path:
+    folder = tmp_path / "results" / "standard"
+    store = Store(folder)
+    jobs = [Job(s, Scene(state="planar"), Resolution("standard", -4)) for s in ("fem", "dmesh")]
+    execute.run_jobs(store, jobs, quiet=True)
+    A.write_manifest(folder)
+    return folder
+
+
+def _perturb_energy(monkeypatch: pytest.MonkeyPatch, factor: float) -> None:
+    """A solver change: every solution's energy multiplied by ``factor`` (code version unchanged)."""
+    real = execute.get_solver
+
+    class Changed:
+        def __init__(self, name: str) -> None:
+            self.inner = real(name)
+
+        def solve(self, scene, resolution):  # type: ignore[no-untyped-def]
+            sol = self.inner.solve(scene, resolution)
+            sol.energy = sol.energy * factor
+            return sol
+
+    monkeypatch.setattr(execute, "get_solver", Changed)
+
+
+@pytest.fixture
+def tiny(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """The tiny archive, with the code versions of the test's start held for its duration (another
+    edit of a solver's package while it runs must not make its rows stale)."""
+    held = {s: execute.code_version(s) for s in SOLVER_NAMES}
+    monkeypatch.setattr(execute, "code_version", lambda solver=None: held[solver])
+    return _tiny_archive(tmp_path)
+
+
+def test_a_current_row_reproduces(tiny):
+    rep = A.audit(tiny, states=("planar",))
+    assert rep.ok, "\n".join(rep.lines())
+    assert sorted(r.solver for r in rep.resolved) == ["dmesh", "fem"]
+    assert all(r.status == "reproduced" for r in rep.resolved)
+    manifest = json.loads((tiny / A.MANIFEST).read_text())
+    obs = manifest["tables"]["observations.csv"]
+    assert obs["rows"] == 2 and set(obs["code_versions"]) == {"fem", "dmesh"}
+    assert obs["sha256"] == hashlib.sha256((tiny / "observations.csv").read_bytes()).hexdigest()
+    assert len(rep.pending) == len(A.expected_claim_rows())  # no claim archived: all pending, not failed
+
+
+def _edit_U(folder: Path, fix_trailer: bool) -> None:
+    """Change the first row's U in its last digits (and, if ``fix_trailer``, recompute the table's own
+    checksum line, as an edit that knows the format would)."""
+    path = folder / "observations.csv"
+    head, _, _ = path.read_bytes().rpartition(b"# sha256=")
+    store = Store(folder)
+    u = repr(float(store.observations().U.iloc[0]))
+    assert u.encode() in head
+    edited = head.replace(u.encode(), repr(float(u) * (1 + 1e-6)).encode(), 1)
+    digest = hashlib.sha256(edited if fix_trailer else head).hexdigest()
+    path.write_bytes(edited + b"# sha256=" + digest.encode() + b"\n")
+
+
+@pytest.mark.parametrize("fix_trailer", [False, True])
+def test_an_edited_archived_number_fails_the_audit(tiny, fix_trailer, capsys):
+    assert A.audit(tiny, resolve=False).ok
+    _edit_U(tiny, fix_trailer)
+    rep = A.audit(tiny, resolve=False)
+    assert not rep.ok
+    expected = "does not match its SHA-256 in ARCHIVE.json" if fix_trailer else "does not match its checksum"
+    assert any(expected in f for f in rep.failures), rep.failures
+    assert cli.main(["audit", "--results", str(tiny.parent), "--no-resolve"]) == cli.EXIT_RESULTS
+    assert "FAILED" in capsys.readouterr().out
+
+
+def test_a_solver_change_that_no_longer_reproduces_a_current_row_fails(tiny, monkeypatch, capsys):
+    _perturb_energy(monkeypatch, 1 + 1e-11)  # below the tolerance: still reproduced
+    assert A.audit(tiny, states=("planar",)).ok
+    _perturb_energy(monkeypatch, 1 + 1e-8)  # ten times the tolerance
+    rep = A.audit(tiny, states=("planar",))
+    assert not rep.ok and all(r.status == "irreproducible" for r in rep.resolved)
+    assert all("U = " in r.detail and "> 1e-09" in r.detail for r in rep.resolved)
+    monkeypatch.setattr(A, "audit", lambda folder, resolve=True, quiet=True: rep)
+    assert cli.main(["audit", "--results", str(tiny.parent)]) == cli.EXIT_RESULTS
+    assert "irreproducible" in capsys.readouterr().out
+
+
+def test_a_row_of_another_code_version_is_stale_not_failed(tiny, monkeypatch):
+    _perturb_energy(monkeypatch, 2.0)  # would fail, were it solved
+    monkeypatch.setattr(execute, "code_version", lambda solver=None: "0123456789")
+    rep = A.audit(tiny, states=("planar",))
+    assert rep.ok and [r.status for r in rep.resolved] == ["stale", "stale"]
+    assert rep.stale and all("not the current 0123456789" in s for s in rep.stale)
+
+
+def test_a_table_written_after_sealing_or_a_missing_manifest_fails(tiny):
+    Store(tiny).upsert("extremes", __import__("pandas").DataFrame(
+        [{"extreme": "x", "solver": "fem", "outcome": "ok"}]), ("extreme", "solver"))
+    rep = A.audit(tiny, resolve=False)
+    assert not rep.ok and any("is not in ARCHIVE.json" in f for f in rep.failures)
+    A.write_manifest(tiny)
+    assert A.audit(tiny, resolve=False).ok
+    (tiny / A.MANIFEST).unlink()
+    assert any("no ARCHIVE.json" in f for f in A.audit(tiny, resolve=False).failures)
+
+
+def test_an_absent_archive_is_all_pending(tmp_path, capsys):
+    rep = A.audit(tmp_path / "nothing" / "standard")
+    assert rep.ok and not rep.tables and len(rep.pending) == len(A.expected_claim_rows())
+    assert cli.main(["audit", "--results", str(tmp_path / "nothing")]) == 0
+    out = capsys.readouterr().out
+    assert f"archive empty: all {len(A.expected_claim_rows())} claim rows pending" in out
