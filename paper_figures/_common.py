@@ -19,7 +19,8 @@ from repro.fit import richardson
 from repro.results import Store
 from repro.scenes import EPS_C_PAPER as EPS_C
 from repro.scenes import SCENE_SETS
-from repro.studies import DEFAULT_SCENE, select_scene
+from repro.states import reference_scene, spec
+from repro.studies import select_scene
 from solvers.api import Scene
 
 __all__ = [
@@ -44,11 +45,9 @@ __all__ = [
 
 
 def default_scene(state: str, tier: str) -> Scene:
-    """The default scene of a state on ``tier``: ``DEFAULT_SCENE`` in that state; for ``wrinkled`` the
-    tier's base of the wrinkled sweeps (its ε depends on the tier, ``repro.scenes``)."""
-    if state == "wrinkled":
-        return SCENE_SETS["wrinkle_T_sweep"].base_for(tier)
-    return DEFAULT_SCENE.replace(state=state)
+    """The default scene of a state on ``tier`` (``repro.states``: ``StateSpec.default_scene``; for the
+    wrinkled state the tier's base of the wrinkled sweeps, whose ε depends on the tier)."""
+    return spec(state).default_scene(tier)
 
 
 def scene_rows(obs: pd.DataFrame, scene: Scene) -> pd.DataFrame:
@@ -165,11 +164,10 @@ def errorbar(ax, x: np.ndarray, y: np.ndarray, u: np.ndarray, solver: str, label
 def reference_values(
     store: Store, scene: Scene, state: str, name: str
 ) -> dict[str, tuple[float, float, str]]:
-    """Per solver: ``name`` of ``scene`` in the reference ``state`` (ε = 0 for planar and tension field,
-    the default start; as ``repro.plan.reference_scenes``) on its finest level, its ladder error, its key."""
-    ref = scene.replace(
-        state=state, start="default", **({"eps": 0.0} if state in ("planar", "tension_field") else {})
-    )
+    """Per solver: ``name`` of ``scene`` in the reference ``state`` (``repro.states.reference_scene``: ε = 0
+    for planar and tension field, the default start; as ``repro.plan.reference_scenes``) on its finest
+    level, its ladder error, its key."""
+    ref = reference_scene(scene, state)
     rows = scene_rows(store.observations(), ref)
     out: dict[str, tuple[float, float, str]] = {}
     if rows.empty:

@@ -26,9 +26,10 @@ from typing import TYPE_CHECKING, Any, Iterable
 import numpy as np
 
 from repro.archive import pack_solution
-from repro.observables import TAUT_THRESHOLD, observe
+from repro.observables import ZONE_SLACK, ZONE_TAUT, ZONE_WRINKLED
 from repro.plan import Job
 from repro.results import Store
+from repro.states import observe, spec
 from repro.versions import code_version, solver_version
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import Solution
@@ -55,10 +56,6 @@ def versions(solvers: Iterable[str] = SOLVER_NAMES) -> dict[str, str]:
     return {s: code_version(s) for s in solvers}
 
 
-#: Tension-field zone codes of the stored fields (as the ``zone_grid`` profile): slack, wrinkled, taut.
-ZONE_SLACK, ZONE_WRINKLED, ZONE_TAUT = 0, 1, 2
-
-
 def _job_columns(job: Job) -> dict[str, Any]:
     """The columns every row of ``job`` starts with: solver, tier, level, triangle budget, the scene."""
     row: dict[str, Any] = {"solver": job.solver, "tier": job.resolution.tier, "level": job.resolution.level,
@@ -83,9 +80,9 @@ def solution_fields(sol: Solution) -> dict[str, np.ndarray]:
     -------
     points (n, 2) and triangles (m, 3) of ``sol`` (its own mesh: a quarter sheet for the solvers that
     solve one), nodal ``u_x``, ``u_y``, ``zeta`` (n,) from ``sample_displacement`` at the points,
-    per-triangle ``sigma_xx``, ``sigma_yy``, ``sigma_xy`` (m,) from ``sample_stress`` at the centroids;
-    for the tension field ``zone`` (m,) int8: 0 slack, 1 wrinkled, 2 taut (the smaller / larger
-    principal stress above ``TAUT_THRESHOLD``·T̃, as the observables' ``zone_grid``); for buckling the
+    per-triangle ``sigma_xx``, ``sigma_yy``, ``sigma_xy`` (m,) from ``sample_stress`` at the centroids,
+    and the state's own fields (``StateSpec.fields``: for the tension field ``zone`` (m,) int8, 0 slack,
+    1 wrinkled, 2 taut, as the observables' ``zone_grid``, ``ZONE_*``); for buckling the
     nodal modes ``mode_<k>`` (max |ζ_k| = 1) and ``eps_eigenvalues``, besides the planar prestress the
     spectrum was computed on.  An array the solution cannot sample is left out.
     """
@@ -101,12 +98,9 @@ def solution_fields(sol: Solution) -> dict[str, np.ndarray]:
         cen = pts[tri].mean(axis=1)
         sig = np.asarray(sol.sample_stress(cen[:, 0], cen[:, 1]), dtype=float)
         out.update(sigma_xx=sig[0], sigma_yy=sig[1], sigma_xy=sig[2])
-        if sol.scene.state == "tension_field":
-            rad = np.sqrt(0.25 * (sig[0] - sig[1]) ** 2 + sig[2] ** 2)
-            s1, s2 = 0.5 * (sig[0] + sig[1]) + rad, 0.5 * (sig[0] + sig[1]) - rad
-            tol = TAUT_THRESHOLD * sol.scene.T
-            zone = np.where(s2 > tol, ZONE_TAUT, np.where(s1 > tol, ZONE_WRINKLED, ZONE_SLACK))
-            out["zone"] = zone.astype(np.int8)
+        extra = spec(sol.scene.state).fields
+        if extra is not None:
+            out.update(extra(sol, sig))
     if sol.spectrum is not None and len(sol.spectrum.values):
         values = np.asarray(sol.spectrum.values, dtype=float)
         out["eps_eigenvalues"] = values

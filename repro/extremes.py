@@ -146,7 +146,7 @@ def _solve_in_child(q: Any, solver: str, scene: Scene, res: Resolution, parent: 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     if parent is not None:
         exit_with_parent(parent)
-    from repro.observables import observe
+    from repro.states import observe
 
     try:
         sol = get_solver(solver).solve(scene, res)

@@ -14,11 +14,12 @@ from typing import Iterable
 from repro.claims import Claim, scenes_of
 from repro.results import row_key
 from repro.scenes import SCENE_SETS
+from repro.states import reference_scene, solve_order
 from solvers import get_solver
 from solvers.api import Resolution, Scene
 
 __all__ = ["LADDER", "SMALL_STRAIN_FACTOR", "Job", "resolution_for", "ladder_text", "claim_scenes",
-           "reference_scenes", "jobs_for"]
+           "reference_scenes", "jobs_for", "cheap_first"]
 
 LADDER = (-2, -1, 0)
 
@@ -78,16 +79,12 @@ def claim_scenes(c: Claim, tier: str, scale_T: float = 1.0, whole: bool = False)
 
 
 def reference_scenes(c: Claim, tier: str, scale_T: float = 1.0, whole: bool = False) -> tuple[Scene, ...]:
-    """The claim's scenes in its ``reference`` state (the same physics otherwise; ε = 0 for the
-    planar and tension-field states, the default start)."""
+    """The claim's scenes in its ``reference`` state (the same physics otherwise, the default start and
+    the state's ``StateSpec.as_reference``: ε = 0 for the planar and tension-field states)."""
     if not c.reference:
         return ()
-    eps = 0.0 if c.reference in ("planar", "tension_field") else None
-    out = []
-    for sc in claim_scenes(c, tier, scale_T, whole):
-        ref = sc.replace(state=c.reference, start="default", **({"eps": eps} if eps is not None else {}))
-        out.append(ref)
-    return tuple(dict.fromkeys(out))
+    scenes = claim_scenes(c, tier, scale_T, whole)
+    return tuple(dict.fromkeys(reference_scene(sc, c.reference) for sc in scenes))
 
 
 def jobs_for(claims: Iterable[Claim], solvers: Iterable[str], tier: str, scale_T: float = 1.0) -> list[Job]:
@@ -104,5 +101,10 @@ def jobs_for(claims: Iterable[Claim], solvers: Iterable[str], tier: str, scale_T
                 for level in LADDER:
                     for sc in scenes:
                         jobs.setdefault(Job(name, sc, resolution_for(name, c, tier, level)))
-    # cheap first: coarse levels, then by state
-    return sorted(jobs, key=lambda j: (j.resolution.level, j.scene.state != "planar"))
+    return cheap_first(jobs)
+
+
+def cheap_first(jobs: Iterable[Job]) -> list[Job]:
+    """``jobs`` coarse levels first, within a level by the state's ``StateSpec.solve_order`` (the planar
+    state first); otherwise in the order given."""
+    return sorted(jobs, key=lambda j: (j.resolution.level, solve_order(j.scene)))

@@ -26,6 +26,7 @@ from repro.claims import CLAIMS
 from repro.plan import LADDER
 from repro.report_html import Figure, render
 from repro.results import Store, atomic_write_bytes, code_version
+from repro.states import STATES, TENSION_FIELD, WRINKLED
 from repro.studies import (
     CONVERGED_REL,
     branch_rows,
@@ -103,12 +104,6 @@ def _provenance_warnings(store: Store, warnings: list[str]) -> str:
             "\n\n" + "\n".join(f"- {w}" for w in warnings) + "\n")
 
 
-def _default_wrinkled(tier: str):
-    from repro.scenes import SCENE_SETS
-
-    return SCENE_SETS["wrinkle_T_sweep"].base_for(tier)
-
-
 def _figures(store: Store, out: Path) -> tuple[list[Figure], list[str]]:
     """Draw every figure of ``paper_figures.FIGURES`` that has its data; (drawn, one line per failure).
 
@@ -176,6 +171,57 @@ def _md_table(df: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _tft_checks(obs: pd.DataFrame) -> list[str]:
+    """The tension field's cross-check of the two routes (after its resolution section)."""
+    return ["### Tension field: do the two routes agree?\n",
+            "x*_TFT, the energy gain and Δ̃_TFT(0) per solver (finest converged level ± GCI error of the "
+            f"three finest; converged iff that error ≤ {CONVERGED_REL:g} of the value, "
+            "the paper's App. A criterion), and the agreement rule of the verdicts.\n",
+            _md_table(tft_cross_check(obs))]
+
+
+def _wrinkled_checks(obs: pd.DataFrame, tier: str) -> list[str]:
+    """The wrinkled state's cross-check and branch study (after its resolution section)."""
+    return ["### Wrinkled state: do the two solvers agree?\n",
+            "λ, A, the energy gain U_plane − U and the peak compression of the shared wrinkled scenes, "
+            "per solver (finest level ± GCI error of its ladder; a finest level short of the solver's "
+            "rows per wavelength makes the comparison indicative), and the agreement rule.  "
+            "NOTE: `dmesh` is compared here at the claim's T̃, as it is: its Green–Lagrange departure from "
+            "FvK is not small in the wrinkled state (at T̃ = 0.01 fem's energy gain, A and U − U_TFT are "
+            "28–34 %, 11–14 % and 33–37 % above dmesh's), while its small-strain twin agrees with fem "
+            "within 1–4 % (`benchmarks/bench_wrinkled_cross.py --small-strain`, "
+            "`benchmarks/RESULTS_wrinkled_cross.md`); the claims' agreement column uses that twin wherever "
+            "dmesh has a value (README, \"Agreement\").\n",
+            _md_table(wrinkled_cross_check(obs)),
+            "### Wrinkled state: which minima the starts reach (branch study)\n",
+            "`python -m repro branches` (part of `all`): the default wrinkled scene at each ε of the tier's "
+            f"ε sweep, on level {BRANCH_LEVEL:+d} of the ladder (plus the solver's shift), from the default "
+            "path (what the claims use), the threshold mode, sinusoids with k − 1, k, k + 1 periods across "
+            "the width (k from the default λ) and a seeded random field.  Summary: distinct minima (wrinkle "
+            "count and λ), whether the default path reached the lowest energy, and the spread of λ among "
+            "the minima whose energy lies within the energy's discretization error of the lowest "
+            "(u_disc(U) = |U(level) − U(level + 1)| of the default path).  NOTE: the claims use the default "
+            "path; where it is not the lowest, or the spread is not 0, a λ claim on that mesh has an "
+            "uncertainty its error bar does not show.\n",
+            _md_table(branch_summary(obs, tier, SOLVER_NAMES)),
+            "\nEvery start (lowest energy first per solver and ε):\n",
+            _md_table(branch_rows(obs, tier, SOLVER_NAMES))]
+
+
+def _bench_summary(path: Path, out: Path) -> str:
+    """A ``benchmarks/RESULTS_*.md`` file as its title, a link (relative to the report in ``out``) and its
+    first summary paragraph: that of its "## Summary" section, else the first paragraph after the title.
+    The file itself holds the commands and the raw output."""
+    text = path.read_text()
+    lines = text.splitlines()
+    title = next((ln[2:].strip() for ln in lines if ln.startswith("# ")), path.stem)
+    body = text.split("\n## Summary", 1)[1].split("\n", 1)[-1] if "\n## Summary" in text else text
+    paras = [p.strip() for p in body.split("\n\n") if p.strip() and not p.lstrip().startswith("#")]
+    first = paras[0] if paras else ""
+    link = os.path.relpath(path, out)
+    return f"### {title}\n\n[`benchmarks/{path.name}`]({link})\n\n{first}\n"
+
+
 def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     """Write ``report.md`` and ``report.html`` (with figures) into ``out``; return their paths."""
     out = Path(out)
@@ -187,7 +233,6 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     fits = _fit_plots(store, out / "figures")
     table = _claims_table(claims) if not claims.empty else pd.DataFrame()
     counts = claims.verdict.value_counts().to_dict() if not claims.empty else {}
-    study = resolution_study(obs)
     from repro.execute import versions
 
     warnings = store.check_provenance(versions())
@@ -217,45 +262,12 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     i_studies = len(md)
     md += ["## Resolution study (default scene, L̃ = 8, ν = 0.4, T̃ = 0.01)\n",
            "Values on the claim ladder, the observed order of convergence p = log₂(|f₂−f₁|/|f₃−f₂|) and the "
-           "grid-convergence-index error of the finest level.\n", "### Planar state\n", _md_table(study),
-           "### Buckling threshold\n",
-           _md_table(resolution_study(obs, "buckling", ("eps_c", "mode_wavelength"))),
-           "### Tension field\n",
-           _md_table(resolution_study(obs, "tension_field",
-                                      ("x_star_mid", "U", "delta_center", "min_principal_over_T"))),
-           "### Tension field: do the two routes agree?\n",
-           "x*_TFT, the energy gain and Δ̃_TFT(0) per solver (finest converged level ± GCI error of the three "
-           f"finest; converged iff that error ≤ {CONVERGED_REL:g} of the value, "
-           "the paper's App. A criterion), and the agreement rule of the verdicts.\n",
-           _md_table(tft_cross_check(obs)),
-           "### Wrinkled state\n",
-           _md_table(resolution_study(obs, "wrinkled", ("wrinkle_wavelength", "wrinkle_amplitude", "U",
-                                                       "peak_compression_mid", "rows_per_wavelength"),
-                                      scene=_default_wrinkled(tier))),
-           "### Wrinkled state: do the two solvers agree?\n",
-           "λ, A, the energy gain U_plane − U and the peak compression of the shared wrinkled scenes, "
-           "per solver (finest level ± GCI error of its ladder; a finest level short of the solver's "
-           "rows per wavelength makes the comparison indicative), and the agreement rule.  "
-           "NOTE: `dmesh` is compared here at the claim's T̃, as it is: its Green–Lagrange departure from "
-           "FvK is not small in the wrinkled state (at T̃ = 0.01 fem's energy gain, A and U − U_TFT are "
-           "28–34 %, 11–14 % and 33–37 % above dmesh's), while its small-strain twin agrees with fem within "
-           "1–4 % (`benchmarks/bench_wrinkled_cross.py --small-strain`, "
-           "`benchmarks/RESULTS_wrinkled_cross.md`); the claims' agreement column uses that twin wherever "
-           "dmesh has a value (README, \"Agreement\").\n",
-           _md_table(wrinkled_cross_check(obs)),
-           "### Wrinkled state: which minima the starts reach (branch study)\n",
-           "`python -m repro branches` (part of `all`): the default wrinkled scene at each ε of the tier's "
-           f"ε sweep, on level {BRANCH_LEVEL:+d} of the ladder (plus the solver's shift), from the default "
-           "path (what the claims use), the threshold mode, sinusoids with k − 1, k, k + 1 periods across "
-           "the width (k from the default λ) and a seeded random field.  Summary: distinct minima (wrinkle "
-           "count and λ), whether the default path reached the lowest energy, and the spread of λ among "
-           "the minima whose energy lies within the energy's discretization error of the lowest "
-           "(u_disc(U) = |U(level) − U(level + 1)| of the default path).  NOTE: the claims use the default "
-           "path; where it is not the lowest, or the spread is not 0, a λ claim on that mesh has an "
-           "uncertainty its error bar does not show.\n",
-           _md_table(branch_summary(obs, tier, SOLVER_NAMES)),
-           "\nEvery start (lowest energy first per solver and ε):\n",
-           _md_table(branch_rows(obs, tier, SOLVER_NAMES))]
+           "grid-convergence-index error of the finest level.\n"]
+    checks = {TENSION_FIELD.name: _tft_checks(obs), WRINKLED.name: _wrinkled_checks(obs, tier)}
+    for st in STATES.values():  # each state's resolution section, then its cross-checks
+        md += [f"### {st.title}\n",
+               _md_table(resolution_study(obs, st.name, st.study, scene=st.default_scene(tier))),
+               *checks.get(st.name, [])]
     md += ["\n## Geometric nonlinearity: departure from linear elasticity against T̃\n",
            "Each cell: value (relative departure from the smallest T̃).  `fem` solves linear plane-stress "
            "elasticity (exactly linear in T̃); `dmesh` integrates the Green–Lagrange strain, as Surface "
@@ -280,13 +292,12 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
         md.append(_md_table(ext[["extreme", "solver", "level", "outcome", "wall_time", "expectation",
                                  "detail"]]
                             .assign(wall_time=lambda d: d.wall_time.map(lambda t: f"{t:.1f} s"))))
-    bench = sorted((_ROOT / "benchmarks").glob("RESULTS_*.md"))
+    bench = [(b.name, _bench_summary(b, out)) for b in sorted((_ROOT / "benchmarks").glob("RESULTS_*.md"))]
     i_bench = len(md)
     if bench:
         md.append("## Benchmarks (cost and accuracy; `benchmarks/`, "
-                  "rerun with the command in each section)\n")
-        for b in bench:
-            md.append(b.read_text().replace("\n# ", "\n### ").replace("\n## ", "\n#### ") + "\n")
+                  "rerun with the command in each file)\n")
+        md += [text for _, text in bench]
     i_rule = len(md)
     md += ["## Verdict rule\n", V.RULES + "\n"]
     text = "\n".join(md)
@@ -297,6 +308,6 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
                   claims=claims, figs=figs, failed_figs=failed_figs, fits=fits,
                   studies_md="\n".join(md[i_studies:i_figs]),
                   tail_md="\n".join(md[i_tail:i_bench] + md[i_rule:]),
-                  benchmarks=[(b.name, b.read_text()) for b in bench])
+                  benchmarks=bench)
     atomic_write_bytes(html_path, page.encode())
     return md_path, html_path

@@ -19,6 +19,7 @@ from repro.evaluate import ClaimResult, evaluate
 from repro.execute import results_dir, run_jobs, solve_and_observe, versions
 from repro.plan import LADDER, SMALL_STRAIN_FACTOR, Job, claim_scenes, jobs_for, resolution_for
 from repro.results import Store
+from repro.states import claim_state
 from solvers import SOLVER_NAMES, get_solver
 
 if TYPE_CHECKING:
@@ -31,26 +32,17 @@ __all__ = ["LADDER", "Job", "ClaimResult", "jobs_for", "solve_and_observe", "run
 
 
 def needs_twin(c: Claim, solver: str) -> bool:
-    """Whether the cross-solver check needs this solver's small-strain twin of claim ``c``.
-
-    NOTE: no twin for the tension-field claims: a dmesh tension-field ladder costs as much at T̃·1e-4 as
-    at T̃ (ci 0, +1, +2: ≈ 2, 15, 100 s), and the small-strain limit of the relaxed sheet is itself what
-    tft_contraction_exponent asks about; there the solvers are compared at the claim's T̃ as they are,
-    and the report says so.  The wrinkled claims do get one (their tension-field rows too): at T̃ = 0.01
-    the Green–Lagrange departure of the wrinkled state is not small — fem's energy gain, A and U − U_TFT
-    are 28–34 %, 11–14 % and 33–37 % above dmesh's there, while dmesh's small-strain twin agrees with fem
-    within 1–4 % on each (benchmarks/RESULTS_wrinkled_cross.md, "Against dmesh's small-strain twin").
-    """
-    return (not get_solver(solver).small_strain
-            and ("tension_field" not in c.needs or "wrinkled" in c.needs))
+    """Whether the cross-solver check needs this solver's small-strain twin of claim ``c``: a solver that
+    is not small-strain, on a claim whose state's twin policy is not "never" (``repro.states``:
+    ``StateSpec.twin`` and ``twin_why``, the measurement behind each policy)."""
+    return not get_solver(solver).small_strain and claim_state(c).twin != "never"
 
 
 def late_twin(c: Claim, solver: str) -> bool:
-    """Whether the twin of (c, solver) is solved only once the claim's own value is known: the wrinkled
-    claims, whose rows are often under-resolved and then have no value to compare (``twin_comparable``).
-    NOTE: measured on ci, where every dmesh wrinkled claim is under-resolved: their 30 twin solves cost
-    189 s and changed nothing in the claims table."""
-    return needs_twin(c, solver) and "wrinkled" in c.needs
+    """Whether the twin of (c, solver) is solved only once the claim's own value is known (the state's
+    twin policy "when_valued": the wrinkled claims, whose rows are often under-resolved and then have no
+    value to compare, ``twin_comparable``)."""
+    return needs_twin(c, solver) and claim_state(c).twin == "when_valued"
 
 
 def twin_comparable(c: Claim, r: ClaimResult) -> bool:

@@ -14,6 +14,7 @@ import pandas as pd
 from repro import verdict as V
 from repro.execute import SCENE_COLUMNS, UNDER_RESOLVED
 from repro.fit import ladder_error, richardson
+from repro.states import PLANAR, TENSION_FIELD, WRINKLED, spec
 from solvers.api import Scene
 
 __all__ = ["DEFAULT_SCENE", "select_scene", "resolution_study", "gl_departure", "tft_cross_check",
@@ -38,15 +39,15 @@ def select_scene(obs: pd.DataFrame, scene: Scene) -> pd.DataFrame:
     return obs[mask]
 
 
-def resolution_study(obs: pd.DataFrame, state: str = "planar",
+def resolution_study(obs: pd.DataFrame, state: str = PLANAR.name,
                      names: tuple[str, ...] = ("x_star_mid", "x_max_mid", "peak_compression_mid"),
                      scene: Scene | None = None) -> pd.DataFrame:
-    """Per solver and observable of one scene (default: the state's default scene): values on the
-    ladder, observed order, error.  Wrinkled levels that do not resolve λ are shown (their 2λ/h is one
+    """Per solver and observable of one scene (default: the state's ``StateSpec.default_scene``): values on
+    the ladder, observed order, error.  Wrinkled levels that do not resolve λ are shown (their 2λ/h is one
     of the wrinkled ``names``); as in the claims, the error is then |finest − next| without an order."""
     if obs.empty:
         return pd.DataFrame()
-    sel = select_scene(obs, scene or DEFAULT_SCENE.replace(state=state))
+    sel = select_scene(obs, scene or spec(state).default_scene(None))
     sel = sel[sel.status.isin(["ok", UNDER_RESOLVED])]
     rows = []
     for solver, g in sel.groupby("solver"):
@@ -75,7 +76,7 @@ def gl_departure(obs: pd.DataFrame, names: tuple[str, ...] = ("peak_compression_
     absorbed into any tolerance)."""
     if obs.empty:
         return pd.DataFrame()
-    sel = obs[(obs.state == "planar") & (obs.L == DEFAULT_SCENE.L) & (obs.nu == DEFAULT_SCENE.nu)
+    sel = obs[(obs.state == PLANAR.name) & (obs.L == DEFAULT_SCENE.L) & (obs.nu == DEFAULT_SCENE.nu)
               & (obs.status == "ok")]
     rows = []
     for solver, g in sel.groupby("solver"):
@@ -111,7 +112,7 @@ def tft_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
     """
     if obs.empty or "energy_gain_fraction" not in obs:
         return pd.DataFrame()
-    sel = select_scene(obs, DEFAULT_SCENE.replace(state="tension_field"))
+    sel = select_scene(obs, TENSION_FIELD.default_scene(None))
     sel = sel[(sel.status == "ok") & (sel.converged.astype(bool))].copy()
     if sel.empty:
         return pd.DataFrame()
@@ -177,8 +178,8 @@ def with_energy_over_tft(obs: pd.DataFrame) -> pd.DataFrame:
     """The wrinkled rows with ``U_minus_tft`` = U − U_TFT: the tension-field row of the same solver, L̃,
     ν, T̃, loading, clamp and level (each state on its solve's own mesh of that level, the rule of the
     claim ``wrinkle_subdominant_energy``); NaN where no such row is stored."""
-    wr = obs[obs.state == "wrinkled"].copy()
-    tft = obs[(obs.state == "tension_field") & (obs.status == "ok")]
+    wr = obs[obs.state == WRINKLED.name].copy()
+    tft = obs[(obs.state == TENSION_FIELD.name) & (obs.status == "ok")]
     keys = [k for k in TFT_PAIR if k in wr and k in tft]
     if wr.empty or tft.empty or "U" not in tft or "level" not in keys:
         wr["U_minus_tft"] = math.nan

@@ -2,7 +2,8 @@
 
 - ``solver_version(solver)``: the solver's package and the shared interface (``solvers/api.py``,
   ``solvers/__init__.py``) — keys a stored solution (``Store.put_solution``);
-- ``observables_version()``: ``repro/observables/`` — what turns a solution into observations;
+- ``observables_version()``: ``repro/observables/`` and ``repro/states.py`` — what turns a solution into
+  observations;
 - ``code_version(solver)``: both — keys an observation row.
 
 So editing one solver keeps the other solvers' rows; editing an observable changes every row's
@@ -36,8 +37,9 @@ def solver_version(solver: str | None = None) -> str:
 
 
 def observables_version() -> str:
-    """Hash of the observables' sources (``repro/observables/``)."""
-    return _digest(sorted((_ROOT / "repro" / "observables").glob("*.py")))
+    """Hash of the observables' sources (``repro/observables/``, and ``repro/states.py``, which says which
+    function observes which state and which fields are stored)."""
+    return _digest(sorted((_ROOT / "repro" / "observables").glob("*.py")) + [_ROOT / "repro" / "states.py"])
 
 
 def code_version(solver: str | None = None) -> str:

@@ -1,37 +1,53 @@
 """Error against run time for every solver × state × headline observable (issue: work–precision).
 
-Each solver solves the default scene of each state on a refinement ladder (mesh size halving per level);
-the reference is the Richardson extrapolation of the three finest levels (``repro.fit.richardson``, with
-the observed order and grid convergence index), and the error of a level is |v − v_ref| / |v_ref|.  The
-finest levels are judged against a reference built from themselves, so their errors are estimates, not
-measurements; the table says so.  Solves are stored in the tier's results like any other, so claims and
-work–precision never solve the same scene twice.
+Each solver solves the default scene of each state (``repro.states``: ``StateSpec.default_scene``) on the
+state's refinement ladder (``bench_levels``, mesh size halving per level) and reports its headline
+observables (``headline``); the reference is the Richardson extrapolation of the three finest levels
+(``repro.fit.richardson``, with the observed order and grid convergence index), and the error of a level is
+|v − v_ref| / |v_ref|.  The finest levels are judged against a reference built from themselves, so their
+errors are estimates, not measurements; the table says so.  Solves are stored in the tier's results like
+any other, so claims and work–precision never solve the same scene twice.
+
+The wrinkled state's ladder is that of ``repro.fit.ladder_error``: where a coarser level does not resolve
+λ (2λ/h below the solver's rows needed) no order is measured and the reference is the finest level itself
+(``reference_kind`` "finest"); where the finest level does not resolve it, no error is measurable at all
+(``reference_kind`` "none", ``rel_error`` NaN).  U − U_TFT pairs each wrinkled level with the
+tension-field row of the same level (``repro.studies.with_energy_over_tft``); its wall time is the sum of
+the two solves.
 """
 
 from __future__ import annotations
 
 import math
-
+from typing import Callable
 
 import pandas as pd
 
-from repro.fit import richardson
+from repro.execute import UNDER_RESOLVED, run_jobs, versions
+from repro.fit import ladder_error, richardson
+from repro.plan import Job
 from repro.results import Store
-from repro.run import Job, run_jobs, versions
+from repro.states import STATES, TENSION_FIELD, StateSpec, reference_scene
+from repro.studies import with_energy_over_tft
 from solvers import SOLVER_NAMES, get_solver
-from solvers.api import Resolution, Scene
+from solvers.api import Resolution
 
-__all__ = ["HEADLINE", "LEVELS", "series", "work_precision", "time_to"]
+__all__ = ["HEADLINE", "LEVELS", "DERIVED", "REFERENCE_KINDS", "series", "work_precision", "time_to"]
 
-HEADLINE: dict[str, tuple[str, ...]] = {
-    "planar": ("x_star_mid", "x_max_mid", "peak_compression_mid", "U"),
-    "buckling": ("eps_c", "mode_wavelength"),
-    "tension_field": ("x_star_mid", "U", "delta_center", "min_principal_over_T"),
+#: Headline observables and refinement ladder per state (``StateSpec.headline``/``bench_levels``).
+HEADLINE: dict[str, tuple[str, ...]] = {s.name: s.headline for s in STATES.values()}
+LEVELS: dict[str, tuple[int, ...]] = {s.name: s.bench_levels for s in STATES.values()}
+
+#: The derived headline columns (``StateSpec.derived``): the state whose rows of the same solver and level
+#: they pair with, and the function that adds the column to the state's rows of an observation table.
+DERIVED: dict[str, tuple[str, Callable[[pd.DataFrame], pd.DataFrame]]] = {
+    "U_minus_tft": (TENSION_FIELD.name, with_energy_over_tft),
 }
-#: Refinement ladder per state on the chosen tier.  Tension field: ci+1 costs ≈ 70 s (fem) and ≈ 15 s
-#: (dmesh); dmesh cannot fold below ci −1, so its −2 point measures the unfolded state's error.
-LEVELS: dict[str, tuple[int, ...]] = {"planar": (-3, -2, -1, 0, 1), "buckling": (-2, -1, 0, 1),
-                                      "tension_field": (-2, -1, 0, 1)}
+
+#: ``reference_kind`` of a work–precision row: "richardson" (three resolved levels, order measured when
+#: monotone), "finest" (a coarser level under-resolved: no order, the reference is the finest value),
+#: "none" (the finest level under-resolved: no error measurable).
+REFERENCE_KINDS = ("richardson", "finest", "none")
 
 
 def series(solvers: tuple[str, ...] = SOLVER_NAMES, only: str | None = None) -> list[tuple[str, str]]:
@@ -41,6 +57,58 @@ def series(solvers: tuple[str, ...] = SOLVER_NAMES, only: str | None = None) -> 
 
     return [(name, st) for name in solvers for st in HEADLINE
             if st in get_solver(name).states and (not only or matches(only, f"{name}-{st}"))]
+
+
+def _jobs(name: str, st: StateSpec, tier: str, levels: tuple[int, ...]) -> list[Job]:
+    """The state's default-scene ladder, and the rows its derived columns pair with."""
+    scene = st.default_scene(tier)
+    jobs = [Job(name, scene, Resolution(tier, lv)) for lv in levels]
+    for col in st.derived:
+        ref = reference_scene(scene, DERIVED[col][0])
+        jobs += [Job(name, ref, Resolution(tier, lv)) for lv in levels]
+    return jobs
+
+
+def _rows(store: Store, jobs: list[Job], version: str) -> pd.DataFrame:
+    recs = [store.get(j.key(version)) for j in jobs]
+    return pd.DataFrame([r for r in recs if r is not None and r.get("status") in ("ok", UNDER_RESOLVED)])
+
+
+def _error(vals: list[float], status: list[str]) -> tuple[float, float, str]:
+    """(reference, observed order, reference kind) of a ladder's three finest values."""
+    if status[-1] == UNDER_RESOLVED:
+        return math.nan, math.nan, "none"
+    if UNDER_RESOLVED in status[:-1]:
+        _, order, ref = ladder_error(vals, True)
+        return ref, order, "finest"
+    _, order, ref = richardson(vals)
+    return ref, order, "richardson"
+
+
+def _series(solver: str, state: str, obs: str, table: pd.DataFrame, tier: str, version: str) -> list[dict]:
+    """The rows of one solver × state × observable from the stored rows ``table`` of its ladder."""
+    mine, cost = table[table.state == state], None
+    if obs in DERIVED:
+        paired = DERIVED[obs][1](table)
+        mine = paired[paired[obs].notna()] if obs in paired else mine.iloc[0:0]
+        ref_rows = table[table.state == DERIVED[obs][0]].set_index("level")
+        cost = {int(lv): float(ref_rows.wall_time.get(lv, math.nan)) for lv in mine.level}
+    mine = mine.sort_values("level")
+    vals = [float(v) for v in mine.get(obs, pd.Series(dtype=float))]
+    if len(vals) < 3 or not all(math.isfinite(v) for v in vals[-3:]):
+        return []
+    ref, order, kind = _error(vals[-3:], list(mine.status)[-3:])
+    out = []
+    for (_, r), v in zip(mine.iterrows(), vals):
+        rel = math.nan if kind == "none" else abs(v - ref) / abs(ref) if ref != 0 else abs(v - ref)
+        out.append({"solver": solver, "state": state, "observable": obs, "level": int(r["level"]),
+                    "n_triangles": int(r["n_triangles"]), "n_dofs": int(r["n_dofs"]),
+                    "wall_time": float(r["wall_time"]) + (cost[int(r["level"])] if cost else 0.0),
+                    "value": v, "reference": ref, "observed_order": order, "rel_error": rel,
+                    "converged": bool(r["converged"]), "status": str(r["status"]), "reference_kind": kind,
+                    "rows_per_wavelength": float(r.get("rows_per_wavelength", math.nan)),
+                    "tier": tier, "code_version": version})
+    return out
 
 
 def work_precision(store: Store, tier: str = "ci", solvers: tuple[str, ...] = SOLVER_NAMES,
@@ -54,50 +122,50 @@ def work_precision(store: Store, tier: str = "ci", solvers: tuple[str, ...] = SO
     rows = []
     chosen = series(solvers, only)
     for name in solvers:
-        states = [st for s, st in chosen if s == name]
+        states = [STATES[st] for s, st in chosen if s == name]
         if not states:
             continue
-        jobs = []
+        jobs = {st.name: _jobs(name, st, tier, levels[st.name]) for st in states}
+        todo = dict.fromkeys(j for js in jobs.values() for j in js)  # a tension-field row may pair twice
+        run_jobs(store, list(todo), quiet=quiet, version=version)
         for st in states:
-            for lv in levels[st]:
-                jobs.append(Job(name, Scene(state=st), Resolution(tier, lv)))
-        run_jobs(store, jobs, quiet=quiet, version=version)
-        for st in states:
-            recs = [store.get(Job(name, Scene(state=st), Resolution(tier, lv)).key(version[name]))
-                    for lv in levels[st]]
-            recs = [r for r in recs if r is not None and r.get("status") == "ok"]
-            for obs in HEADLINE[st]:
-                vals = [float(r.get(obs, math.nan)) for r in recs]
-                if len(vals) < 3 or not all(math.isfinite(v) for v in vals[-3:]):
-                    continue
-                err_ref, order, ref = richardson(vals[-3:])
-                for r, v in zip(recs, vals):
-                    rel = abs(v - ref) / abs(ref) if ref != 0 else abs(v - ref)
-                    rows.append({"solver": name, "state": st, "observable": obs, "level": int(r["level"]),
-                                 "n_triangles": int(r["n_triangles"]), "n_dofs": int(r["n_dofs"]),
-                                 "wall_time": float(r["wall_time"]), "value": v, "reference": ref,
-                                 "observed_order": order, "rel_error": rel,
-                                 "converged": bool(r["converged"]), "tier": tier,
-                                 "code_version": version[name]})
+            table = _rows(store, jobs[st.name], version[name])
+            for obs in st.headline if not table.empty else ():
+                rows += _series(name, st.name, obs, table, tier, version[name])
     return pd.DataFrame(rows)
+
+
+def _not_measurable(g: pd.DataFrame) -> str | None:
+    """Why no error of the series ``g`` is measurable, or None."""
+    if "reference_kind" not in g or not (g.reference_kind == "none").all():
+        return None
+    fin = g.sort_values("level").iloc[-1]
+    rows = float(fin.get("rows_per_wavelength", math.nan))
+    return ("not measurable: its finest level is under-resolved"
+            + (f" (2λ/h = {rows:.3g} rows per wavelength)" if math.isfinite(rows) else ""))
 
 
 def time_to(df: pd.DataFrame, target: float) -> pd.DataFrame:
     """Per solver × state × observable: the least wall time whose relative error is ≤ ``target``."""
     out = []
     for (s, st, ob), g in df.groupby(["solver", "state", "observable"]):
+        col = f"time to {target:g}"
+        why = _not_measurable(g)
+        if why:
+            out.append({"solver": s, "state": st, "observable": ob, col: why})
+            continue
         # an error of exactly 0 is the reference compared with itself (order not measurable): no evidence
         ok = g[(g.rel_error <= target) & (g.rel_error > 0)]
         finest = g.level.max()
+        kind = "finest" if "reference_kind" in g and (g.reference_kind == "finest").any() else "richardson"
+        against = (" (against the finest level, no order: a coarser level under-resolved)"
+                   if kind == "finest" else "")
         if ok.empty:
-            out.append({"solver": s, "state": st, "observable": ob, f"time to {target:g}": "not reached"})
+            out.append({"solver": s, "state": st, "observable": ob, col: "not reached" + against})
             continue
         best = ok.sort_values("wall_time").iloc[0]
         note = (" (finest levels: error estimated from the extrapolation itself)"
-                if best.level >= finest - 1 else "")
+                if best.level >= finest - 1 and kind == "richardson" else against)
         out.append({"solver": s, "state": st, "observable": ob,
-                    f"time to {target:g}":
-                        f"{best.wall_time:.2f} s at {int(best.n_triangles)} triangles{note}"})
+                    col: f"{best.wall_time:.2f} s at {int(best.n_triangles)} triangles{note}"})
     return pd.DataFrame(out)
-
-

@@ -23,11 +23,14 @@ from scipy.optimize import brentq, minimize_scalar
 
 from solvers.api import Solution
 
-__all__ = ["inplane_observables", "solver_diagnostics", "TAUT_THRESHOLD", "N_S", "PEAK_WINDOW"]
+__all__ = ["inplane_observables", "solver_diagnostics", "zone_codes", "TAUT_THRESHOLD", "N_S", "PEAK_WINDOW",
+           "ZONE_SLACK", "ZONE_WRINKLED", "ZONE_TAUT"]
 
 N_S = 801            # samples along the half length, s ∈ [0, L̃/2]
 N_Y = 32             # Gauss–Legendre points across the width for ⟨·⟩_y
 TAUT_THRESHOLD = 1e-5  # σ_2 / T below which a midline point of the TFT state counts as not taut
+#: Tension-field zone codes (the ``zone_grid`` profile and the stored ``zone`` field): slack, wrinkled, taut.
+ZONE_SLACK, ZONE_WRINKLED, ZONE_TAUT = 0, 1, 2
 
 _gy, _gw = np.polynomial.legendre.leggauss(N_Y)
 _GY, _GW = 0.5 * _gy, 0.5 * _gw  # nodes/weights on [-1/2, 1/2]
@@ -71,6 +74,14 @@ def first_crossing(f: Callable[[np.ndarray], np.ndarray], s: np.ndarray, values:
 
 
 PEAK_WINDOW = 0.1  # half-width (in W) of the least-squares quadratic fitted around the minimum
+
+
+def zone_codes(sxx: np.ndarray, syy: np.ndarray, sxy: np.ndarray, tol: float) -> np.ndarray:
+    """Zone of each stress sample (Eq. 6): taut where the smaller principal stress σ₂ > ``tol``, wrinkled
+    where only the larger σ₁ > ``tol``, slack otherwise; int8 ``ZONE_*`` codes."""
+    rad = np.sqrt(0.25 * (sxx - syy) ** 2 + sxy**2)
+    s1, s2 = 0.5 * (sxx + syy) + rad, 0.5 * (sxx + syy) - rad
+    return np.where(s2 > tol, ZONE_TAUT, np.where(s1 > tol, ZONE_WRINKLED, ZONE_SLACK)).astype(np.int8)
 
 
 def _argmin_refined(f: Callable[[np.ndarray], np.ndarray], s: np.ndarray,
@@ -159,7 +170,7 @@ def inplane_observables(sol: Solution) -> tuple[dict[str, float], dict[str, np.n
     out["wrinkled_fraction"] = float(np.mean((s1 > tol) & (s2 <= tol)))
     out["slack_fraction"] = float(np.mean(s1 <= tol))
     if sc.state == "tension_field":  # the zones map: 0 slack, 1 wrinkled, 2 taut, on the sampling grid
-        prof["zone_grid"] = np.where(s2 > tol, 2, np.where(s1 > tol, 1, 0)).reshape(X.shape).astype(np.int8)
+        prof["zone_grid"] = zone_codes(sxx, syy, sxy, tol).reshape(X.shape)
         prof["zone_grid_extent"] = np.array([-sc.L / 2, sc.L / 2, -0.5, 0.5])
     if sc.state == "tension_field":
         _foot_observables(sc.nu * sc.T, s, prof["phi2_slaving"], out, prof)

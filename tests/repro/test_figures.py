@@ -28,6 +28,7 @@ from repro.observables.registry import OBSERVABLE_NAMES
 from repro.plan import Job, jobs_for
 from repro.results import Store
 from repro.scenes import EPS_C_PAPER
+from repro.states import STATES
 from solvers.api import Resolution, Scene
 
 pytest.importorskip("matplotlib")
@@ -221,7 +222,7 @@ def _row(job: Job) -> tuple[dict, dict]:
 
 def build_fixture_store(
     root: Path,
-    states: tuple[str, ...] = ("planar", "buckling", "tension_field", "wrinkled"),
+    states: tuple[str, ...] = tuple(STATES),
     with_claims: bool = True,
 ) -> Store:
     """A ``ci`` store under ``root/ci`` holding synthetic rows for every planned job of ``states``
@@ -257,9 +258,26 @@ def build_fixture_store(
                 }
                 for s in ("fem", "dmesh")
                 for lv in (-2, -1, 0)
-            ]),
+            ] + _wrinkled_work_precision()),
         )
     return store
+
+
+def _wrinkled_work_precision() -> list[dict]:
+    """Wrinkled work–precision rows as ``repro.workprecision`` writes them on ci: fem's coarse levels
+    under-resolved (errors against its finest level), dmesh's finest too (no error measurable)."""
+    out = []
+    for s, kind in (("fem", "finest"), ("dmesh", "none")):
+        for lv in (-2, -1, 0):
+            out.append({"solver": s, "state": "wrinkled", "observable": "wrinkle_wavelength", "level": lv,
+                        "wall_time": 2.0 * 4.0**lv, "n_triangles": 10_000 * 4**lv, "n_dofs": 60_000 * 4**lv,
+                        "value": 0.1 * (1 + 0.02 * 4.0 ** (-lv)), "observed_order": math.nan,
+                        "reference": 0.102 if kind == "finest" else math.nan,
+                        "rel_error": 0.02 * (4.0 ** (-lv) - 1) if kind == "finest" else math.nan,
+                        "converged": True, "reference_kind": kind,
+                        "status": "ok" if kind == "finest" and lv == 0 else "under-resolved",
+                        "code_version": VERSION})
+    return out
 
 
 @functools.lru_cache(maxsize=1)
@@ -271,6 +289,10 @@ def shared_fixture_store() -> Store:
 @pytest.fixture(scope="module")
 def full_store() -> Store:
     return shared_fixture_store()
+
+
+def test_the_fixture_has_values_for_every_state() -> None:
+    assert set(_VALUES) == set(STATES)
 
 
 def test_figures_listed_explicitly() -> None:
@@ -371,7 +393,7 @@ def _analytic_solution(sc: Scene):
 def test_fixture_profiles_are_those_the_observables_store(state: str, tmp_path: Path) -> None:
     """The fixture writes the profile names the real observables write (so the figures read real rows),
     and the figures of a state draw from a row made by the real observables."""
-    from repro.observables import observe
+    from repro.states import observe
     from repro.scenes import SCENE_SETS
 
     sc = SCENE_SETS["wrinkle_T_sweep"].base_for(TIER) if state == "wrinkled" else Scene(state=state)

@@ -10,9 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from repro.observables import (OBSERVABLES, buckling_observables, inplane_observables, observe,
-                               wrinkled_observables)
+from repro.observables import OBSERVABLES, buckling_observables, inplane_observables, wrinkled_observables
 from repro.observables.registry import names_for
+from repro.states import observe
 from solvers.api import MinimumCertificate, Resolution, Scene, SolveMeta, Solution, Spectrum
 
 T, NU, L = 0.01, 0.4, 8.0

@@ -99,7 +99,7 @@ def test_u_minus_tft_pairs_each_wrinkled_level_with_the_tension_field_row_of_its
 
 def _fem_rows(T: float) -> pd.DataFrame:
     """fem's wrinkled and tension-field rows (the harness's observables) at T̃ on a tiny mesh."""
-    from repro.observables import observe
+    from repro.states import observe
     from solvers import get_solver
     from solvers.api import Resolution, Scene
 
