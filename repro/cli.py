@@ -50,6 +50,7 @@ import math
 import signal
 import sys
 import threading
+import time
 from pathlib import Path
 from typing import Any, NoReturn, Sequence
 
@@ -225,7 +226,40 @@ def _open_store(args: argparse.Namespace, write: bool) -> Any:
         if store.free_bytes() < MIN_FREE_BYTES:
             raise OSError(errno.ENOSPC, f"less than {MIN_FREE_BYTES >> 20} MiB free", str(root))
     store.verify()
+    if write:
+        _note_accelerators(args)  # once, before the first solve: what this machine goes without
     return store
+
+
+def _note_accelerators(args: argparse.Namespace) -> None:
+    """Say once per command which optional accelerators are missing, what that costs (measured) and
+    what installs them (``repro.accelerators``); silent when none is missing."""
+    from repro.accelerators import start_note
+
+    if getattr(args, "_accelerators_noted", False):
+        return
+    args._accelerators_noted = True
+    note = start_note(figures=args.cmd == "all" or bool(getattr(args, "report", False)))
+    if note:
+        print(note, file=sys.stderr, flush=True)
+
+
+#: Commands that solve: their closing line gives the time and the peak resident memory.
+_SOLVING = ("run", "all", "bench", "extremes", "branches")
+
+
+def _closing_line(cmd: str, seconds: float) -> str:
+    """``<cmd> done in … s; peak resident memory … GB`` (``getrusage``'s ``ru_maxrss`` of this process,
+    and of the largest child process that has exited: pool workers, the extremes' children)."""
+    try:
+        import resource
+    except ImportError:  # not on this platform
+        return f"{cmd} done in {seconds:.0f} s"
+    scale = 1 if sys.platform == "darwin" else 1024  # ru_maxrss is bytes on macOS, KiB on Linux
+    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale / 1e9
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * scale / 1e9
+    return (f"{cmd} done in {seconds:.0f} s; peak resident memory {own:.2f} GB"
+            + (f" (largest child process {kids:.2f} GB)" if kids > 0 else ""))
 
 
 # -- the commands -----------------------------------------------------------------------------------
@@ -394,8 +428,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
         return int(exc.code or 0)
     previous = _on_sigterm()
+    t0 = time.perf_counter()
     try:
-        return _dispatch(args)
+        rc = _dispatch(args)
+        if rc == 0 and args.cmd in _SOLVING:
+            print(_closing_line(args.cmd, time.perf_counter() - t0), file=sys.stderr)
+        return rc
     except _Terminated:
         print("terminated; finished rows are kept, rerun to resume", file=sys.stderr)
         return EXIT_TERMINATED

@@ -109,6 +109,12 @@ def _figures(store: Store, out: Path) -> tuple[list[Figure], list[str]]:
 
     A figure that raises is reported in the report, not fatal: the report of a long run must still be
     written (the figures' smoke test, tests/repro/test_figures.py, is where a failure turns CI red)."""
+    from repro.accelerators import figures_missing
+
+    why = figures_missing()  # without matplotlib the section says why it is empty, data stored or not
+    if why:
+        print(why, file=sys.stderr)
+        return [], [why]
     try:
         from paper_figures import FIGURES
     except ImportError as exc:  # matplotlib is an optional extra; paper_figures needs the source tree
