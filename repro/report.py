@@ -26,6 +26,7 @@ from repro.claims import CLAIMS
 from repro.plan import LADDER
 from repro.report_html import Figure, render
 from repro.results import Store, atomic_write_bytes, code_version
+from repro.execute import versions
 from repro.states import STATES, TENSION_FIELD, WRINKLED
 from repro.studies import (
     CONVERGED_REL,
@@ -36,6 +37,7 @@ from repro.studies import (
     tft_cross_check,
     wrinkled_cross_check,
 )
+from repro.workprecision import time_to
 from solvers import SOLVER_NAMES
 
 __all__ = ["build_report", "provenance"]
@@ -239,8 +241,6 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     fits = _fit_plots(store, out / "figures")
     table = _claims_table(claims) if not claims.empty else pd.DataFrame()
     counts = claims.verdict.value_counts().to_dict() if not claims.empty else {}
-    from repro.execute import versions
-
     warnings = store.check_provenance(versions())
     md = [f"# ribbon-repro — reproduction report (tier `{tier}`)\n",
           "Xin & Davidovitch, *Stretching Hookean ribbons, Part II* — its claims, Part I's baselines and the "
@@ -285,8 +285,6 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     i_tail = len(md)
     wp = store.table("work_precision")
     if not wp.empty:
-        from repro.workprecision import time_to
-
         md.append("## Error against run time (`python -m repro bench`)\n")
         md.append("Reference: Richardson extrapolation of the three finest levels; "
                   "see the work–precision figures.\n")

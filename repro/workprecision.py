@@ -25,6 +25,7 @@ import pandas as pd
 
 from repro.execute import UNDER_RESOLVED, run_jobs, versions
 from repro.fit import ladder_error, richardson
+from repro.kexpr import matches
 from repro.plan import Job
 from repro.results import Store
 from repro.states import STATES, TENSION_FIELD, StateSpec, reference_scene
@@ -53,8 +54,6 @@ REFERENCE_KINDS = ("richardson", "finest", "none")
 def series(solvers: tuple[str, ...] = SOLVER_NAMES, only: str | None = None) -> list[tuple[str, str]]:
     """(solver, state) pairs to measure: states the solver implements whose name ``<solver>-<state>``
     matches the -k expression ``only``."""
-    from repro.kexpr import matches
-
     return [(name, st) for name in solvers for st in HEADLINE
             if st in get_solver(name).states and (not only or matches(only, f"{name}-{st}"))]
 
