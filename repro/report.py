@@ -24,9 +24,9 @@ from repro import verdict as V
 from repro.branches import BRANCH_LEVEL
 from repro.claims import CLAIMS
 from repro.plan import LADDER
+from repro.report_archive import archive_section
 from repro.report_html import Figure, render
 from repro.results import Store, atomic_write_bytes, code_version
-from repro.execute import versions
 from repro.states import STATES, TENSION_FIELD, WRINKLED
 from repro.studies import (
     CONVERGED_REL,
@@ -37,7 +37,6 @@ from repro.studies import (
     tft_cross_check,
     wrinkled_cross_check,
 )
-from repro.workprecision import time_to
 from solvers import SOLVER_NAMES
 
 __all__ = ["build_report", "provenance"]
@@ -241,7 +240,12 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     fits = _fit_plots(store, out / "figures")
     table = _claims_table(claims) if not claims.empty else pd.DataFrame()
     counts = claims.verdict.value_counts().to_dict() if not claims.empty else {}
+    from repro.execute import versions
+
     warnings = store.check_provenance(versions())
+    # the committed standard tier beside this tier's verdicts (repro.report_archive)
+    archive_md = (archive_section(store.root.parent / "standard", claims, versions())
+                  if tier != "standard" else "")
     md = [f"# ribbon-repro — reproduction report (tier `{tier}`)\n",
           "Xin & Davidovitch, *Stretching Hookean ribbons, Part II* — its claims, Part I's baselines and the "
           "Cerda–Mahadevan model, each checked against two independent solvers (`fem`: scikit-fem; `dmesh`: "
@@ -250,7 +254,7 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
           f"Resolution ladder: levels {LADDER} of tier `{tier}` (each level ×4 triangles); "
           "uncertainty u = √(u_fit² + u_disc²).\n",
           "## Verdicts\n", " · ".join(f"{_MARK.get(k, k)}: {v}" for k, v in sorted(counts.items())) + "\n",
-          _md_table(table), "\n## Evidence per claim\n"]
+          _md_table(table), archive_md, "\n## Evidence per claim\n"]
     for c in CLAIMS:
         md.append(f"### `{c.id}` — {c.source}\n\n{c.statement}  \n"
                   f"Tolerance: {c.tolerance:g} — {c.tolerance_why}."
@@ -285,6 +289,8 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     i_tail = len(md)
     wp = store.table("work_precision")
     if not wp.empty:
+        from repro.workprecision import time_to
+
         md.append("## Error against run time (`python -m repro bench`)\n")
         md.append("Reference: Richardson extrapolation of the three finest levels; "
                   "see the work–precision figures.\n")
@@ -310,7 +316,7 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     page = render(tier=tier, title=f"ribbon-repro — reproduction report (tier {tier})", intro_md=md[1],
                   prov=prov, warnings=warnings,
                   claims=claims, figs=figs, failed_figs=failed_figs, fits=fits,
-                  studies_md="\n".join(md[i_studies:i_figs]),
+                  studies_md="\n".join(md[i_studies:i_figs]), archive_md=archive_md,
                   tail_md="\n".join(md[i_tail:i_bench] + md[i_rule:]),
                   benchmarks=bench)
     atomic_write_bytes(html_path, page.encode())

@@ -388,6 +388,7 @@ def render(
     studies_md: str,
     tail_md: str,
     benchmarks: list[tuple[str, str]] = (),
+    archive_md: str = "",
 ) -> str:
     """The whole page (``benchmarks``: (name, Markdown) of each ``benchmarks/RESULTS_*.md``, folded)."""
     bench = "".join(
@@ -445,6 +446,7 @@ def render(
         "“evidence” opens the claim's ladder and reasons, “fit” its fit plot, "
         "“figure” the paper figure it belongs to.</p>",
         _claims_table(claims, figs, fits),
+        md_to_html(archive_md) if archive_md else "",  # the archived standard tier (repro.report_archive)
         "<h2 id='evidence'>Evidence per claim</h2>",
         _evidence(claims, figs, fits),
         "<h2 id='figures'>Figures</h2>",

@@ -10,6 +10,7 @@ import hashlib
 import json
 from pathlib import Path
 
+import pandas as pd
 import pytest
 
 from repro import archive_audit as A
@@ -142,3 +143,61 @@ def test_an_absent_archive_is_all_pending(tmp_path, capsys):
     assert cli.main(["audit", "--results", str(tmp_path / "nothing")]) == 0
     out = capsys.readouterr().out
     assert f"archive empty: all {len(A.expected_claim_rows())} claim rows pending" in out
+
+
+# -- the report's section -----------------------------------------------------------------------------
+def test_an_empty_archive_renders_as_all_pending(tmp_path):
+    from repro.report_archive import archive_section
+
+    n = len({c for c, _ in A.expected_claim_rows()})
+    folders = [tmp_path / "absent" / "standard"] + ([] if A.audit(COMMITTED, False).tables else [COMMITTED])
+    for folder in folders:
+        text = archive_section(folder, pd.DataFrame(), {})
+        assert f"archive empty: all {n} claims pending; computed by `{A.COMMAND}`" in text
+
+
+def test_archived_verdicts_are_labelled_current_stale_or_pending(tmp_path):
+    from repro.report_archive import archive_section
+    from repro.report_html import render
+
+    folder = tmp_path / "results" / "standard"
+    rows = [{"claim": "plane_poisson_contraction", "solver": "fem", "verdict": "pass", "value": 0.004,
+             "uncertainty": 1e-6, "code_version": "aaaaaaaaaa"},
+            {"claim": "plane_poisson_contraction", "solver": "dmesh", "verdict": "fail", "value": 0.0041,
+             "uncertainty": 1e-6, "code_version": "bbbbbbbbbb"}]
+    Store(folder).write_claims(pd.DataFrame(rows))
+    A.write_manifest(folder)
+    date = json.loads((folder / A.MANIFEST).read_text())["tables"]["claims.csv"]["code_versions"]["fem"][
+        "aaaaaaaaaa"]["archived"]
+    ci = pd.DataFrame([{"claim": "plane_poisson_contraction", "solver": "fem", "verdict": "inconclusive"}])
+    text = archive_section(folder, ci, {"fem": "aaaaaaaaaa", "dmesh": "cccccccccc"})
+    fem = next(line for line in text.splitlines() if "| plane_poisson_contraction | fem |" in line)
+    dm = next(line for line in text.splitlines() if "| plane_poisson_contraction | dmesh |" in line)
+    assert "| inconclusive | pass | 0.004 ± 1e-06 |" in fem and f"code aaaaaaaaaa, {date}" in fem
+    assert fem.endswith("| current |")
+    assert "| not run | fail |" in dm and "STALE: the current code is cccccccccc" in dm
+    assert "1 stale" in text
+    pending = len(A.expected_claim_rows()) - 2
+    assert f"Pending (not archived yet; `{A.COMMAND}` computes them): {pending} claim rows" in text
+    assert "`plane_linear_in_load` (fem, dmesh, evolver)" in text
+    page = render(tier="ci", title="t", intro_md="", prov={}, warnings=[], claims=pd.DataFrame(), figs=[],
+                  failed_figs=[], fits={}, studies_md="", tail_md="", archive_md=text)
+    assert "Standard tier: the archived verdicts" in page and "STALE: the current code is cccccccccc" in page
+
+
+def test_the_report_carries_the_section(tmp_path):
+    """``build_report`` of a ci store beside which no standard archive lies: the section says so."""
+    pytest.importorskip("matplotlib")
+    from repro.report import build_report
+    from repro.report_archive import SECTION_TITLE
+
+    store = Store(tmp_path / "results" / "ci")
+    from repro.evaluate import ClaimResult
+
+    row = ClaimResult("plane_poisson_contraction", "fem", "pass", "", tier="ci", value=0.004)
+    store.write_claims(pd.DataFrame([row.record()]))
+    md, page = build_report(store, tmp_path / "out", "ci")
+    n = len({c for c, _ in A.expected_claim_rows()})
+    text = md.read_text()
+    assert f"## {SECTION_TITLE}" in text and f"archive empty: all {n} claims pending" in text
+    assert SECTION_TITLE in page.read_text()

@@ -1,0 +1,101 @@
+"""The report's section on the archived standard tier (issue 20): the verdicts of the committed store
+``results/standard/`` beside the ci ones, each labelled with the code version and date that computed it,
+stale where the current code differs, and the claims not archived yet listed as pending.
+
+``archive_rows`` is the table (one row per claim × solver); ``archive_section`` the Markdown the report
+writes (``repro.report``; the HTML page renders the same text).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+import pandas as pd
+
+from repro.archive_audit import COMMAND, read_manifest
+from repro.results import ResultsError, Store
+
+__all__ = ["archive_rows", "archive_section", "SECTION_TITLE"]
+
+SECTION_TITLE = "Standard tier: the archived verdicts"
+
+
+def _date(manifest: Mapping[str, Any] | None, solver: str, version: str) -> str:
+    """The date ``version`` of ``solver`` was archived in claims.csv (from the manifest), or '?'."""
+    vers = ((manifest or {}).get("tables", {}).get("claims.csv", {}).get("code_versions", {})
+            .get(solver, {}))
+    return str(vers.get(version, {}).get("archived", "?"))
+
+
+def _value(r: Mapping[str, Any]) -> str:
+    v, u = float(r.get("value", math.nan)), float(r.get("uncertainty", math.nan))
+    if not math.isfinite(v):
+        return "—"
+    return f"{v:.4g} ± {u:.2g}" if math.isfinite(u) else f"{v:.4g}"
+
+
+def archive_rows(folder: Path | str, ci_claims: pd.DataFrame, current: Mapping[str, str]
+                 ) -> tuple[pd.DataFrame, list[tuple[str, str]]]:
+    """(archived claim rows with their ci verdict, provenance and status; the (claim, solver) pairs not
+    archived).  ``current``: solver → its current ``code_version``; a row of another version is stale."""
+    from repro.archive_audit import expected_claim_rows
+
+    folder = Path(folder)
+    store = Store(folder, tier="standard")
+    std = store.claims() if folder.is_dir() else pd.DataFrame()
+    manifest = read_manifest(folder) if folder.is_dir() else None
+    ci = ({(r.claim, r.solver): r.verdict for r in ci_claims.itertuples()} if not ci_claims.empty else {})
+    rows, have = [], set()
+    for r in std.to_dict("records") if not std.empty else []:
+        solver, ver = str(r["solver"]), str(r.get("code_version", ""))
+        have.add((r["claim"], solver))
+        now = current.get(solver)
+        status = "current" if ver == now else f"STALE: the current code is {now}; rerun `{COMMAND}`"
+        rows.append({"claim": r["claim"], "solver": solver,
+                     "ci verdict": ci.get((r["claim"], solver), "not run"),
+                     "standard verdict": r["verdict"], "standard value": _value(r),
+                     "computed by": f"code {ver}, {_date(manifest, solver, ver)}", "status": status})
+    pending = [k for k in expected_claim_rows() if k not in have]
+    return pd.DataFrame(rows), pending
+
+
+def _md_table(df: pd.DataFrame) -> str:
+    cols = list(df.columns)
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    lines += ["| " + " | ".join(str(v).replace("|", "\\|").replace("\n", " ") for v in r) + " |"
+              for r in df.itertuples(index=False)]
+    return "\n".join(lines) + "\n"
+
+
+def archive_section(folder: Path | str, ci_claims: pd.DataFrame, current: Mapping[str, str]) -> str:
+    """The section's Markdown: the archive's verdicts beside the ci ones, or "archive empty: all N
+    claims pending" when it holds none; a store that fails its checksum or tier says so instead."""
+    from repro.archive_audit import expected_claim_rows
+
+    head = (f"## {SECTION_TITLE} (`results/standard/`)\n\n"
+            "The paper's ε range (ε/ε_c = 9.3e-4 … 0.015 at T̃ = 0.01) and its T̃ and L̃ sweeps, on the "
+            f"standard tier's ladder: computed once per code version by `{COMMAND}`, committed, and checked "
+            "by `python -m repro audit` (checksums, provenance, a re-solve per solver).  The ci verdicts "
+            "beside them are the coarse tier's (its wrinkled scenes near threshold, for exercising the "
+            "pipeline).\n")
+    n_claims = len({c for c, _ in expected_claim_rows()})
+    try:
+        table, pending = archive_rows(folder, ci_claims, current)
+    except ResultsError as exc:
+        return head + f"\n**The archive cannot be read:** {exc}\n"
+    if table.empty:
+        return head + (f"\narchive empty: all {n_claims} claims pending; computed by `{COMMAND}`\n")
+    stale = int(table.status.str.startswith("STALE").sum())
+    parts = [head, f"{len(table)} claim rows archived"
+             + (f", **{stale} stale** (computed by another code version than the current one)" if stale else
+                ", every one by the current code") + ".\n", _md_table(table)]
+    if pending:
+        by_claim: dict[str, list[str]] = {}
+        for c, s in pending:
+            by_claim.setdefault(c, []).append(s)
+        parts.append(f"\nPending (not archived yet; `{COMMAND}` computes them): {len(pending)} claim rows of "
+                     f"{len(by_claim)} claims — "
+                     + ", ".join(f"`{c}` ({', '.join(ss)})" for c, ss in by_claim.items()) + ".\n")
+    return "\n".join(parts)
