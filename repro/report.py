@@ -27,6 +27,7 @@ from repro.plan import LADDER
 from repro.report_archive import archive_section
 from repro.report_html import Figure, render
 from repro.results import Store, atomic_write_bytes, code_version
+from repro.execute import versions
 from repro.states import STATES, TENSION_FIELD, WRINKLED
 from repro.studies import (
     CONVERGED_REL,
@@ -37,6 +38,7 @@ from repro.studies import (
     tft_cross_check,
     wrinkled_cross_check,
 )
+from repro.workprecision import time_to
 from solvers import SOLVER_NAMES
 
 __all__ = ["build_report", "provenance"]
@@ -240,8 +242,6 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     fits = _fit_plots(store, out / "figures")
     table = _claims_table(claims) if not claims.empty else pd.DataFrame()
     counts = claims.verdict.value_counts().to_dict() if not claims.empty else {}
-    from repro.execute import versions
-
     warnings = store.check_provenance(versions())
     # the committed standard tier beside this tier's verdicts (repro.report_archive)
     archive_md = (archive_section(store.root.parent / "standard", claims, versions())
@@ -289,8 +289,6 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     i_tail = len(md)
     wp = store.table("work_precision")
     if not wp.empty:
-        from repro.workprecision import time_to
-
         md.append("## Error against run time (`python -m repro bench`)\n")
         md.append("Reference: Richardson extrapolation of the three finest levels; "
                   "see the work–precision figures.\n")
