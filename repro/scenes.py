@@ -75,8 +75,11 @@ BUCKLING = Scene(state="buckling")
 TFT = Scene(state="tension_field")
 WRINKLED = Scene(state="wrinkled", eps=0.0037 * EPS_C_PAPER)
 
-#: ε/ε_c of the wrinkled ε sweep: the paper's range (t/W = 5e-6 … 4e-5 at T̃ = 0.01) on ``standard`` and
-#: ``paper``, five points over 1.2 decades.  On ``ci``, three points over 0.6 decade closer to threshold:
+#: ε/ε_c of the wrinkled ε sweep: the paper's range on ``standard`` and ``paper``, ε/ε_c = 9.3e-4 … 0.015
+#: at T̃ = 0.01 (Fig. 3A's three values 9.3e-4, 0.0037, 0.015 and two log-midway between them: five points
+#: over 1.2 decades), i.e. t/W = 1e-5 … 4e-5 (ε = t²/(12(1−ν²) T̃ W²), ν = 0.4, ε_c = 1e-6: 9.7e-6 … 3.9e-5).
+#: The paper's t/W = [5e-6, 4e-5] (§III) spans its other loads too: t/W = 5e-6 is ε/ε_c = 2.5e-4 at
+#: T̃ = 0.01, below this sweep.  On ``ci``, three points over 0.6 decade closer to threshold:
 #: there λ is long enough for fem's ci 0 mesh (2λ/h ≈ 14–20 rows against the 10.8 it needs; at the
 #: paper's ε it has 5–10) and a fem solve takes about a minute (benchmarks/RESULTS_wrinkled_fem.md); the
 #: far-from-threshold exponents are then tested where they need not hold yet (README, "Tiers").
@@ -84,6 +87,9 @@ WRINKLE_EPS_PAPER = (9.3e-4, 0.002, 0.0037, 0.0075, 0.015)
 WRINKLE_EPS_CI = (0.1, 0.2, 0.4)
 #: ε/ε_c of the wrinkled T̃ and L̃ sweeps on ``ci`` (the paper's 0.0037 elsewhere); on ``ci`` these
 #: sweeps have three points each (a fem ci 0 solve costs 1–3 min: benchmarks/RESULTS_wrinkled_fem.md).
+#: NOTE: the paper gives no T̃ values for Figs. 5D, 7D, 8B; at ε/ε_c = 0.0037 the standard T̃ sweep
+#: 0.005 … 0.04 is t/W = 1.4e-5 … 3.9e-5, inside its t/W range.  The L̃ sweep goes beyond the paper
+#: (one L̃ = 8 there): it is the harness's answer to the open question λ(L̃) (scenarios A and B, §V.C).
 WRINKLE_EPS_CI_FIXED = 0.2
 _NEAR_THRESHOLD = (("ci", "the ci tier's wrinkled scenes "
                          f"(ε/ε_c = {min(WRINKLE_EPS_CI):g}–{max(WRINKLE_EPS_CI):g}) "
