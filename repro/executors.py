@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import contextlib
+import ctypes
 import json
 import logging
 import math
@@ -44,7 +45,8 @@ if TYPE_CHECKING:
     from repro.plan import Job
 
 __all__ = ["EXECUTORS", "ExecutorError", "MissingExtra", "Executor", "LocalExecutor", "DaskExecutor",
-           "make_executor", "scheduler_kwargs", "THREAD_VARIABLES", "single_threaded_children"]
+           "make_executor", "scheduler_kwargs", "release_freed_memory", "THREAD_VARIABLES",
+           "single_threaded_children"]
 
 #: Names accepted by ``--executor``.
 EXECUTORS = ("local", "dask")
@@ -77,7 +79,29 @@ def solve_job(job: Job) -> tuple[dict, dict, dict, bytes | None]:
     fields: dict = {}
     packed: list[bytes] = []
     row, prof = execute.solve_and_observe(job, fields, packed)
+    if float(row.get("wall_time") or 0.0) >= 1.0:
+        release_freed_memory()
     return row, prof, fields, (packed[0] if packed else None)
+
+
+def release_freed_memory() -> None:
+    """Hand the C heap's freed pages back to the system (glibc ``malloc_trim(0)``; a no-op elsewhere).
+
+    NOTE: measured (issue 22): after a fem wrinkled solve on ci −1 the process held 338 MB resident, 200 MB
+    after ``malloc_trim`` (6–25 ms): the solve's freed arrays below glibc's mmap threshold stay in the
+    heap otherwise, and the next solve starts from there.  Called after each solve of ≥ 1 s."""
+    global _libc
+    if _libc is None:
+        try:
+            _libc = ctypes.CDLL("libc.so.6")
+            _libc.malloc_trim  # noqa: B018 — glibc only
+        except (OSError, AttributeError):
+            _libc = False
+    if _libc:
+        _libc.malloc_trim(0)
+
+
+_libc: Any = None
 
 
 def _solve_job_versioned(job: Job) -> tuple[dict, dict, dict, bytes | None, str]:

@@ -366,8 +366,12 @@ class ElementAssembler:
     #: Structures kept per process, keyed by ``structure_key`` (least recently used first): the solves of
     #: a sweep over ε or T̃ on one mesh, and the mirror sectors of every full-space certificate
     #: (``wrinkled.mirror_sectors``: 8 quadrant structures for the two y-classes, 2 more for the half
-    #: space), reuse them.  Bounded by the bytes of their index arrays (a ci 0 quadrant entry ≈ 70 MB).
-    CACHE_BYTES = 1.5e9
+    #: space), reuse them.  Bounded by the bytes of their index arrays (a ci 0 quadrant entry ≈ 66 MB).
+    #: NOTE: measured (issue 22): one wrinkled solve builds 8 structures and looks each up once (ci −1,
+    #: ε = 2e-7: 8 × 16 MB), so the cache pays only across solves on one mesh; 0.6 GB keeps one ci 0 L̃ = 8
+    #: set (8 × 66 MB: the ε and T̃ sweeps' reuse), where 1.5 GB let a run's resident size grow to the
+    #: bound plus as much again (1.54 GB resident at 0.70 GB of index arrays, `run -k "fem and wrinkle"`).
+    CACHE_BYTES = 0.6e9
     _cache: dict[tuple, "ElementAssembler"] = {}
 
     @staticmethod
