@@ -164,7 +164,7 @@ def _run(store: Store, expr: str | None, tier: str, solvers: tuple[str, ...], n_
     late = sorted(dict.fromkeys(late), key=lambda j: j.resolution.level)
     judge.expect(late, late_planned=True)
     run_jobs(store, late, n_workers, quiet, ver, notifying)
-    judge.check(refresh=True)
+    judge.check(refresh=True, final=True)
     results = [r for c in claims for r in judge.results[c.id]]
     # once more as one merge in the claims' order: the table's row order does not depend on which
     # claim was ready first (the rows are those stored above)
@@ -202,6 +202,7 @@ class _Judge:
                            for j in jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR)}
         self.outstanding: set[str] = set()
         self.results: dict[str, list[ClaimResult]] = {}
+        self.failed: set[str] = set()
 
     def expect(self, jobs: Iterable[Job], late_planned: bool = False) -> None:
         """Jobs about to be run: each one a claim reads holds it back until it is stored."""
@@ -223,16 +224,27 @@ class _Judge:
         return not (r.jobs & self.outstanding or r.twins & self.outstanding or r.study & self.pending_study
                     or r.twins & self.maybe_late)
 
-    def check(self, refresh: bool = False) -> None:
+    def check(self, refresh: bool = False, final: bool = False) -> None:
         """Judge and store every claim that is ready and not judged yet (``refresh``: first drop from
-        the outstanding jobs those the store holds, e.g. re-observed from a stored solution)."""
+        the outstanding jobs those the store holds, e.g. re-observed from a stored solution).
+
+        NOTE: a claim whose judging raises while solves are running is left for the ``final`` check,
+        after every batch, which raises it: an error of one claim's evaluation stops the run where it
+        always did, not the other claims' solves half-way."""
         if refresh:
             self.outstanding = {k for k in self.outstanding if self.store.get(k) is None}
         for c in self.claims:
-            if c.id not in self.results and self.ready(c):
+            if c.id in self.results or not self.ready(c) or (c.id in self.failed and not final):
+                continue
+            try:
                 rs = self.judge(c)
-                self.store.write_claims(pd.DataFrame([r.record() for r in rs]))
-                self.results[c.id] = rs
+            except Exception:
+                if final:
+                    raise
+                self.failed.add(c.id)
+                continue
+            self.store.write_claims(pd.DataFrame([r.record() for r in rs]))
+            self.results[c.id] = rs
 
 
 class _Notifying:

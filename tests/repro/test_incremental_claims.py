@@ -108,3 +108,23 @@ def test_non_wrinkled_jobs_come_first():
     first = states.index("wrinkled")
     assert "wrinkled" not in states[:first] and set(states[first:]) == {"wrinkled"}
     assert {"planar", "tension_field"} <= set(states[:first])
+
+
+def test_a_claim_whose_judging_fails_stops_the_run_only_after_the_solves(tmp_path, monkeypatch):
+    """The error is raised where it always was (after every solve), and the other claims are stored."""
+    use_fake(monkeypatch, MeshFake())
+    claims, _, jobs = _plan(EXPR)
+    broken = claims[0].id
+    real = R.evaluate_claim
+
+    def evaluate_or_fail(c, *a, **kw):  # type: ignore[no-untyped-def]
+        if c.id == broken:
+            raise RuntimeError("evaluation bug (fake)")
+        return real(c, *a, **kw)
+
+    monkeypatch.setattr(R, "evaluate_claim", evaluate_or_fail)
+    with pytest.raises(RuntimeError, match="evaluation bug"):
+        R.run(EXPR, base=tmp_path, quiet=True)
+    store = Store(tmp_path / "ci")
+    assert len(store.observations()) == len(jobs)
+    assert set(store.claims().claim) == {c.id for c in claims} - {broken}
