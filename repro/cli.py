@@ -382,6 +382,14 @@ def _audit(args: argparse.Namespace) -> int:
     return 0 if rep.ok else EXIT_RESULTS
 
 
+def _seal_standard(args: argparse.Namespace) -> None:
+    """Rewrite the standard store's ``ARCHIVE.json`` (``archive_audit.write_manifest``) after a command
+    that wrote into it, so that the store can be committed as it is."""
+    from repro.archive_audit import write_manifest
+
+    write_manifest(Path(args.results) / args.tier)
+
+
 def _dispatch(args: argparse.Namespace) -> int:
     if args.cmd == "audit":  # takes none of the other commands' options
         return _audit(args)
@@ -400,6 +408,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         _extremes(args, expr, solvers)
     if args.cmd in ("branches", "all"):
         _branches(args, solvers)
+    if args.tier == "standard" and args.cmd in ("bench", "extremes", "branches", "all"):
+        _seal_standard(args)  # the committed archive's manifest covers what they wrote (run seals itself)
     if args.cmd == "report" or args.cmd == "all" or getattr(args, "report", False):
         _report(args)
     return 0

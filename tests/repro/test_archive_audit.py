@@ -201,3 +201,17 @@ def test_the_report_carries_the_section(tmp_path):
     text = md.read_text()
     assert f"## {SECTION_TITLE}" in text and f"archive empty: all {n} claims pending" in text
     assert SECTION_TITLE in page.read_text()
+
+
+def test_a_command_that_writes_into_the_standard_store_seals_it(tmp_path, monkeypatch):
+    """``bench --tier standard`` (as extremes, branches, all; run seals itself) leaves a store whose
+    manifest covers the table it wrote: the audit passes, the store can be committed as it is."""
+    import repro.workprecision as W
+
+    wp = pd.DataFrame([{"solver": "fem", "state": "planar", "observable": "U", "level": 0, "error": 1e-3}])
+    monkeypatch.setattr(W, "series", lambda solvers, expr=None: ["fem-planar"])
+    monkeypatch.setattr(W, "work_precision", lambda store, tier, solvers, quiet=False, only=None: wp)
+    assert cli.main(["bench", "--tier", "standard", "--results", str(tmp_path), "--quiet"]) == 0
+    manifest = json.loads((tmp_path / "standard" / A.MANIFEST).read_text())
+    assert manifest["tables"]["work_precision.csv"]["rows"] == 1
+    assert A.audit(tmp_path / "standard", resolve=False).ok
