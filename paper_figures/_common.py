@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from repro.fit import richardson
-from repro.results import Store
+from repro.results import Store, atomic_write_bytes
 from repro.scenes import EPS_C_PAPER as EPS_C
 from repro.scenes import SCENE_SETS
 from repro.states import reference_scene, spec
@@ -138,18 +138,25 @@ def pyplot():
 
 
 def save(fig, out: Path, name: str) -> Path:
-    """Save ``fig`` as ``out/name`` (PNG, 110 dpi) and close it."""
+    """Save ``fig`` as ``out/name`` (PNG, 110 dpi) and close it.  Written atomically (rendered in
+    memory, then ``atomic_write_bytes``): a full disk or a kill leaves the old figure or none, never a
+    truncated one."""
+    import io
     import warnings
+
+    import matplotlib.pyplot as plt
 
     out.mkdir(parents=True, exist_ok=True)
     path = out / name
-    with warnings.catch_warnings():  # a layout it cannot satisfy is drawn as it is, not an error
-        warnings.simplefilter("ignore", UserWarning)
-        fig.tight_layout()
-    fig.savefig(path, dpi=110, bbox_inches="tight")
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
+    try:
+        with warnings.catch_warnings():  # a layout it cannot satisfy is drawn as it is, not an error
+            warnings.simplefilter("ignore", UserWarning)
+            fig.tight_layout()
+        buf = io.BytesIO()
+        fig.savefig(buf, format=Path(name).suffix.lstrip(".") or "png", dpi=110, bbox_inches="tight")
+    finally:
+        plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
     return path
 
 

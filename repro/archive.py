@@ -1,4 +1,9 @@
-"""The files of a results folder besides its tables: written atomically, read back verified.
+"""The files of a results folder: written atomically, read back verified.
+
+- tables (``write_table``/``read_table``): CSV ending in ``# sha256=<digest of the lines above>``.
+- ``FolderLock``: the folder's ``.lock``, which records who holds it; a waiter says so every few seconds.
+- ``clean_temporaries``: the temporary files a killed writer left (``TEMP_GLOBS``; never one a live
+  writer holds, never any other file).
 
 - ``atomic_write_bytes``: temporary file in the same folder, fsync, ``os.replace`` — a reader sees the
   old file or the whole new one, never half of it.
@@ -16,20 +21,26 @@ CI) wrote, as with any pickle.
 
 from __future__ import annotations
 
+import datetime as _dt
+import fcntl
 import hashlib
 import io
 import os
+import socket
+import sys
 import tempfile
+import time
 import zipfile
 import zlib
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Iterable, Mapping
 
 import numpy as np
 
-__all__ = ["ResultsError", "ResultsCorrupt", "atomic_write_bytes", "unlink_quietly", "write_arrays",
-           "read_arrays", "pack_solution", "unpack_solution", "write_solution", "read_solution",
-           "SOLUTION_MAGIC"]
+__all__ = ["ResultsError", "ResultsCorrupt", "atomic_write_bytes", "unlink_quietly", "clean_temporaries",
+           "FolderLock", "arrays_problem", "write_table", "read_table", "tail_digest", "TEMP_GLOBS",
+           "write_arrays", "read_arrays", "pack_solution", "unpack_solution", "write_solution",
+           "read_solution", "SOLUTION_MAGIC"]
 
 
 class ResultsError(RuntimeError):
@@ -52,17 +63,25 @@ def _file_mode() -> int:
     return 0o666 & ~_UMASK
 
 
+#: Names of the temporary files this package writes beside their targets (``atomic_write_bytes``:
+#: ``.<name>.<random>.tmp``; ``Store.check_writable``'s probe; ``repro.export``'s ``.<key>.tmp.vtu``).
+TEMP_GLOBS: tuple[str, ...] = (".*.tmp", ".probe.*", ".*.tmp.vtu")
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` so that readers see either the old file or the whole new one.
 
     The file gets the user's usual permissions (not ``mkstemp``'s 0600).  An ``OSError`` carries
-    ``path`` as its filename (a full disk fails in ``write``, whose error names no file).
+    ``path`` as its filename (a full disk fails in ``write``, whose error names no file).  The temporary
+    file (``.<name>.<random>.tmp``) is ``flock``-ed while it is written, so that ``clean_temporaries``
+    can tell one a live writer holds from one a killed writer left.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as fh:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX)  # released when the file is closed (or we die)
             os.fchmod(fh.fileno(), _file_mode())
             fh.write(data)
             fh.flush()
@@ -85,11 +104,122 @@ def unlink_quietly(path: str | Path) -> None:
         pass
 
 
-def write_arrays(path: Path, arrays: Mapping[str, Any]) -> None:
-    """Named arrays as a compressed ``.npz``, written atomically."""
+def clean_temporaries(folders: Iterable[Path], before: float) -> list[Path]:
+    """Delete the temporary files (``TEMP_GLOBS``) in ``folders`` that a killed writer left: last modified
+    before ``before`` (a ``time.time()``, e.g. the start of this run) and not ``flock``-ed by a live
+    writer.  Returns the files deleted.  Nothing else is ever touched."""
+    gone = []
+    for folder in folders:
+        if not Path(folder).is_dir():
+            continue
+        for pattern in TEMP_GLOBS:
+            for p in Path(folder).glob(pattern):
+                try:
+                    if not p.is_file() or p.stat().st_mtime >= before:
+                        continue
+                    fd = os.open(p, os.O_RDONLY)
+                except OSError:
+                    continue
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # a live writer holds it: keep it
+                except OSError:
+                    continue
+                else:
+                    unlink_quietly(p)
+                    gone.append(p)
+                finally:
+                    os.close(fd)
+    return gone
+
+
+class FolderLock:
+    """An exclusive ``flock`` of ``path`` (a folder's ``.lock``) that says who holds it: the holder writes
+    ``pid=<pid> host=<host> since=<UTC time>`` into the file, and a waiter prints one line on stderr every
+    ``report_every`` seconds, naming the holder and how long it has waited (a held lock never makes a run
+    wait silently)."""
+
+    #: Seconds before the first line, and between lines, while waiting.
+    report_every = 5.0
+
+    def __init__(self, path: Path, report: Any = None) -> None:
+        self.path = Path(path)
+        self.report = report if report is not None else (lambda msg: print(msg, file=sys.stderr, flush=True))
+        self._fd: int | None = None
+
+    def holder(self) -> str:
+        """What the holder wrote into the lock file ('unknown' when nothing is recorded)."""
+        try:
+            text = self.path.read_text(errors="replace").strip()
+        except OSError:
+            text = ""
+        return text or "unknown (no pid recorded)"
+
+    def __enter__(self) -> "FolderLock":
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o666)
+        t0 = time.monotonic()
+        nxt, pause = t0 + self.report_every, 0.001
+        try:
+            while True:
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    break
+                except BlockingIOError:
+                    now = time.monotonic()
+                    if now >= nxt:
+                        self.report(f"waiting for the lock {self.path}: held by {self.holder()}; waited "
+                                    f"{now - t0:.0f} s (another run writing into this results folder; "
+                                    f"it is released when that process exits)")
+                        nxt = now + self.report_every
+                    time.sleep(pause)
+                    pause = min(2 * pause, 0.05)
+            try:
+                os.ftruncate(fd, 0)
+                stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
+                os.pwrite(fd, f"pid={os.getpid()} host={socket.gethostname()} since={stamp}\n".encode(), 0)
+            except OSError:
+                pass  # who holds it is information, not a condition of holding it
+        except BaseException:
+            os.close(fd)
+            raise
+        self._fd = fd
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._fd is not None:
+            os.close(self._fd)  # releases the lock
+            self._fd = None
+
+
+def write_arrays(path: Path, arrays: Mapping[str, Any]) -> str:
+    """Named arrays as a compressed ``.npz``, written atomically; returns the SHA-256 of the file (its
+    row records it, so that a damaged or replaced file is told from the one written)."""
     buf = io.BytesIO()
     np.savez_compressed(buf, **{k: np.asarray(v) for k, v in arrays.items()})
-    atomic_write_bytes(path, buf.getvalue())
+    data = buf.getvalue()
+    atomic_write_bytes(path, data)
+    return hashlib.sha256(data).hexdigest()
+
+
+def arrays_problem(path: Path, digest: Any, status: str) -> str | None:
+    """Why the arrays a row records at ``path`` cannot be read, or None when they can (or it records
+    none: ``digest`` "none").  ``digest``: the SHA-256 that ``write_arrays`` returned, as the row
+    recorded it; a row stored before digests were recorded (``digest`` missing) is expected to have
+    arrays when its ``status`` is ok or under-resolved (every state's observables return profiles),
+    and its file is then checked by reading it."""
+    recorded = isinstance(digest, str) and digest != "nan"
+    if digest == "none" or (not recorded and status not in ("ok", "under-resolved")):
+        return None
+    if not path.exists():
+        return f"{path} is missing (deleted?)"
+    if not recorded:
+        try:
+            read_arrays(path, "")
+        except ResultsCorrupt as exc:
+            return str(exc).rstrip("; ")
+        return None
+    if hashlib.sha256(path.read_bytes()).hexdigest() != digest:
+        return f"{path} is damaged (it does not match the SHA-256 its row records)"
+    return None
 
 
 def read_arrays(path: Path, remedy: str) -> dict[str, np.ndarray]:
@@ -101,6 +231,54 @@ def read_arrays(path: Path, remedy: str) -> dict[str, np.ndarray]:
             return {k: z[k] for k in z.files}
     except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
         raise ResultsCorrupt(f"{path} is damaged ({type(exc).__name__}: {exc}); {remedy}") from exc
+
+
+# -- tables: CSV behind a checksum line ------------------------------------------------------------
+_TRAILER = b"# sha256="
+
+
+def write_table(path: Path, df: Any) -> str:
+    """Write ``df`` with its checksum line; return the digest (the table's identity)."""
+    # NOTE: the checksum travels inside the same file, so one atomic replace covers data and checksum
+    # together: a kill at any instant leaves either the old table or the new one, both verifiable.
+    data = df.to_csv(index=False).encode()
+    digest = hashlib.sha256(data).hexdigest()
+    atomic_write_bytes(path, data + _TRAILER + digest.encode() + b"\n")
+    return digest
+
+
+def read_table(path: Path, again: str) -> tuple[Any, str | None]:
+    """The table at ``path`` and its digest (``None`` when there is no file); ``ResultsCorrupt`` when it
+    fails its checksum line (``again``: what recomputes it once it is moved aside)."""
+    import pandas as pd
+
+    try:
+        raw = path.read_bytes()
+    except (FileNotFoundError, NotADirectoryError):
+        return pd.DataFrame(), None
+    head, sep, digest = raw.rpartition(_TRAILER)
+    text = digest.strip().decode(errors="replace")
+    if not sep or text != hashlib.sha256(head).hexdigest():
+        raise ResultsCorrupt(f"{path} does not match its checksum line: truncated or edited. Move this one "
+                             f"file aside (e.g. `mv {path} {path}.damaged`); nothing else in the folder "
+                             f"need go: {again}")
+    if not head.strip():
+        return pd.DataFrame(), text
+    return pd.read_csv(io.BytesIO(head)), text
+
+
+def tail_digest(path: Path) -> str | None:
+    """The digest in a table's checksum line, read from its last bytes only (cheap change detection:
+    the digest identifies the content, which an mtime of coarse resolution or a reused inode does not)."""
+    try:
+        with open(path, "rb") as fh:
+            size = fh.seek(0, os.SEEK_END)
+            fh.seek(max(0, size - 128))
+            tail = fh.read()
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    _, sep, digest = tail.rpartition(_TRAILER)
+    return digest.strip().decode(errors="replace") if sep else "<no checksum line>"
 
 
 #: First line of a stored solution; the second is the SHA-256 of the compressed payload that follows.

@@ -33,7 +33,8 @@ Exit codes:
     1    an internal error (a traceback: please report it)
     2    usage error: an option out of its range, a malformed or empty -k selection, an option the
          command does not take, an optional extra the command needs is not installed
-    3    results folder problem: missing (report), a file, not writable, a table that fails its checksum
+    3    results or output folder problem: missing (report), nothing stored (report, export), a file
+         (--results or --out), not writable, named after another tier, a table that fails its checksum
          or holds rows of another tier
     4    disk full while writing (finished rows are kept: free space and rerun)
     5    executor problem: the Dask scheduler unreachable or lost, workers on other code (finished rows
@@ -139,7 +140,9 @@ def _parser() -> argparse.ArgumentParser:
             q.add_argument("--tier", default="ci", choices=tuple(TIERS), help="resolution tier (default: ci)")
             q.add_argument("--results", default="results",
                            help="results folder; the tier's tables are in <results>/<tier>/ "
-                                "(default: ./results)")
+                                "(default: ./results; a folder named after the tier is taken as that "
+                                "tier's folder itself: --results results/ci is results/ci, "
+                                "not results/ci/ci)")
         if name in ("run", "all"):
             q.add_argument("--jobs", type=_jobs, default=1,
                            help="worker processes, ≥ 1 (default 1); "
@@ -204,6 +207,43 @@ def _check_selection(args: argparse.Namespace) -> None:
     if args.cmd == "all" and args.exprs:
         raise UsageError("all runs every part (claims, bench, extremes) and takes no -k; use -k with "
                          "`run`, `bench` or `extremes`, then `report`")
+
+
+def _resolve_results(args: argparse.Namespace) -> None:
+    """``--results`` names the folder that holds ``<tier>/``; one that is itself the tier's folder
+    (``--results results/ci`` with ``--tier ci``, and no ``results/ci/ci`` there) is used as it is, never
+    nested into ``results/ci/ci``.  One named after another tier is refused (``ResultsFolderError``)."""
+    from repro.results import TIERS as STORE_TIERS
+    from repro.results import ResultsFolderError
+
+    if not hasattr(args, "results"):
+        return
+    base = Path(args.results)
+    if (base / args.tier).is_dir() or base.name not in STORE_TIERS:
+        return  # the usual layout: <results>/<tier>/
+    if base.name == args.tier:
+        args.results = str(base.parent)  # <results>/<tier> is this very folder
+        return
+    raise ResultsFolderError(f"--results {base} is the folder of tier {base.name!r} (its name), but --tier "
+                             f"is {args.tier!r}: pass --results {base.parent} (the folder that holds "
+                             f"<tier>/) with --tier {args.tier}, or --tier {base.name}")
+
+
+def _check_out(args: argparse.Namespace) -> None:
+    """``--out`` names a folder (made if missing): refused before any work when it, or a folder above it,
+    is an existing file (``ResultsFolderError``, exit 3)."""
+    from repro.results import ResultsFolderError
+
+    if not getattr(args, "out", None):
+        return
+    out = Path(args.out)
+    for p in [out, *out.parents]:
+        if p.exists():
+            if not p.is_dir():
+                what = "is a file" if p == out else f"is inside {p}, a file"
+                raise ResultsFolderError(f"--out {out} {what}, not a folder: pass --out a folder (it is made "
+                                         f"if missing; its files are replaced)")
+            return
 
 
 def _open_store(args: argparse.Namespace, write: bool) -> Any:
@@ -352,10 +392,13 @@ def _export(args: argparse.Namespace, expr: str | None, solvers: tuple[str, ...]
     store = _open_store(args, write=False)
     if select_rows(store, expr, solvers, args.level).empty:
         stored = select_rows(store)
-        names = ", ".join(f"{n} ({c})" for n, c in (stored.apply(row_name, axis=1).value_counts().items()
-                                                    if not stored.empty else []))
-        raise UsageError(f"-k {expr!r}{' --level ' + str(args.level) if args.level else ''} "
-                         f"selected no stored row (names: <solver>-<state>; stored: {names or 'none'})")
+        if stored.empty:
+            raise ResultsFolderError(f"nothing stored in {store.root}: run `python -m repro run --tier "
+                                     f"{args.tier}` first (export writes the fields its solves keep)")
+        names = ", ".join(f"{n} ({c})" for n, c in stored.apply(row_name, axis=1).value_counts().items())
+        sel = " ".join([f"-k {expr!r}"] * bool(expr) + [f"--solver {s}" for s in args.solver or []]
+                       + [f"--level {lv}" for lv in args.level or []])
+        raise UsageError(f"{sel} selected no stored row (names: <solver>-<state>; stored: {names})")
     out = Path(args.out or Path("fields") / args.tier)
     rep = export_fields(store, out, expr, solvers, args.level, args.format)
     for key, why in rep.missing:
@@ -394,6 +437,8 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.cmd == "audit":  # takes none of the other commands' options
         return _audit(args)
     _check_selection(args)
+    _resolve_results(args)
+    _check_out(args)
     expr = _expr(args)
     solvers = tuple(dict.fromkeys(args.solver or SOLVER_NAMES))
     if args.cmd == "list":
@@ -463,7 +508,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_RESULTS
     except OSError as exc:
-        if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EPERM, errno.EROFS):
+        if exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EPERM, errno.EROFS, errno.EEXIST,
+                         errno.ENOTDIR, errno.EISDIR):
             return _oserror(exc)
         raise
     finally:

@@ -208,7 +208,8 @@ def run_jobs(store: Store, jobs: list[Job], n_workers: int = 1, quiet: bool = Fa
     progress = _Progress(len(jobs), quiet)
     todo = []
     for job in jobs:
-        row = store.get(job.key(version[job.solver]))
+        # a stored row whose profiles are deleted or damaged is recomputed (Store.reusable)
+        row = store.reusable(job.key(version[job.solver]))
         if row is not None:
             progress(job, row, cached=True)
         else:

@@ -44,6 +44,7 @@ level), so a paper-tier dmesh tension-field field would be of the order of 0.4 G
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable
@@ -51,6 +52,7 @@ from typing import Any, Iterable
 import numpy as np
 import pandas as pd
 
+from repro.archive import clean_temporaries
 from repro.results import ResultsCorrupt, Store, atomic_write_bytes
 
 __all__ = ["FORMATS", "ExportError", "ExportReport", "row_name", "select_rows", "field_mesh", "export_fields"]
@@ -137,6 +139,7 @@ def export_fields(store: Store, out: Path | str, expr: str | None = None,
     meshio = _meshio()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    clean_temporaries([out], time.time())  # the temporaries a killed export left (ours only)
     report = ExportReport()
     index = []
     for _, row in select_rows(store, expr, solvers, levels).iterrows():

@@ -23,8 +23,8 @@ import pandas as pd
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import Resolution, Scene
 
-__all__ = ["Extreme", "EXTREMES", "check_timeout", "exit_with_parent", "run_extreme", "run_extremes",
-           "select_extremes"]
+__all__ = ["Extreme", "EXTREMES", "check_timeout", "exit_with_parent", "keep_stored", "run_extreme",
+           "run_extremes", "select_extremes"]
 
 _P = Scene(state="planar")
 _B = Scene(state="buckling")
@@ -231,13 +231,30 @@ def select_extremes(solvers: tuple[str, ...] = SOLVER_NAMES,
             if ex.scene.state in get_solver(s).states and (not only or matches(only, f"{s}-{ex.id}"))]
 
 
+#: How much an outcome says about its scene: a timeout (killed at the limit) says nothing, a finished
+#: solve something; of those only ``ok`` met its expectation.
+_OUTCOME_RANK = {"timeout": 0, "skipped": 0, "error": 1, "not converged": 1, "wrong": 1, "ok": 2}
+
+
+def keep_stored(old: dict[str, Any], new: dict[str, Any]) -> bool:
+    """True when the stored row ``old`` must stay instead of ``new`` (same extreme and solver): a worse
+    outcome (``_OUTCOME_RANK``: e.g. ``timeout`` from a limit too short for the scene) never replaces a
+    better one of the same code version.  A new code version always replaces it."""
+    if str(old.get("code_version")) != str(new.get("code_version")):
+        return False
+    rank = _OUTCOME_RANK.get(str(new.get("outcome")), 0)
+    return rank < _OUTCOME_RANK.get(str(old.get("outcome")), 0)
+
+
 def run_extremes(tier: str = "ci", solvers: tuple[str, ...] = SOLVER_NAMES, timeout: float | None = 120.0,
                  only: str | None = None, store: Any = None, quiet: bool = True) -> pd.DataFrame:
     """Run the extreme scenes; ``only``: a pytest-style -k expression on ``<solver>-<extreme id>``.
 
     Each row records its tier and the solver's code version; with a ``store`` (``repro.results.Store``)
     each is merged into its ``extremes`` table as soon as it finishes, keyed by (extreme, solver), so an
-    interrupted run keeps what finished and other rows are never dropped.
+    interrupted run keeps what finished and other rows are never dropped; a worse outcome never
+    replaces a better stored one of the same code version (``keep_stored``: the stored row is kept, and
+    returned, its detail saying what this run saw).
     """
     from repro.results import EXTREME_KEYS, code_version
 
@@ -247,10 +264,16 @@ def run_extremes(tier: str = "ci", solvers: tuple[str, ...] = SOLVER_NAMES, time
     rows = []
     for i, (ex, s) in enumerate(pairs, 1):
         row = {**run_extreme(ex, s, tier, timeout), "tier": tier, "code_version": version[s]}
-        rows.append(row)
+        kept, seen_outcome, seen_wall = "", row["outcome"], row["wall_time"]
         if store is not None:
-            store.upsert("extremes", pd.DataFrame([row]), EXTREME_KEYS)
+            merged = store.upsert("extremes", pd.DataFrame([row]), EXTREME_KEYS, keep_old=keep_stored)
+            old = merged[(merged.extreme == ex.id) & (merged.solver == s)]
+            if not old.empty and keep_stored(old.iloc[-1].to_dict(), row):
+                seen = f"this run: {row['outcome']}, {row['detail']}"
+                kept = f"; stored {old.iloc[-1]['outcome']} of the same code kept"
+                row = {**old.iloc[-1].to_dict(), "detail": f"{old.iloc[-1]['detail']} ({seen})"}
+        rows.append(row)
         if not quiet:
-            print(f"[{i:3d}/{len(pairs)}] {s:5s} {ex.id:28s} {row['outcome']} ({row['wall_time']:.1f} s)",
+            print(f"[{i:3d}/{len(pairs)}] {s:5s} {ex.id:28s} {seen_outcome} ({seen_wall:.1f} s){kept}",
                   file=sys.stderr, flush=True)
     return pd.DataFrame(rows)

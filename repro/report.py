@@ -15,6 +15,7 @@ import math
 import os
 import platform
 import sys
+import time
 from importlib import metadata
 from pathlib import Path
 
@@ -26,7 +27,8 @@ from repro.claims import CLAIMS
 from repro.plan import LADDER
 from repro.report_archive import archive_section
 from repro.report_html import Figure, render
-from repro.results import Store, atomic_write_bytes, code_version
+from repro.archive import clean_temporaries
+from repro.results import ResultsCorrupt, Store, atomic_write_bytes, code_version
 from repro.execute import versions
 from repro.states import STATES, TENSION_FIELD, WRINKLED
 from repro.studies import (
@@ -131,6 +133,10 @@ def _figures(store: Store, out: Path) -> tuple[list[Figure], list[str]]:
         except ImportError as exc:
             print(f"figure {name} skipped: {exc}", file=sys.stderr)
             return figs, [f"figures skipped: {exc}"]
+        except ResultsCorrupt as exc:  # a deleted or damaged profile: say which figure, and why
+            print(f"figure {name} not drawn: {exc}", file=sys.stderr)
+            failed.append(f"figure {name} not drawn: {exc}")
+            continue
         except Exception as exc:  # noqa: BLE001 — see the docstring
             print(f"figure {name} failed: {type(exc).__name__}: {exc}", file=sys.stderr)
             failed.append(f"figure {name} failed: {type(exc).__name__}: {exc}")
@@ -235,6 +241,7 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     """Write ``report.md`` and ``report.html`` (with figures) into ``out``; return their paths."""
     out = Path(out)
     (out / "figures").mkdir(parents=True, exist_ok=True)
+    clean_temporaries([out, out / "figures"], time.time())  # what a killed report left (ours only)
     claims = store.claims()
     obs = store.observations()
     prov = provenance()
@@ -286,6 +293,7 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     md.append("\n## Figures\n")
     for f in figs:
         md.append(f"![{f.caption}](figures/{f.path.name})\n\n*{f.caption}*\n")
+    md += [f"- **{line}**\n" for line in failed_figs]  # a figure not drawn says so, and why
     i_tail = len(md)
     wp = store.table("work_precision")
     if not wp.empty:

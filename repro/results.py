@@ -22,6 +22,15 @@ Guarantees (what each one rests on):
   and both tiers: e.g. ci tables copied into ``results/standard``).  Rows record their ``code_version``
   (observations always; claims, work–precision and extremes once their writers add it) and
   ``check_provenance`` lists, in words, every row whose tier or code version is not the current one.
+  An observation row without a tier (the format before tiers) gets the tier its key names
+  (``key_tier``), stored by the next write; one whose key names another tier is refused.
+- **A profile is what its row recorded.**  ``put`` records the SHA-256 of the row's profiles file;
+  ``profile_problem`` names a deleted or damaged one, ``profiles`` raises ``ResultsCorrupt`` saying so, and
+  ``reusable`` (what a run reuses) is None for that row, so the run recomputes it.
+- **Only the store's own tables** (``observations``, ``claims``, ``work_precision``, ``extremes``) are read
+  and checked; any other ``*.csv`` in the folder is not the store's.
+- **A wait for the lock is never silent** (``repro.archive.FolderLock``: holder's pid, host, since when),
+  and ``check_writable`` deletes the temporary files a killed writer left (``repro.archive.TEMP_GLOBS``).
 
 Observation rows are keyed by solver, scene, resolution and code version (``repro.versions``), so a
 rerun reuses finished rows and an interrupted sweep resumes where it stopped; solutions are keyed by the
@@ -31,22 +40,23 @@ solver's code alone, so a new version of the observables re-observes them withou
 from __future__ import annotations
 
 import errno
-import fcntl
-import hashlib
-import io
 import math
 import os
+import re
 import shutil
 import tempfile
+import time
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterable, Iterator, Mapping
+from typing import Any, Callable, Iterable, Iterator, Mapping
 
 import numpy as np
 import pandas as pd
 
-from repro.archive import (ResultsCorrupt, ResultsError, atomic_write_bytes, read_arrays, read_solution,
+from repro.archive import (FolderLock, ResultsCorrupt, ResultsError, arrays_problem, atomic_write_bytes,
+                           clean_temporaries, read_arrays, read_solution, read_table, tail_digest,
                            unlink_quietly, write_arrays, write_solution)
+from repro.archive import write_table as _write_table
 from repro.versions import code_version
 
 __all__ = ["ResultsError", "ResultsCorrupt", "TierMismatch", "ResultsFolderError", "Store", "code_version",
@@ -60,6 +70,18 @@ CLAIM_KEYS: tuple[str, ...] = ("claim", "solver")
 EXTREME_KEYS: tuple[str, ...] = ("extreme", "solver")
 WORK_PRECISION_KEYS: tuple[str, ...] = ("solver", "state", "observable", "level")
 _TABLES = ("observations", "claims", "work_precision", "extremes")
+#: What a damaged table costs once it is moved aside (the smallest remedy: that one file).
+_REGENERATE = {
+    "observations": "the next `python -m repro run` recomputes its rows (re-observing the stored solutions, "
+                    "so without solving again where they are intact)",
+    "claims": "the next `python -m repro run` re-evaluates the claims from the stored observations",
+    "work_precision": "the next `python -m repro bench` recomputes it",
+    "extremes": "the next `python -m repro extremes` recomputes it",
+}
+#: The column of an observation row that records the SHA-256 of its profiles file ("none": no profiles).
+PROFILES_DIGEST = "profiles_sha256"
+#: A row key's resolution part (``Resolution.key``: ``<tier><±level>``), which says the row's tier.
+_KEY_TIER = re.compile(r"^[^-]+-[0-9a-f]{12}-(" + "|".join(TIERS) + r")[+-]\d+-")
 
 
 class TierMismatch(ResultsError):
@@ -74,47 +96,11 @@ def row_key(solver: str, scene_key: str, resolution_key: str, version: str) -> s
     return f"{solver}-{scene_key}-{resolution_key}-{version}"
 
 
-_TRAILER = b"# sha256="
-
-
-def _write_table(path: Path, df: pd.DataFrame) -> str:
-    """Write ``df`` with its checksum line; return the digest (the table's identity)."""
-    # NOTE: the checksum travels inside the same file, so one atomic replace covers data and checksum
-    # together: a kill at any instant leaves either the old table or the new one, both verifiable.
-    data = df.to_csv(index=False).encode()
-    digest = hashlib.sha256(data).hexdigest()
-    atomic_write_bytes(path, data + _TRAILER + digest.encode() + b"\n")
-    return digest
-
-
-def _read_table(path: Path) -> tuple[pd.DataFrame, str | None]:
-    """The table at ``path`` and its digest (``None`` when there is no file)."""
-    try:
-        raw = path.read_bytes()
-    except (FileNotFoundError, NotADirectoryError):
-        return pd.DataFrame(), None
-    head, sep, digest = raw.rpartition(_TRAILER)
-    text = digest.strip().decode(errors="replace")
-    if not sep or text != hashlib.sha256(head).hexdigest():
-        raise ResultsCorrupt(f"{path} does not match its checksum line: truncated or edited; "
-                             f"move it aside (or delete the folder) to recompute")
-    if not head.strip():
-        return pd.DataFrame(), text
-    return pd.read_csv(io.BytesIO(head)), text
-
-
-def _tail_digest(path: Path) -> str | None:
-    """The digest in a table's checksum line, read from its last bytes only (cheap change detection:
-    the digest identifies the content, which an mtime of coarse resolution or a reused inode does not)."""
-    try:
-        with open(path, "rb") as fh:
-            size = fh.seek(0, os.SEEK_END)
-            fh.seek(max(0, size - 128))
-            tail = fh.read()
-    except (FileNotFoundError, NotADirectoryError):
-        return None
-    _, sep, digest = tail.rpartition(_TRAILER)
-    return digest.strip().decode(errors="replace") if sep else "<no checksum line>"
+def key_tier(key: Any) -> str | None:
+    """The tier an observation row's key names (``<solver>-<scene>-<tier><±level>-<version>``), or None
+    (a key of another form, e.g. a fixed triangle budget ``n<count>``)."""
+    m = _KEY_TIER.match(str(key))
+    return m.group(1) if m else None
 
 
 def _infer_tier(root: Path, tier: str | None) -> str:
@@ -172,13 +158,30 @@ class Store:
 
     def _load(self, path: Path) -> pd.DataFrame:
         """The table at ``path`` as it is on disk now (re-read only when its checksum line changed)."""
-        digest = _tail_digest(path)
+        digest = tail_digest(path)
         cached = self._cache.get(path)
         if cached is not None and cached[0] == digest:
             return cached[1]
-        df, digest = _read_table(path)
+        df, digest = read_table(path, _REGENERATE.get(path.stem, "the command that wrote it recomputes it"))
+        df = self._infer_row_tiers(path, df)
         self._check_tier_on_read(path, df)
         self._cache[path] = (digest, df)
+        return df
+
+    def _infer_row_tiers(self, path: Path, df: pd.DataFrame) -> pd.DataFrame:
+        """Observation rows written before tiers were recorded get the tier their key names (in memory;
+        the next write of the table stores it: the restamp).  A row whose key names another tier than
+        the folder's is then refused by ``_check_tier_on_read``."""
+        if df.empty or path != self.obs_path or "key" not in df:
+            return df
+        missing = df["tier"].isna() if "tier" in df else pd.Series(True, index=df.index)
+        if not missing.any():
+            return df
+        df = df.copy()
+        inferred = df.loc[missing, "key"].map(key_tier)
+        df["tier"] = (df["tier"] if "tier" in df else pd.Series(np.nan, index=df.index)).astype(object)
+        df.loc[missing, "tier"] = inferred.where(inferred.notna(), np.nan)
+        self._inferred = {**getattr(self, "_inferred", {}), path: int(inferred.notna().sum())}
         return df
 
     def _check_tier_on_read(self, path: Path, df: pd.DataFrame) -> None:
@@ -188,9 +191,12 @@ class Store:
         foreign = tiers[tiers != self.tier]
         if len(foreign):
             found = ", ".join(f"{t!r} ({n} rows)" for t, n in foreign.value_counts().items())
-            raise TierMismatch(f"{path} holds rows of tier {found}, but it is in the results folder of tier "
-                               f"{self.tier!r}: copied from another tier's folder? Move it back to "
-                               f"results/<its tier>/ (or aside) and rerun")
+            how = (" (rows without a tier column: their keys name it)"
+                   if getattr(self, "_inferred", {}).get(path) else "")
+            whole = "it" if len(foreign) == len(df) else f"it (or those {len(foreign)} rows)"
+            raise TierMismatch(f"{path} holds rows of tier {found}{how}, but it is in the results folder of "
+                               f"tier {self.tier!r}: copied from another tier's folder? Move {whole} back to "
+                               f"results/<its tier>/ (or aside); nothing else in the folder need change")
 
     def _refresh_index(self) -> None:
         df = self._load(self.obs_path)
@@ -205,22 +211,20 @@ class Store:
         Raises ``ResultsCorrupt`` or ``TierMismatch`` on the first table that fails.
         """
         present = []
-        for path in sorted(self.root.glob("*.csv")) if self.root.is_dir() else []:
-            self._load(path)
-            present.append(path.stem)
+        for name in _TABLES:  # only the store's own tables: any other *.csv here is not the store's
+            if self.path(name).exists():
+                self._load(self.path(name))
+                present.append(name)
         return present
 
     # -- writing ------------------------------------------------------------------------------------
     @contextmanager
     def _lock(self) -> Iterator[None]:
-        """Exclusive lock of the folder for one read–merge–write (not reentrant: never nest it)."""
+        """Exclusive lock of the folder for one read–merge–write (not reentrant: never nest it); a wait
+        for it says on stderr who holds it and for how long (``repro.archive.FolderLock``)."""
         self.root.mkdir(parents=True, exist_ok=True)
-        fd = os.open(self.root / ".lock", os.O_RDWR | os.O_CREAT, 0o666)
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX)
+        with FolderLock(self.root / ".lock"):
             yield
-        finally:
-            os.close(fd)  # releases the lock
 
     def _stamp_row(self, path: Path, row: Mapping[str, Any]) -> dict[str, Any]:
         row = dict(row)
@@ -259,6 +263,7 @@ class Store:
                 break
         try:
             self.root.mkdir(parents=True, exist_ok=True)
+            self.clean_temporaries()
             with self._lock():
                 fd, probe = tempfile.mkstemp(dir=self.root, prefix=".probe.")
                 os.close(fd)
@@ -268,6 +273,12 @@ class Store:
                 raise
             raise ResultsFolderError(f"cannot write into results folder {self.root}: {exc.strerror or exc}; "
                                      f"make it writable or pass --results a folder you can write") from exc
+
+    def clean_temporaries(self, before: float | None = None) -> list[Path]:
+        """Delete the temporary files a killed writer left in the folder and its sub-folders (ours only:
+        ``repro.archive.TEMP_GLOBS``, older than ``before`` (default: now) and held by no live writer)."""
+        subs = [self.root / d for d in ("profiles", "fields", "solutions")]
+        return clean_temporaries([self.root, *subs], time.time() if before is None else before)
 
     def free_bytes(self) -> int:
         """Free space on the results folder's file system (of its nearest existing parent)."""
@@ -287,18 +298,39 @@ class Store:
         lock into the table as it is on disk (so rows other processes wrote meanwhile are kept)."""
         row = self._stamp_row(self.obs_path, row)
         key = row["key"]
-        if profiles:
-            write_arrays(self.root / "profiles" / f"{key}.npz", profiles)
+        row[PROFILES_DIGEST] = (write_arrays(self._profile_path(key), profiles) if profiles else "none")
         with self._lock():
             self._refresh_index()
             self._index[key] = row
             self._replace(self.obs_path, pd.DataFrame(list(self._index.values())))
             self._index_digest = self._cache[self.obs_path][0]
 
+    def _profile_path(self, key: str) -> Path:
+        return self.root / "profiles" / f"{key}.npz"
+
+    def profile_problem(self, key: str) -> str | None:
+        """Why the profiles of row ``key`` cannot be read (deleted, damaged, not the file its row
+        records: ``repro.archive.arrays_problem``), or None when they can or the row has none."""
+        row = self.get(key)
+        if row is None:
+            return None
+        return arrays_problem(self._profile_path(key), row.get(PROFILES_DIGEST), str(row.get("status")))
+
+    def reusable(self, key: str) -> dict[str, Any] | None:
+        """The observation row ``key`` if a run may reuse it as it is: stored, with its profiles intact;
+        None otherwise (the run then recomputes the row and its profiles)."""
+        row = self.get(key)
+        return row if row is not None and self.profile_problem(key) is None else None
+
     def profiles(self, key: str) -> dict[str, np.ndarray]:
-        """The profiles stored with row ``key`` ({} if none); ``ResultsCorrupt`` if the archive is damaged."""
-        return read_arrays(self.root / "profiles" / f"{key}.npz",
-                           f"run Store.discard({key!r}) or delete the file and its row to recompute")
+        """The profiles stored with row ``key`` ({} if none); ``ResultsCorrupt`` (saying why, and that a
+        rerun recomputes them) if the row has profiles that are missing or damaged."""
+        remedy = (f"rerun `python -m repro run --tier {self.tier}` (or the `bench`/`branches` that made this "
+                  f"row): it recomputes this row's profiles")
+        why = self.profile_problem(key)
+        if why is not None:
+            raise ResultsCorrupt(f"{why}; {remedy}")
+        return read_arrays(self._profile_path(key), remedy)
 
     def put_field(self, key: str, arrays: Mapping[str, np.ndarray]) -> None:
         """Store the field of observation ``key`` (``fields/<key>.npz``: its mesh and nodal / per-triangle
@@ -309,7 +341,8 @@ class Store:
         """The field stored with row ``key`` ({} if none: a row stored before fields were kept, a failed
         solve, a solution without a mesh); ``ResultsCorrupt`` if the archive is damaged."""
         return read_arrays(self.root / "fields" / f"{key}.npz",
-                           f"delete it and its row (Store.discard({key!r})) to recompute")
+                           f"move this one file aside (export then lists its row as missing); "
+                           f"Store.discard({key!r}) makes the next run recompute that row with its field")
 
     # -- solutions ----------------------------------------------------------------------------------
     def put_solution(self, solve_key: str, packed: bytes) -> None:
@@ -323,14 +356,15 @@ class Store:
         return read_solution(self.root / "solutions" / f"{solve_key}.sol")
 
     def discard(self, key: str) -> None:
-        """Forget observation ``key`` (its row and its profiles), e.g. after a damaged profile: the next
-        run recomputes it."""
+        """Forget observation ``key`` (its row, its profiles and its field), e.g. after a damaged field:
+        the next run recomputes them."""
         with self._lock():
             self._refresh_index()
             if self._index.pop(key, None) is not None:
                 self._replace(self.obs_path, pd.DataFrame(list(self._index.values())))
                 self._index_digest = self._cache[self.obs_path][0]
-            unlink_quietly(str(self.root / "profiles" / f"{key}.npz"))
+            unlink_quietly(str(self._profile_path(key)))
+            unlink_quietly(str(self.root / "fields" / f"{key}.npz"))
 
     def observations(self, latest: bool = True) -> pd.DataFrame:
         """The observation table; with ``latest``, only the newest row per solver × scene × resolution
@@ -344,10 +378,12 @@ class Store:
         return df
 
     # -- the other tables ---------------------------------------------------------------------------
-    def upsert(self, name: str, df: pd.DataFrame, keys: Iterable[str]) -> pd.DataFrame:
+    def upsert(self, name: str, df: pd.DataFrame, keys: Iterable[str],
+               keep_old: Callable[[dict[str, Any], dict[str, Any]], bool] | None = None) -> pd.DataFrame:
         """Merge ``df`` into table ``name``: under the lock, rows of the table on disk with the same
         ``keys`` are replaced, the others kept; every row is stamped with the store's tier.  Returns the
-        merged table."""
+        merged table.  ``keep_old(old, new)``: True keeps the stored row ``old`` instead of ``new`` of the
+        same keys (decided under the lock; e.g. a timeout never replaces a stored result)."""
         keys = tuple(keys)
         path = self.path(name)
         missing = [k for k in keys if k not in df]
@@ -358,6 +394,13 @@ class Store:
         df = self._stamp_frame(path, df)
         with self._lock():
             old = self._load(path)
+            if keep_old is not None and not old.empty:
+                stored = dict(zip(_key_tuples(old, keys), old.to_dict("records")))
+                drop = [keep_old(stored[t], r) if t in stored else False
+                        for t, r in zip(_key_tuples(df, keys), df.to_dict("records"))]
+                df = df[[not d for d in drop]]
+                if df.empty:
+                    return old.copy()
             if not old.empty:
                 new = set(_key_tuples(df, keys))
                 keep = [t not in new for t in _key_tuples(old, keys)]
@@ -402,8 +445,13 @@ class Store:
         n = len(df) if "tier" not in df else int(df["tier"].isna().sum())
         if not n:
             return []
+        if name == "observations":  # their keys name no tier (else it was read from them)
+            return [f"{self.path(name)}: {n} rows record no tier and their keys name none (written before "
+                    f"tiers were recorded, on a fixed triangle budget); they are read as tier "
+                    f"{self.tier!r} — if they are not of it, move the file back to results/<its tier>/"]
         return [f"{self.path(name)}: {n} rows record no tier (written before tiers were recorded); "
-                f"they are read as tier {self.tier!r} — {self._rerun_hint(name)} to restamp them"]
+                f"they are read as tier {self.tier!r} — {self._rerun_hint(name)}: it replaces them with "
+                f"rows that record it"]
 
     def _version_warnings(self, name: str, df: pd.DataFrame, expected: Mapping[str, str]) -> list[str]:
         if not expected or "solver" not in df:

@@ -86,7 +86,7 @@ def gl_departure(obs: pd.DataFrame, names: tuple[str, ...] = ("peak_compression_
         base = g.iloc[0]
         for _, r in g.iterrows():
             row = {"solver": solver, "T̃": f"{r['T']:g}", "level": int(r.level)}
-            for n in names:
+            for n in (n for n in names if n in g):  # a store of older code may lack one
                 rel = (r[n] - base[n]) / abs(base[n]) if base[n] else math.nan
                 row[n] = f"{r[n]:.6g} ({rel:+.2e})"
             rows.append(row)
@@ -120,6 +120,8 @@ def tft_cross_check(obs: pd.DataFrame) -> pd.DataFrame:
     for solver, g in sel.groupby("solver"):
         g = g.sort_values("level").tail(3)
         for _, name in TFT_CROSS:
+            if name not in g:
+                continue
             vals = [float(v) for v in g[name]]
             err, order, _ = richardson(vals)
             v = vals[-1]
@@ -275,8 +277,8 @@ def branch_rows(obs: pd.DataFrame, tier: str, solvers: tuple[str, ...] | list[st
     λ, wrinkle count, certificate and 2λ/h, the lowest energy first."""
     from repro.branches import study_scenes
 
-    if obs.empty or "state" not in obs or "start" not in obs:
-        return pd.DataFrame()
+    if obs.empty or not {"state", "start", "U", "level"} <= set(obs.columns):
+        return pd.DataFrame()  # no wrinkled rows stored (their U is the ranking)
     out = []
     for solver in solvers:
         for sc in study_scenes(tier):
@@ -292,6 +294,10 @@ def branch_rows(obs: pd.DataFrame, tier: str, solvers: tuple[str, ...] | list[st
     t = pd.concat(out, ignore_index=True).rename(columns=BRANCH_COLUMNS)
     t["eps"] = t["eps"].map(lambda e: f"{e / 1e-6:.3g} ε_c")
     return t
+
+
+#: Observation columns the branch study's minima are told apart and ranked by (wrinkled rows only).
+_MINIMA_COLUMNS = ("U", "wrinkle_wavelength", "wrinkle_count", "level")
 
 
 @dataclass(frozen=True)
@@ -343,8 +349,8 @@ def branch_minima(obs: pd.DataFrame, tier: str, solver: str, eps: float) -> Bran
     without a stored default solve and at least one other start).  Minima are told apart by
     wrinkle count and λ to three digits; u_disc(U) = |U(level) − U(level + 1)| of the default path (the
     claims' ladder)."""
-    if obs.empty or "start" not in obs or "state" not in obs:
-        return None
+    if obs.empty or not {"start", "state", *_MINIMA_COLUMNS} <= set(obs.columns):
+        return None  # a store without wrinkled rows (e.g. `run -k threshold`) has no branch study
     rows, ladder = _study_rows(obs, tier, solver, eps)
     rows = rows[rows.status.isin(["ok", UNDER_RESOLVED]) & np.isfinite(rows.U.astype(float))]
     default = rows[rows.start == "default"]
