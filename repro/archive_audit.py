@@ -32,7 +32,7 @@ from typing import Any, Mapping
 from repro.archive import atomic_write_bytes
 from repro.results import ResultsError, Store
 
-__all__ = ["MANIFEST", "COMMAND", "TOLERANCES", "ResolveResult", "AuditReport", "write_manifest",
+__all__ = ["MANIFEST", "COMMAND", "TOLERANCES", "MAX_MB", "ResolveResult", "AuditReport", "write_manifest",
            "read_manifest", "audit", "cheapest_rows", "resolve_and_compare", "expected_claim_rows"]
 
 #: The manifest's file name, in the archived folder.
@@ -43,6 +43,16 @@ COMMAND = "python -m repro run --tier standard"
 #: the energy to 1e-9, the wavelength and amplitude to 1e-6 (issue 20); a buckling row's ε_c as λ.
 TOLERANCES: dict[str, float] = {"U": 1e-9, "wrinkle_wavelength": 1e-6, "wrinkle_amplitude": 1e-6,
                                 "eps_c": 1e-6}
+
+
+#: The most the committed store may hold (issue 20), in MB: ``audit`` says when it is over.
+MAX_MB = 50
+
+
+def _archived_files(folder: Path) -> list[Path]:
+    """The files of ``folder`` that are committed: its tables, manifest and profiles."""
+    prof = sorted((folder / "profiles").glob("*.npz")) if (folder / "profiles").is_dir() else []
+    return sorted(folder.glob("*.csv")) + sorted(folder.glob(MANIFEST)) + prof
 
 
 def _sha256(path: Path) -> str:
@@ -132,6 +142,7 @@ class AuditReport:
     stale: list[str] = field(default_factory=list)
     pending: list[tuple[str, str]] = field(default_factory=list)
     resolved: list[ResolveResult] = field(default_factory=list)
+    size: int = 0
 
     @property
     def ok(self) -> bool:
@@ -139,7 +150,8 @@ class AuditReport:
 
     def lines(self) -> list[str]:
         """The report in words, one line each."""
-        out = [f"archive {self.folder}: {len(self.tables)} tables"]
+        out = [f"archive {self.folder}: {len(self.tables)} tables, {self.size / 1e6:.1f} MB committed"
+               + (f" — over the {MAX_MB} MB the archive may hold" if self.size > MAX_MB * 1e6 else "")]
         for name, t in self.tables.items():
             vers = "; ".join(f"{s} {v} ({d['rows']} rows, {d['archived']})"
                              for s, vs in t.get("code_versions", {}).items() for v, d in vs.items())
@@ -211,19 +223,22 @@ def audit(folder: Path | str, resolve: bool = True, quiet: bool = True,
     claims = store.claims()
     have = set(zip(claims.claim, claims.solver)) if not claims.empty else set()
     rep.pending = [k for k in expected_claim_rows() if k not in have]
+    rep.size = sum(f.stat().st_size for f in _archived_files(folder))
     if resolve and not rep.failures:
         for state in states:
-            for row in cheapest_rows(folder, state).values():
+            for row in cheapest_rows(folder, state, versions()).values():
                 rep.resolved.append(resolve_and_compare(row, quiet=quiet))
     return rep
 
 
-def cheapest_rows(folder: Path | str, state: str = "wrinkled") -> dict[str, dict[str, Any]]:
-    """Per solver, the archived row of ``state`` (default start, converged, with a λ where wrinkled)
-    that took the least wall time: the one the audit solves again."""
+def cheapest_rows(folder: Path | str, state: str = "wrinkled",
+                  current: Mapping[str, str] | None = None) -> dict[str, dict[str, Any]]:
+    """Per solver, the archived row of ``state`` (default start, converged) that took the least wall
+    time: the one the audit solves again; among the rows of the ``current`` code version (solver →
+    version) where the solver has any, so that a stale row is picked only when every row is stale."""
     from repro.execute import UNDER_RESOLVED
 
-    obs = Store(folder).observations()
+    obs = Store(folder).observations(latest=False)  # every version's rows: the current one preferred
     if obs.empty or "state" not in obs:
         return {}
     sel = obs[(obs.state == state) & obs.status.isin(["ok", UNDER_RESOLVED]) & obs.converged.astype(bool)]
@@ -231,7 +246,8 @@ def cheapest_rows(folder: Path | str, state: str = "wrinkled") -> dict[str, dict
         sel = sel[sel.start == "default"]
     out = {}
     for solver, g in sel.groupby("solver"):
-        out[str(solver)] = g.sort_values("wall_time").iloc[0].to_dict()
+        now = g[g.code_version.astype(str) == (current or {}).get(str(solver))] if "code_version" in g else g
+        out[str(solver)] = (now if not now.empty else g).sort_values("wall_time").iloc[0].to_dict()
     return out
 
 

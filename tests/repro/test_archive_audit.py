@@ -215,3 +215,18 @@ def test_a_command_that_writes_into_the_standard_store_seals_it(tmp_path, monkey
     manifest = json.loads((tmp_path / "standard" / A.MANIFEST).read_text())
     assert manifest["tables"]["work_precision.csv"]["rows"] == 1
     assert A.audit(tmp_path / "standard", resolve=False).ok
+
+
+def test_the_cheapest_row_of_the_current_code_is_the_one_solved_again(tiny):
+    store = Store(tiny)
+    fem = next(r for r in store.observations().to_dict("records") if r["solver"] == "fem")
+    old = dict(fem, key=fem["key"].replace(fem["code_version"], "0ldversion"), code_version="0ldversion",
+               wall_time=0.0)
+    store.put(old)
+    assert A.cheapest_rows(tiny, "planar")["fem"]["code_version"] == "0ldversion"  # cheapest of all
+    current = {"fem": fem["code_version"]}
+    assert A.cheapest_rows(tiny, "planar", current)["fem"]["key"] == fem["key"]
+    A.write_manifest(tiny)
+    rep = A.audit(tiny, states=("planar",))
+    assert rep.ok and [r.status for r in rep.resolved] == ["reproduced", "reproduced"]
+    assert "MB committed" in rep.lines()[0]
