@@ -229,13 +229,13 @@ class _Judge:
         the outstanding jobs those the store holds, e.g. re-observed from a stored solution).
 
         NOTE: a claim whose judging raises while solves are running is left for the ``final`` check,
-        after every batch, which raises it: an error of one claim's evaluation stops the run where it
-        always did, not the other claims' solves half-way."""
+        after every batch, which judges every claim not judged yet and raises: an error of one claim's
+        evaluation stops the run where it always did, not the other claims' solves half-way."""
         if refresh:
             self.outstanding = {k for k in self.outstanding if self.store.get(k) is None}
         for c in self.claims:
-            if c.id in self.results or not self.ready(c) or (c.id in self.failed and not final):
-                continue
+            if c.id in self.results or not (final or (self.ready(c) and c.id not in self.failed)):
+                continue  # the final check judges every claim left (a job that stored no row: as before)
             try:
                 rs = self.judge(c)
             except Exception:
