@@ -5,6 +5,7 @@ Run (heavy: share the machine, one at a time):
     python benchmarks/bench_wrinkled_dmesh.py rows --eps-ratio 0.2 --levels 0 1 2   # convergence study
     python benchmarks/bench_wrinkled_dmesh.py level --eps-ratio 0.06 --level 1      # one ci solve
     python benchmarks/bench_wrinkled_dmesh.py steps            # per-step cost at 128k, no full solve
+    python benchmarks/bench_wrinkled_dmesh.py nested --aspect 3  # λ-sized ladder + nested iteration, 128k
 
 Scene: L̃ = 8, ν = 0.4, T̃ = 0.01, load control, clamped (Part II, Secs. III, V).  ε_c = 9.90e-7 is the
 dmesh buckling threshold of this scene at ci +1 (solvers/dmesh/buckling.py).
@@ -213,6 +214,36 @@ def cmd_level(args: argparse.Namespace) -> None:
     print(json.dumps(_summary(sol), default=str))
 
 
+def cmd_nested(args: argparse.Namespace) -> None:
+    """Nested iteration on the λ-sized ladder (solvers/dmesh/wrinkled/nested.py) at t/W = ``--tw``; the fine
+    level is the quarter mesh of ``--n-triangles`` (128k: the benchmark scene's).  Prints one JSON line per
+    level (mesh, rows per period expected and measured, Newton steps and numeric factorizations per
+    parity, wall) and the final summary; CPU time (process) alongside wall, the load is for the caller."""
+    from solvers.dmesh.wrinkled.nested import solve_nested
+
+    sc = Scene.from_thickness(args.tw, state="wrinkled", T=0.01)
+    mesh = planar_mesh(sc.L, args.n_triangles, symmetric=True)
+    opts = {"shift_memory": not args.no_memory, "expand_indefinite": args.expand}
+    c0, t0 = time.process_time(), time.perf_counter()
+    sol = solve_nested(sc, Resolution("ci", 2), mesh=mesh, rows_start=args.rows_start, aspect=args.aspect,
+                       time_limit=args.time_limit, minimizer=opts)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    for lev in sol.meta.extra["levels"]:
+        print("level", json.dumps(lev, default=str))
+    s = _summary(sol)
+    print("final", json.dumps(s, default=str))
+    fine = sol.meta.extra["levels"][-1]
+    pp = sol.meta.extra["per_parity"]
+    print(json.dumps({"scene_eps": sc.eps, "eps_over_eps_c": sc.eps / EPS_C,
+                      "n_tri_full": fine["n_triangles"],
+                      "wall_total": wall, "cpu_total": cpu, "wall_fine_level": fine["wall"],
+                      "newton_steps_fine": fine["steps"], "factorizations_fine": fine["n_factor"],
+                      "fine_timings": [p["timings"] for p in pp],
+                      "certificate_wall": [p["certificate"]["wall"] for p in pp],
+                      "certified": s["certified"], "rows": s["rows"], "options": opts,
+                      "ladder": sol.meta.extra["ladder"]}, default=str))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -232,8 +263,17 @@ def main() -> None:
     p.add_argument("--L", type=float, default=8.0)
     p.add_argument("--T", type=float, default=0.01)
     p.add_argument("--time-limit", type=float, default=1800.0)
+    p = sub.add_parser("nested")
+    p.add_argument("--tw", type=float, default=4e-5)
+    p.add_argument("--n-triangles", type=int, default=128_000)
+    p.add_argument("--rows-start", type=float, default=5.0)
+    p.add_argument("--aspect", type=float, default=1.0)
+    p.add_argument("--expand", action="store_true")
+    p.add_argument("--no-memory", action="store_true")
+    p.add_argument("--time-limit", type=float, default=1800.0)
     args = ap.parse_args()
-    {"speed": cmd_speed, "steps": cmd_steps, "rows": cmd_rows, "level": cmd_level}[args.cmd](args)
+    {"speed": cmd_speed, "steps": cmd_steps, "rows": cmd_rows, "level": cmd_level,
+     "nested": cmd_nested}[args.cmd](args)
 
 
 if __name__ == "__main__":

@@ -59,7 +59,8 @@ def _row_x(Lx: float, nx: int, odd: bool) -> np.ndarray:
 
 
 def rectangle_mesh(
-    Lx: float, Ly: float, n_triangles: int, origin: tuple[float, float] = (0.0, 0.0)
+    Lx: float, Ly: float, n_triangles: int, origin: tuple[float, float] = (0.0, 0.0),
+    counts: tuple[int, int] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Near-equilateral triangulation of [x0, x0+Lx] × [y0, y0+Ly] with about ``n_triangles`` triangles.
 
@@ -71,13 +72,20 @@ def rectangle_mesh(
         Triangle budget; the realized count is ny (2 nx + 1), within a few per cent of it.
     origin : (float, float)
         Lower-left corner; row 0 (at y = y0) is an "even" row with vertices at x0 + i Lx/nx.
+    counts : (nx, ny), optional
+        Explicit spacings along x and rows (an anisotropic mesh; ``n_triangles`` is then ignored).
 
     Returns
     -------
     points : ndarray, shape (n, 2)
     triangles : ndarray of int, shape (m, 3), counter-clockwise
     """
-    nx, ny = rectangle_grid_counts(Lx, Ly, n_triangles)
+    if counts is None:
+        nx, ny = rectangle_grid_counts(Lx, Ly, n_triangles)
+    else:
+        nx, ny = int(counts[0]), int(counts[1])
+    if nx < 1 or ny < 1:
+        raise ValueError(f"counts must be (nx, ny) with nx, ny >= 1, got {counts!r}")
     rows_x = [_row_x(Lx, nx, odd=bool(j % 2)) for j in range(ny + 1)]
     starts = np.cumsum([0] + [r.size for r in rows_x])
     y = np.linspace(0.0, Ly, ny + 1)

@@ -77,6 +77,7 @@ class SheetEnergy:
     work_rate: float
     s_asm: ReducedAssembler
     b_asm: PatchAssembler
+    _union: "_UnionPattern | None" = None
 
     @property
     def n_unknowns(self) -> int:
@@ -117,6 +118,53 @@ class SheetEnergy:
               for _, H in bending_element_hessians(self.stencil, u, self.B, self.nu, method="own")]
         Kb = self.b_asm.assemble(Hb)
         return m * self.s_asm.assemble(Ke), m * self.s_asm.assemble(Kpe), m * Kb
+
+    def exact_hessian(self, q: np.ndarray) -> sp.csr_matrix:
+        """K = K_s + K_b (the first and third of :meth:`hessians`) assembled straight into one cached
+        pattern: the union of the stretching and bending patterns and the full diagonal, sorted indices
+        (built at the first call); the tension-field part is not computed.  Equal to
+        ``K_s + K_b`` of :meth:`hessians` to round-off (tests/solvers/dmesh/test_assembly_cache.py)."""
+        u = self.displacement(q)
+        Ke, _ = element_hessians(self.ref, u, Y_MODULUS, self.nu, tension_field=False)
+        Hb = [0.5 * (H + H.transpose(0, 2, 1))
+              for _, H in bending_element_hessians(self.stencil, u, self.B, self.nu, method="own")]
+        if self._union is None:
+            self._union = _UnionPattern(self.s_asm, self.b_asm)
+        return self._union.assemble(self.multiplicity, Ke, Hb, self.s_asm, self.b_asm)
+
+
+class _UnionPattern:
+    """The CSR pattern of K_s + K_b + diagonal and the maps of each assembler's entries into it."""
+
+    def __init__(self, s_asm: ReducedAssembler, b_asm: PatchAssembler) -> None:
+        n = s_asm.shape[0]
+
+        def keys(indptr: np.ndarray, indices: np.ndarray) -> np.ndarray:
+            rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
+            return rows * n + indices.astype(np.int64)
+
+        ks, kb = keys(s_asm.indptr, s_asm.indices), keys(b_asm.indptr, b_asm.indices)
+        kd = np.arange(n, dtype=np.int64) * (n + 1)
+        uniq = np.unique(np.concatenate([ks, kb, kd]))
+        rows = uniq // n
+        self.indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))]).astype(np.int32)
+        self.indices = (uniq % n).astype(np.int32)
+        self.s_target = np.searchsorted(uniq, ks)[s_asm.target]
+        self.b_target = np.searchsorted(uniq, kb)[b_asm.target]
+        self.diag = np.searchsorted(uniq, kd)
+        self.shape = (n, n)
+        self.nnz = int(uniq.size)
+
+    def assemble(self, m: float, Ke: np.ndarray, Hb: list[np.ndarray], s_asm: ReducedAssembler,
+                 b_asm: PatchAssembler) -> sp.csr_matrix:
+        ws = Ke.reshape(-1)[s_asm.valid] * s_asm.weight
+        wb = np.concatenate([h.reshape(-1)[v] for h, v in zip(Hb, b_asm.valid)]) * b_asm.weight
+        data = np.bincount(self.s_target, weights=ws, minlength=self.nnz)
+        data += np.bincount(self.b_target, weights=wb, minlength=self.nnz)
+        data *= m
+        K = sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
+        K.has_sorted_indices = True
+        return K
 
 
 def sheet_energy(points: np.ndarray, triangles: np.ndarray, faces: np.ndarray, stencil: BendingStencil,

@@ -109,12 +109,13 @@ def tension_field_hessian(
     return K, (K - C).tocsr()
 
 
-def element_hessians(ref: ReferenceTriangles, u: np.ndarray, Y: float, nu: float
-                     ) -> tuple[np.ndarray, np.ndarray]:
+def element_hessians(ref: ReferenceTriangles, u: np.ndarray, Y: float, nu: float, tension_field: bool = True
+                     ) -> tuple[np.ndarray, np.ndarray | None]:
     """Element matrices of (H1) and (H2), shape (m, 9, 9) each, local dof = 3·(local vertex) + component.
 
     Same formula as :func:`solvers.dmesh.stretching.stretching_hessian` (checked against it in the tests),
     evaluated per element so that both matrices can be scattered straight into a reduced system.
+    ``tension_field=False`` skips (H2) (returned as None).
     """
     H = displacement_gradient(ref, u)
     H2 = H[:, :2, :]
@@ -133,13 +134,17 @@ def element_hessians(ref: ReferenceTriangles, u: np.ndarray, Y: float, nu: float
     D = plane_stress_matrix(Y, nu)
     Kmat = np.matmul(B.transpose(0, 2, 1), np.matmul(D, B)).reshape(m, 3, 3, 3, 3)
     geo = np.matmul(np.matmul(g, S), g.transpose(0, 2, 1))
+    a = ref.area[:, None, None]
+    if not tension_field:
+        for i in range(3):
+            Kmat[:, :, i, :, i] += geo
+        return Kmat.reshape(m, 9, 9) * a, None
     geo_m = np.matmul(np.matmul(g, negative_stress_part(S)), g.transpose(0, 2, 1))
     K = Kmat.copy()
     Kp = Kmat
     for i in range(3):
         K[:, :, i, :, i] += geo
         Kp[:, :, i, :, i] += geo - geo_m
-    a = ref.area[:, None, None]
     return K.reshape(m, 9, 9) * a, Kp.reshape(m, 9, 9) * a
 
 

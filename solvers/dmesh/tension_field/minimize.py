@@ -75,8 +75,11 @@ class SPDFactor:
         self._key: tuple[int, int] | None = None
 
     def factor(self, A: sp.spmatrix) -> Callable[[np.ndarray], np.ndarray]:
-        A = sp.csc_matrix(A)
-        A.sort_indices()
+        if sp.isspmatrix_csr(A) and A.has_sorted_indices:
+            A = A.T  # symmetric: the transpose of a sorted CSR is a sorted CSC of the same matrix, no copy
+        else:
+            A = sp.csc_matrix(A)
+            A.sort_indices()
         if self._analyze is not None:
             from sksparse.cholmod import CholmodNotPositiveDefiniteError
 
@@ -94,6 +97,32 @@ class SPDFactor:
         if np.any(lu.U.diagonal() <= 0.0):
             raise np.linalg.LinAlgError("matrix is not positive definite")
         return lu.solve
+
+
+class _DiagShift:
+    """K + diag(v) for matrices of one CSR pattern that holds the full diagonal: a copy of the data with
+    v added at the cached diagonal positions (no sparse addition, same sorted pattern); a sparse addition
+    for any other matrix."""
+
+    def __init__(self) -> None:
+        self._indices: np.ndarray | None = None
+        self._pos: np.ndarray | None = None
+
+    def __call__(self, K: sp.spmatrix, v: np.ndarray) -> sp.spmatrix:
+        if not (sp.isspmatrix_csr(K) and K.has_sorted_indices):
+            return K + sp.diags(v)
+        if self._indices is not K.indices:
+            n = K.shape[0]
+            rows = np.repeat(np.arange(n), np.diff(K.indptr))
+            pos = np.flatnonzero(K.indices == rows)
+            self._indices, self._pos = K.indices, (pos if pos.size == n else None)
+        if self._pos is None:
+            return K + sp.diags(v)
+        data = K.data.copy()
+        data[self._pos] += v
+        A = sp.csr_matrix((data, K.indices, K.indptr), shape=K.shape)
+        A.has_sorted_indices = True
+        return A
 
 
 def lowest_eigenpair(
@@ -178,6 +207,10 @@ def nc_newton_minimize(
     seed: int = 0,
     stall_steps: int = 8,
     strict_spd: bool = False,
+    shift_memory: bool = False,
+    expand_indefinite: bool = False,
+    trust_shift: bool = False,
+    trust_floor: float = 1.0,
 ) -> MinimizerResult:
     """Minimize U by modified Newton (M1) with negative-curvature steps; see the module docstring.
 
@@ -204,10 +237,28 @@ def nc_newton_minimize(
         Factorizations that are not positive definite raise (:class:`SPDFactor` ``strict``), so that μ and τ
         grow until the Newton matrix is positive definite (the wrinkled state); False keeps CHOLMOD's
         default mode.
+    shift_memory : bool
+        One numeric factorization per step (issue 19): the shift (μ of (M1), or τ) of a step whose first
+        factorization failed (the matrix was indefinite at the smaller shift) is kept for the next step
+        instead of being divided by 4 and failing again; τ of the inertia-correcting phase has no floor
+        (it goes down to plain Newton on K).
+    expand_indefinite : bool
+        Where the step needed μ above a value that failed (the Hessian is indefinite), a full Newton step
+        that decreases U is doubled while U keeps decreasing (the shifted Newton step is dominated by
+        the direction of negative curvature, so the escape from a saddle is not capped at α = 1).
+    trust_shift : bool
+        In the inertia-correcting phase, τ of (K + τM) p = −g follows the gain ratio of the full step
+        (a Levenberg–Marquardt trust region, Nielsen's update) instead of α of the line search; the update
+        starts from at least ``trust_floor`` × κ.
+
+    ``timings["n_factor"]`` counts the numeric factorizations (failed ones included).
     """
     t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
-    timings = {"hessian": 0.0, "factor": 0.0, "energy_grad": 0.0, "eigen": 0.0}
+    timings = {"hessian": 0.0, "factor": 0.0, "energy_grad": 0.0, "eigen": 0.0, "n_factor": 0.0}
+    hold = False  # shift_memory: the last factorization needed a larger shift, so keep it for the next step
+    nu_lm = 2.0  # growth factor of τ after a step the model did not predict (trust_shift)
+    shifted = _DiagShift()
     chol = SPDFactor(strict=strict_spd)
     q = np.array(q0, float)
     U = float(energy(q))
@@ -236,18 +287,26 @@ def nc_newton_minimize(
         Dg = np.maximum(Dg, 1e-12 * float(np.mean(np.abs(Dg))))
         t = time.perf_counter()
         solve = None
+        indefinite = False
         while solve is None and tau is not None:
             try:  # inertia-correcting Newton on the exact Hessian: K + τM must be positive definite
-                solve = chol.factor(K + sp.diags(tau * mass))
+                timings["n_factor"] += 1
+                solve = chol.factor(shifted(K, tau * mass) if tau > 0.0 else K)
             except np.linalg.LinAlgError:
-                tau = 4.0 * tau
+                indefinite = True
+                tau = 4.0 * tau if tau > 0.0 else 1e-3 * nc_tol
                 if tau > tau_max:
                     tau = None
         while solve is None:
             try:
-                solve = chol.factor(Kp + sp.diags(mu * Dg))
+                timings["n_factor"] += 1
+                solve = chol.factor(shifted(Kp, mu * Dg))
             except np.linalg.LinAlgError:
+                indefinite = True
                 mu = min(10.0 * mu, mu_max)
+        # the inertia of this step decides the next shift: a factorization that failed keeps the shift
+        # that succeeded for the next step (no μ/4 or τ/4 probe that would fail again)
+        hold = shift_memory and indefinite
         timings["factor"] += time.perf_counter() - t
         gnorm = float(np.linalg.norm(g))
         # Stall: no halving of the residual over ``stall_steps`` Newton steps — the signature of a slow
@@ -259,8 +318,20 @@ def nc_newton_minimize(
             slope = float(g @ p)
             t = time.perf_counter()
             U0 = U
+            rho = float("nan")
+            if trust_shift and tau is not None:
+                # gain ratio of the full step against the quadratic model of the exact Hessian
+                U_full = float(energy(q + p))
+                pred = slope + 0.5 * float(p @ (K @ p))
+                rho = (U_full - U0) / pred if pred < 0.0 else -1.0
             alpha, U_try, accepted = backtrack(energy, q, p, lambda a, Ut: Ut <= U0 + c1 * a * slope,
                                                max_backtracks)
+            if expand_indefinite and indefinite and accepted and alpha == 1.0:
+                for _ in range(10):  # along negative curvature: longer while U keeps decreasing
+                    U_big = float(energy(q + 2.0 * alpha * p))
+                    if not U_big < U_try:
+                        break
+                    alpha, U_try = 2.0 * alpha, U_big
             timings["energy_grad"] += time.perf_counter() - t
             if accepted and slope < 0.0:
                 q = q + alpha * p
@@ -268,9 +339,42 @@ def nc_newton_minimize(
                 g = np.asarray(gradient(q), float)
                 mode = "newton" if tau is None else "shifted_newton"
                 if tau is None:
-                    mu = max(mu / 4.0, mu_min) if alpha == 1.0 else min(mu * 4.0, mu_max)
+                    if alpha >= 1.0:
+                        mu = mu if hold else max(mu / 4.0, mu_min)
+                    else:
+                        mu = min(mu * 4.0, mu_max)
+                elif trust_shift:
+                    # Levenberg–Marquardt update of τ from the gain ratio ρ of the full step (Nielsen 1999,
+                    # Madsen, Nielsen & Tingleff, "Methods for non-linear least squares problems" §3.2):
+                    # τ ← τ·max(⅓, 1 − (2ρ − 1)³) if ρ > 0, else τ ← τ·ν, ν ← 2ν.  A full Newton step that
+                    # the quadratic model predicts badly (the soft pattern modes) raises τ instead of being
+                    # halved by the line search step after step.
+                    t_ref = max(tau, trust_floor * nc_tol)
+                    if rho > 0.0:
+                        tau = t_ref * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+                        nu_lm = 2.0
+                    else:
+                        tau = t_ref * nu_lm
+                        nu_lm *= 2.0
+                    if tau < 1e-6 * nc_tol:
+                        tau = 0.0
+                    if tau > tau_max:
+                        tau = None
+                elif shift_memory:
+                    # no floor: τ follows the current inertia down to 0 (plain Newton on K, which a
+                    # successful strict Cholesky proves positive definite) — the floor 2|λ_min| of an
+                    # earlier state kept the soft (pattern-phase) modes damped for ~100 steps at
+                    # t/W = 4e-5 (benchmarks/RESULTS_wrinkled_dmesh.md §6)
+                    if alpha >= 1.0:
+                        tau = tau if hold else 0.25 * tau
+                    else:
+                        tau = max(4.0 * tau, 1e-3 * nc_tol)
+                    if tau < 1e-6 * nc_tol:
+                        tau = 0.0
+                    if tau > tau_max:
+                        tau = None
                 else:
-                    tau = max(0.5 * tau, tau_floor) if alpha == 1.0 else 4.0 * tau
+                    tau = max(0.5 * tau, tau_floor) if alpha >= 1.0 else 4.0 * tau
                     if tau > tau_max:
                         tau = None
                 it += 1
@@ -278,7 +382,7 @@ def nc_newton_minimize(
                 if r_now <= 0.5 * r_best:
                     r_best, it_best = r_now, it
                 history.append({"kind": mode, "energy": U, "residual": float(np.linalg.norm(g)) / force_scale,
-                                "alpha": alpha, "mu": mu})
+                                "alpha": alpha, "mu": mu, "indefinite": indefinite, "tau": tau, "rho": rho})
                 continue
             # Newton could not decrease U (round-off level or a flat direction): look for negative curvature.
             take_nc = True

@@ -141,7 +141,7 @@ def _prolong(prob: WrinkledProblem, coarse: tuple[np.ndarray, np.ndarray, np.nda
 
 
 def _solve_wrinkled(scene: Scene, resolution: Resolution, *, parities, rtol, nc_rtol, max_iter, time_limit,
-                    hessian, mesh, continuation, coarse_resolution=None):
+                    hessian, mesh, continuation, coarse_resolution=None, given_coarse=None, minimizer=None):
     t_start = time.perf_counter()
     if scene.state != "wrinkled":
         raise ValueError(f"solvers.dmesh.wrinkled solves state 'wrinkled', got {scene.state!r}")
@@ -150,6 +150,10 @@ def _solve_wrinkled(scene: Scene, resolution: Resolution, *, parities, rtol, nc_
     coarse_res = coarser_level(resolution, scene.L) if (continuation and mesh is None) else None
     if coarse_resolution is not None:
         coarse_res = coarse_resolution
+    if given_coarse is not None:  # nested iteration (solvers.dmesh.wrinkled.nested): states given
+        coarse_key, cstates = given_coarse
+        coarse_states = {k: v for k, v in cstates.items() if v[3]}
+        coarse_res = None
     if coarse_res is not None:
         csol, cstates = _coarse_solve(scene, coarse_res, parities=parities, rtol=rtol, nc_rtol=nc_rtol,
                                         max_iter=max_iter, time_limit=time_limit, hessian=hessian, mesh=None,
@@ -176,13 +180,14 @@ def _solve_wrinkled(scene: Scene, resolution: Resolution, *, parities, rtol, nc_
         label = f"{coarse_states[par][4]}; continued from {coarse_key}" if par in coarse_states else ""
         results.append(solve_parity(prob, scene, resolution, q_plane, stencil, rtol=rtol, nc_rtol=nc_rtol,
                                      max_iter=max_iter, time_limit=max(left, 1.0), hessian=hessian,
-                                     q_start=q_start, start_label=label))
+                                     q_start=q_start, start_label=label, minimizer=minimizer))
     U_plane = problems[parities[0]].energy.energy(problems[parities[0]].quarter.unknowns(u_plane_q))
     r0 = saddle_to_continue(results)
     if r0 is not None:
         left = time_limit - (time.perf_counter() - t_start)
         half, rh = solve_half(problems[r0.parity], r0, scene, resolution, stencil, rtol=rtol, nc_rtol=nc_rtol,
-                               max_iter=max_iter, time_limit=max(left, 1.0), hessian=hessian)
+                               max_iter=max_iter, time_limit=max(left, 1.0), hessian=hessian,
+                               minimizer=minimizer)
         problems[(1, 0)] = half  # type: ignore[assignment]
         results.append(rh)
     certified = [r for r in results if r.certificate["certified"]]
@@ -237,7 +242,8 @@ def _solve_wrinkled(scene: Scene, resolution: Resolution, *, parities, rtol, nc_
             "per_parity": [{"parity": r.parity, "energy": r.energy, "converged": r.converged,
                             "iterations": r.iterations, "message": r.message, "label": r.label,
                             "certificate": r.certificate, "wall": r.wall, "timings": r.timings,
-                            "step_kinds": [hh["kind"] for hh in r.history]} for r in results],
+                            "step_kinds": [hh["kind"] for hh in r.history],
+                            "n_factor": int(r.timings.get("n_factor", 0))} for r in results],
             "setup_wall": t_setup, "continued_from": coarse_key, "coarse_wall": t_coarse,
             "n_triangles_mesh": int(tri.shape[0]), "n_triangles_budget": int(n_budget),
             "n_dofs_solved": int(prob.energy.n_unknowns), "hessian": hessian, "rtol": rtol,

@@ -36,7 +36,10 @@ class ParityResult:
 
 def solve_parity(prob: WrinkledProblem, scene: Scene, resolution: Resolution, q_plane: np.ndarray,
                   stencil: Any, *, rtol: float, nc_rtol: float, max_iter: int, time_limit: float,
-                  hessian: str, q_start: np.ndarray | None = None, start_label: str = "") -> ParityResult:
+                  hessian: str, q_start: np.ndarray | None = None, start_label: str = "",
+                  minimizer: dict[str, Any] | None = None) -> ParityResult:
+    """Minimize one parity class from its start (``q_start``, else ``scene.start``); ``minimizer``: extra
+    options of :func:`nc_newton_minimize` (e.g. ``shift_memory``, ``mu0``), None for its defaults."""
     t0 = time.perf_counter()
     h = resolution.h(scene.L)
     rng = np.random.default_rng(scene.seed + 1000 * (prob.parity[1] < 0))
@@ -61,7 +64,7 @@ def solve_parity(prob: WrinkledProblem, scene: Scene, resolution: Resolution, q_
     res = nc_newton_minimize(en.energy, en.gradient, lambda q: prob.hessians(q, hessian), q0,
                              prob.quarter.mass, force_scale=2.0 * scene.T, nc_tol=kappa,
                              nc_length=0.05 * h * np.sqrt(scene.T), rtol=rtol, max_iter=max_iter,
-                             time_limit=time_limit, seed=scene.seed, strict_spd=True)
+                             time_limit=time_limit, seed=scene.seed, strict_spd=True, **(minimizer or {}))
     cert = certify(prob, res.q, rtol, stencil) if res.converged else _not_certified(res.residual)
     return ParityResult(prob.parity, res.q, float(res.energy), bool(res.converged), int(res.iterations),
                         res.message, label, cert, list(res.history), dict(res.timings),
@@ -76,8 +79,8 @@ def _not_certified(residual: float) -> dict[str, Any]:
 
 
 def solve_half(prob: WrinkledProblem, r: ParityResult, scene: Scene, resolution: Resolution, stencil: Any,
-               *, rtol: float, nc_rtol: float, max_iter: int, time_limit: float, hessian: str
-               ) -> tuple[HalfProblem, ParityResult]:
+               *, rtol: float, nc_rtol: float, max_iter: int, time_limit: float, hessian: str,
+               minimizer: dict[str, Any] | None = None) -> tuple[HalfProblem, ParityResult]:
     """Continue a quarter saddle (negative only in the y-asymmetric sector) on the half sheet."""
     t0 = time.perf_counter()
     half = build_half_problem(prob, stencil)
@@ -91,7 +94,7 @@ def solve_half(prob: WrinkledProblem, r: ParityResult, scene: Scene, resolution:
     res = nc_newton_minimize(en.energy, en.gradient, lambda q: half.hessians(q, hessian), q0, half.mass,
                              force_scale=2.0 * scene.T, nc_tol=1e-6 * nc_rtol * scene.T / h**2,
                              nc_length=0.05 * h * np.sqrt(scene.T), rtol=rtol, max_iter=max_iter,
-                             time_limit=time_limit, seed=scene.seed, strict_spd=True)
+                             time_limit=time_limit, seed=scene.seed, strict_spd=True, **(minimizer or {}))
     iters, history, timings = res.iterations, list(res.history), dict(res.timings)
     cert = certify_half(half, res.q, rtol, stencil) if res.converged else None
     for _ in range(3):
@@ -105,14 +108,18 @@ def solve_half(prob: WrinkledProblem, r: ParityResult, scene: Scene, resolution:
             break
         g = en.gradient(res.q)
         d = -d if float(g @ d) > 0 else d
-        alpha = ray_minimum(en.energy, res.q, d / float(np.max(np.abs(d))), 1e-3 * h)
+        d = d / float(np.max(np.abs(d)))
+        # both signs (at a saddle g·d ≈ 0, the quartic terms choose) and every α of the scan
+        best = min(((ray_minimum(en.energy, res.q, s * d, 1e-3 * h, scan=24), s) for s in (1.0, -1.0)),
+                   key=lambda t: en.energy(res.q + t[0] * t[1] * d))
+        alpha, d = best[0], best[1] * d
         if alpha == 0.0:
             break
         res = nc_newton_minimize(en.energy, en.gradient, lambda q: half.hessians(q, hessian),
-                                 res.q + alpha * d / float(np.max(np.abs(d))), half.mass,
+                                 res.q + alpha * d, half.mass,
                                  force_scale=2.0 * scene.T, nc_tol=1e-6 * nc_rtol * scene.T / h**2,
                                  nc_length=0.05 * h * np.sqrt(scene.T), rtol=rtol, max_iter=max_iter,
-                                 time_limit=left, seed=scene.seed, strict_spd=True)
+                                 time_limit=left, seed=scene.seed, strict_spd=True, **(minimizer or {}))
         iters += res.iterations
         history += list(res.history)
         cert = certify_half(half, res.q, rtol, stencil) if res.converged else None

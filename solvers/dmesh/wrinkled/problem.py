@@ -48,6 +48,9 @@ class WrinkledProblem:
 
     def hessians(self, q: np.ndarray, mode: str = "exact") -> tuple[sp.csr_matrix, sp.csr_matrix]:
         """(K, K_mod): K = K_s + K_b exact; K_mod = K ("exact") or K_s⁺ + K_b ("tension_field")."""
+        if mode == "exact":  # one cached pattern, no tension-field part (SheetEnergy.exact_hessian)
+            K = self.energy.exact_hessian(q)
+            return K, K
         Ks, Ksp, Kb = self.energy.hessians(q)
         K = (Ks + Kb).tocsr()
         return K, (K if mode == "exact" else (Ksp + Kb).tocsr())
@@ -90,6 +93,9 @@ class HalfProblem:
     triangles: np.ndarray
 
     def hessians(self, q: np.ndarray, mode: str = "exact") -> tuple[sp.csr_matrix, sp.csr_matrix]:
+        if mode == "exact":
+            K = self.energy.exact_hessian(q)
+            return K, K
         Ks, Ksp, Kb = self.energy.hessians(q)
         K = (Ks + Kb).tocsr()
         return K, (K if mode == "exact" else (Ksp + Kb).tocsr())

@@ -15,16 +15,23 @@ from solvers.dmesh.wrinkled.problem import WrinkledProblem
 __all__ = ["ray_minimum", "zeta_unknowns", "seed_direction"]
 
 
-def ray_minimum(energy, q: np.ndarray, d: np.ndarray, a0: float) -> float:
-    """α minimizing U(q + α d) on the grid a0·2^k (k ≥ 0), by doubling while U decreases (0 if none)."""
+def ray_minimum(energy, q: np.ndarray, d: np.ndarray, a0: float, scan: int = 0) -> float:
+    """α minimizing U(q + α d) on the grid a0·2^k (k ≥ 0), by doubling while U decreases (0 if none).
+
+    ``scan`` > 0: every k < ``scan`` is tried and the best taken, whether or not U decreased at the smaller
+    α — at a saddle of weak negative curvature, U(q + a0 d) − U(q) can be below the round-off of U, so
+    stopping at the first α without decrease would miss the escape (the 128k saddle of
+    benchmarks/RESULTS_wrinkled_dmesh.md §1).
+    """
     U0 = energy(q)
     best, U_best = 0.0, U0
     a = a0
-    for _ in range(40):
+    for k in range(max(40, scan)):
         U = energy(q + a * d)
-        if not U < U_best:
+        if U < U_best:
+            best, U_best = a, U
+        elif k >= scan:
             break
-        best, U_best = a, U
         a *= 2.0
     return best
 
