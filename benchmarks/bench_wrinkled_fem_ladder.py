@@ -14,6 +14,7 @@ import os
 import time
 
 from solvers.api import Resolution, Scene
+from solvers.fem import wrinkled as wr
 from solvers.fem.wrinkled_ladder import expected_wavelength
 from solvers.fem.wrinkled_nested import solve_nested
 
@@ -29,7 +30,12 @@ def main() -> None:
     ap.add_argument("--xcells", type=float, nargs="+", default=None)
     ap.add_argument("--no-reseed", action="store_true")
     ap.add_argument("--start", default="default")
+    ap.add_argument("--fine-rtol", type=float, default=1e-9)
+    ap.add_argument("--history", action="store_true", help="print the finest level's Newton history")
+    ap.add_argument("--budget", type=float, default=None, help="wrinkled.TIME_BUDGET (s) for this run")
     args = ap.parse_args()
+    if args.budget is not None:
+        wr.TIME_BUDGET = args.budget
     scene = Scene.from_thickness(args.tw, T=args.T, nu=0.4, state="wrinkled", L=args.L, start=args.start)
     print(f"scene: t/W = {args.tw}, eps = {scene.eps:.6e}, T = {scene.T}, L = {scene.L}, "
           f"lambda_exp = {expected_wavelength(scene):.5f}, rows = {args.rows}, xcells = {args.xcells}, "
@@ -37,14 +43,20 @@ def main() -> None:
     t0 = time.perf_counter()
     xc = None if args.xcells is None else (tuple(args.xcells) if len(args.xcells) > 1 else args.xcells[0])
     sol = solve_nested(scene, Resolution("ci", 0), rows=tuple(args.rows), x_cells_per_y=xc,
-                       reseed=not args.no_reseed)
+                       reseed=not args.no_reseed, fine_rtol=args.fine_rtol)
     wall = time.perf_counter() - t0
-    print("level | nx x ny | rows/period | DOFs | steps | fact (failed) | wall s | s/step | lambda")
+    print("level | nx x ny | rows/period | DOFs | steps (to 1e-7) | fact (failed) | wall s | s/step | lambda")
     for i, r in enumerate(sol.meta.extra["ladder"]):
         per = r["wall_time"] / max(r["steps"], 1)
-        print(f"{i} | {r['nx']} x {r['ny']} | {r['rows_per_period']:.2f} | {r['dofs']} | {r['steps']} | "
+        print(f"{i} | {r['nx']} x {r['ny']} | {r['rows_per_period']:.2f} | {r['dofs']} | {r['steps']} "
+              f"({r['steps_to_certificate_rtol']}) | "
               f"{r['factorizations']} ({r['failed_factorizations']}) | {r['wall_time']:.1f} | {per:.3f} | "
               f"{r['wavelength']:.5f}")
+    if args.history:
+        hist = sol.meta.extra["ladder"][-1]["history"]
+        for k, (U, dec, mu, alpha) in enumerate(hist):
+            print(f"  step {k:3d}: U - U_end = {U - sol.energy: .3e}, decrement {dec:.2e}, mu {mu:.1e}, "
+                  f"alpha {alpha:g}")
     lam, A = centre_observables(sol)
     gain = sol.reference_planar_energy - sol.energy
     print(f"wall {wall:.1f} s, load {os.getloadavg()[0]:.2f}, converged = {sol.meta.converged}")

@@ -15,17 +15,17 @@ continue.  The Solution records each level's rows per period, Newton steps, nume
 from __future__ import annotations
 
 import dataclasses
-import math
 import time
 from typing import Any
 
 from solvers.api import NotSupported, Resolution, Scene, Solution
 from solvers.fem.fvk import FvKProblem
 from solvers.fem.linalg import SPDSolver
-from solvers.fem.newton import minimize
-from solvers.fem.wrinkled import (CERTIFICATE_RTOL, TIME_BUDGET, Y_PARITIES, ClassSolve, _scale, best_branch,
+from solvers.fem.newton import RTOL, minimize
+from solvers.fem import wrinkled as _wr
+from solvers.fem.wrinkled import (CERTIFICATE_RTOL, Y_PARITIES, ClassSolve, _scale, best_branch,
                                   classify_branches, energy_scale, finish_wrinkled, solve_class)
-from solvers.fem.wrinkled_field import prolong
+from solvers.fem.wrinkled_field import WrinkledField, prolong, wrinkle_count
 from solvers.fem.wrinkled_ladder import LadderLevel, expected_wavelength, ladder_levels
 from solvers.fem.wrinkled_starts import planar_state
 
@@ -38,9 +38,9 @@ RESEED_TOLERANCE = 0.3
 
 
 def refine_branch(scene: Scene, branch: ClassSolve, coarse: tuple, level: LadderLevel, *,
-                  deadline: float | None = None, scaling: str = "jacobi") -> ClassSolve:
-    """The branch's state prolonged from the mesh ``coarse`` to ``level`` and minimized there in the
-    branch's own symmetry space (its ``FvKProblem.parities``)."""
+                  deadline: float | None = None, scaling: str = "jacobi", rtol: float = RTOL) -> ClassSolve:
+    """The branch's state prolonged from the mesh ``coarse`` to ``level`` and minimized there (to the
+    relative Newton decrement ``rtol``) in the branch's own symmetry space (its ``FvKProblem.parities``)."""
     t0 = time.perf_counter()
     p = branch.problem
     problem = FvKProblem(level.x, level.y, nu=p.nu, T=p.T, B=p.B, loading=p.loading, parities=p.parities)
@@ -48,7 +48,7 @@ def refine_branch(scene: Scene, branch: ClassSolve, coarse: tuple, level: Ladder
     U_plane = problem.enthalpy(planar_state(problem, solver))
     q0 = problem.from_raw(prolong(branch.raw, coarse, (level.x, level.y)))
     res = minimize(problem, q0, _scale(problem, scaling, None), energy_scale=energy_scale(scene),
-                   deadline=deadline, solver=solver)
+                   deadline=deadline, solver=solver, rtol=rtol)
     return ClassSolve(parity_y=branch.parity_y, label=f"{branch.label} → refined", problem=problem,
                       result=res, raw=problem.raw(res.q), energy=res.energy, planar_energy=U_plane,
                       eps_c=branch.eps_c, wall_time=time.perf_counter() - t0,
@@ -66,18 +66,23 @@ def _record(levels_out: list[dict[str, Any]], level: LadderLevel, solves: list[C
                        "dofs": sum(s.problem.n for s in solves), "steps": its, "factorizations": fact,
                        "failed_factorizations": sum(s.result.failed_factorizations for s in solves),
                        "wall_time": wall, "wavelength": wavelength, "steps_to_certificate_rtol": to_cert,
-                       "classes": [s.label for s in solves]})
+                       "classes": [s.label for s in solves],
+                       "history": [(h["U"], h["decrement"], h["mu"], h["alpha"]) for h in hist]})
 
 
 def solve_nested(scene: Scene, resolution: Resolution, *, rows: tuple[float, ...] = LADDER_ROWS,
                  x_cells_per_y: float | tuple[float, ...] | None = None, reseed: bool = True,
-                 scaling: str = "jacobi") -> Solution:
+                 scaling: str = "jacobi", fine_rtol: float = RTOL) -> Solution:
     """The wrinkled state by nested iteration on a λ-sized ladder (module docstring).  ``resolution`` is
-    recorded in the Solution; the meshes come from ``rows`` (rows per period per level)."""
+    recorded in the Solution; the meshes come from ``rows`` (rows per period per level); the finer levels'
+    Newton stops at the relative decrement ``fine_rtol`` (≤ ``wrinkled.CERTIFICATE_RTOL``, which the
+    certificate checks)."""
+    if not 0.0 < fine_rtol <= CERTIFICATE_RTOL:
+        raise ValueError(f"fine_rtol must be in (0, {CERTIFICATE_RTOL:g}], got {fine_rtol!r}")
     if scene.clamp != "clamped":
         raise NotSupported("fem wrinkled: only clamped short edges (u_y = 0) are implemented")
     t0 = time.perf_counter()
-    deadline = t0 + TIME_BUDGET
+    deadline = t0 + _wr.TIME_BUDGET
     kw = {} if x_cells_per_y is None else {"x_cells_per_y": x_cells_per_y}
     levels = ladder_levels(scene, rows, **kw)
     lam_exp = expected_wavelength(scene)
@@ -104,9 +109,10 @@ def solve_nested(scene: Scene, resolution: Resolution, *, rows: tuple[float, ...
     branch, mesh = solves[best], mesh0
     for lev in levels[1:]:
         tl = time.perf_counter()
-        branch = refine_branch(scene, branch, mesh, lev, deadline=deadline, scaling=scaling)
+        branch = refine_branch(scene, branch, mesh, lev, deadline=deadline, scaling=scaling, rtol=fine_rtol)
         mesh = (lev.x, lev.y)
-        _record(out, lev, [branch], time.perf_counter() - tl, math.nan)
+        lam = wrinkle_count(*WrinkledField(lev.x, lev.y, branch.raw, scene.nu).center_profile())[0]
+        _record(out, lev, [branch], time.perf_counter() - tl, lam)
     diag: dict[str, float] = {"ladder_levels": float(len(levels)), "ladder_expected_wavelength": lam_exp,
                               "ladder_reseeded_k": reseeded}
     for i, rec in enumerate(out):

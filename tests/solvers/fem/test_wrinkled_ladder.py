@@ -190,3 +190,4 @@ def test_nested_solve_records_each_level_and_polishes_on_the_finest() -> None:
     assert sol.diagnostics["ladder_1_steps"] == ladder[1]["steps"]
     assert sol.diagnostics["ny"] == ladder[1]["ny"]
     assert abs(ladder[0]["wavelength"] / expected_wavelength(scene) - 1) < 0.3
+    assert ladder[1]["wavelength"] == pytest.approx(sol.branches[0].wavelength, rel=1e-12)
