@@ -13,7 +13,7 @@ The wrinkled state's ladder is that of ``repro.fit.ladder_error``: where a coars
 (``reference_kind`` "finest"); where the finest level does not resolve it, no error is measurable at all
 (``reference_kind`` "none", ``rel_error`` NaN).  U − U_TFT pairs each wrinkled level with the
 tension-field row of the same level (``repro.studies.with_energy_over_tft``); its wall time is the sum of
-the two solves.
+the two solves, and it is converged only where both are.
 """
 
 from __future__ import annotations
@@ -84,14 +84,20 @@ def _error(vals: list[float], status: list[str]) -> tuple[float, float, str]:
     return ref, order, "richardson"
 
 
+def _true(v: object) -> bool:
+    """A stored flag (a bool, or its text after a CSV round trip) as a bool."""
+    return str(v).strip().lower() in ("true", "1", "1.0")
+
+
 def _series(solver: str, state: str, obs: str, table: pd.DataFrame, tier: str, version: str) -> list[dict]:
     """The rows of one solver × state × observable from the stored rows ``table`` of its ladder."""
-    mine, cost = table[table.state == state], None
-    if obs in DERIVED:
+    mine, cost, ref_ok = table[table.state == state], None, None
+    if obs in DERIVED:  # its cost and convergence are those of both solves it needs
         paired = DERIVED[obs][1](table)
         mine = paired[paired[obs].notna()] if obs in paired else mine.iloc[0:0]
         ref_rows = table[table.state == DERIVED[obs][0]].set_index("level")
         cost = {int(lv): float(ref_rows.wall_time.get(lv, math.nan)) for lv in mine.level}
+        ref_ok = {int(lv): _true(ref_rows.converged.get(lv, False)) for lv in mine.level}
     mine = mine.sort_values("level")
     vals = [float(v) for v in mine.get(obs, pd.Series(dtype=float))]
     if len(vals) < 3 or not all(math.isfinite(v) for v in vals[-3:]):
@@ -104,7 +110,8 @@ def _series(solver: str, state: str, obs: str, table: pd.DataFrame, tier: str, v
                     "n_triangles": int(r["n_triangles"]), "n_dofs": int(r["n_dofs"]),
                     "wall_time": float(r["wall_time"]) + (cost[int(r["level"])] if cost else 0.0),
                     "value": v, "reference": ref, "observed_order": order, "rel_error": rel,
-                    "converged": bool(r["converged"]), "status": str(r["status"]), "reference_kind": kind,
+                    "converged": _true(r["converged"]) and (ref_ok is None or ref_ok[int(r["level"])]),
+                    "status": str(r["status"]), "reference_kind": kind,
                     "rows_per_wavelength": float(r.get("rows_per_wavelength", math.nan)),
                     "tier": tier, "code_version": version})
     return out

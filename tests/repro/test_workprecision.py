@@ -25,7 +25,7 @@ def _put(store: Store, version: dict[str, str], solver: str, scene, level: int, 
     row = {k: getattr(scene, k) for k in SCENE_COLUMNS}
     row.update(key=job.key(version[solver]), code_version=version[solver], solver=solver, tier=TIER,
                level=level, n_triangles=job.resolution.n_triangles(scene.L), n_dofs=10, status=status,
-               converged=True, iterations=1, residual=0.0, wall_time=wall, message="", **values)
+               iterations=1, residual=0.0, wall_time=wall, message="", **{"converged": True, **values})
     store.put(row)
 
 
@@ -64,7 +64,7 @@ def test_wrinkled_ladders_say_what_is_under_resolved(store) -> None:
         # fem resolves λ on its finest level only; dmesh on none
         _put(st, ver, "fem", sc, lv, "ok" if lv == levels[-1] else UNDER_RESOLVED, wall=2.0,
              wrinkle_wavelength=lam[lv], wrinkle_amplitude=1e-3, U=-1.0 - 0.01 * lv, rows_per_wavelength=16.0)
-        _put(st, ver, "fem", tft, lv, wall=0.5, U=-1.2)
+        _put(st, ver, "fem", tft, lv, wall=0.5, U=-1.2, converged=lv != levels[-1])
         _put(st, ver, "dmesh", sc, lv, UNDER_RESOLVED, wrinkle_wavelength=lam[lv], wrinkle_amplitude=1e-3,
              U=-1.0, rows_per_wavelength=3.5 * 2.0**lv)
         _put(st, ver, "dmesh", tft, lv, U=-1.1)
@@ -77,6 +77,7 @@ def test_wrinkled_ladders_say_what_is_under_resolved(store) -> None:
     gap = df[(df.solver == "fem") & (df.observable == "U_minus_tft")].sort_values("level")
     assert list(gap.value) == pytest.approx([-1.0 - 0.01 * lv + 1.2 for lv in levels])
     assert list(gap.wall_time) == pytest.approx([2.5] * 3)  # both solves it needs
+    assert list(gap.converged) == [True, True, False]  # its finest tension-field solve did not converge
     dm = df[df.solver == "dmesh"]
     assert set(dm.reference_kind) == {"none"} and dm.rel_error.isna().all()
     tt = time_to(df, 1e-2).set_index(["solver", "observable"])["time to 0.01"]
