@@ -147,6 +147,7 @@ def _solve_wrinkled(scene: Scene, resolution: Resolution, *, parities, rtol, nc_
         raise ValueError(f"solvers.dmesh.wrinkled solves state 'wrinkled', got {scene.state!r}")
     coarse_states: dict = {}
     coarse_key = None
+    coarse_levels: list[dict] = []
     coarse_res = coarser_level(resolution, scene.L) if (continuation and mesh is None) else None
     if coarse_resolution is not None:
         coarse_res = coarse_resolution
@@ -160,6 +161,7 @@ def _solve_wrinkled(scene: Scene, resolution: Resolution, *, parities, rtol, nc_
                                         continuation=True)
         coarse_states = {k: v for k, v in cstates.items() if v[3]}  # converged coarse minima only
         coarse_key = coarse_res.key()
+        coarse_levels = list(csol.meta.extra.get("levels", []))
     t_coarse = time.perf_counter() - t_start
     n_budget = resolution.n_triangles(scene.L)
     pq, tq = mesh if mesh is not None else planar_mesh(scene.L, n_budget, symmetric=True)
@@ -250,6 +252,15 @@ def _solve_wrinkled(scene: Scene, resolution: Resolution, *, parities, rtol, nc_
             "stress_measure": "second Piola-Kirchhoff S = C:E (per flat facet)",
         },
     )
+    lam_best = min(branches, key=lambda b: b.energy).wavelength
+    # every level of the continuation, coarse → this one: rows per period (λ of the lowest branch / h_across),
+    # Newton steps and numeric factorizations per parity (issue 19)
+    meta.extra["levels"] = coarse_levels + [{
+        "level": resolution.key(), "n_triangles": int(tri.shape[0]), "h_across": h_across,
+        "wavelength": float(lam_best), "rows": float(lam_best / h_across),
+        "steps": [int(r.iterations) for r in results], "n_factor": [int(r.timings.get("n_factor", 0))
+                                                                     for r in results],
+        "parities": [r.parity for r in results], "wall": time.perf_counter() - t_start - t_coarse}]
     states = {r.parity: (pts, tri, problems[r.parity].energy.displacement(r.q), r.converged, r.label)
               for r in results if r.parity in parities}
     return Solution(

@@ -158,3 +158,15 @@ def test_nested_iteration_records_every_level():
         assert len(rec["steps"]) == len(rec["n_factor"]) == 1
         assert rec["n_factor"][0] >= rec["steps"][0] > 0 or not rec["certified"]
     assert levels[0]["n_triangles"] < levels[1]["n_triangles"]
+
+
+def test_the_tier_driver_records_rows_steps_and_factorizations_per_level():
+    from solvers.dmesh.wrinkled import solve_wrinkled
+
+    sol = solve_wrinkled(Scene(state="wrinkled", eps=2e-7), Resolution("ci", -1), parities=((1, 1),),
+                         max_iter=60, time_limit=120.0)
+    (rec,) = sol.meta.extra["levels"]  # ci −1 has no continuation level (h > CONTINUATION_H below it)
+    best = min(sol.branches, key=lambda b: b.energy)
+    assert rec["rows"] == pytest.approx(best.wavelength / sol.h_across)
+    assert rec["steps"] == [sol.meta.extra["per_parity"][0]["iterations"]]
+    assert rec["n_factor"][0] >= rec["steps"][0] > 0
