@@ -149,6 +149,7 @@ class Store:
         self._cache: dict[Path, tuple[str | None, pd.DataFrame]] = {}
         self._index: dict[str, dict[str, Any]] = {}
         self._index_digest: str | None = None
+        self._inferred: dict[Path, int] = {}  # per table: rows whose tier was read from their keys
         self._refresh_index()  # a corrupt or mislabelled table is refused when the store is opened
 
     # -- reading ------------------------------------------------------------------------------------
@@ -181,7 +182,7 @@ class Store:
         inferred = df.loc[missing, "key"].map(key_tier)
         df["tier"] = (df["tier"] if "tier" in df else pd.Series(np.nan, index=df.index)).astype(object)
         df.loc[missing, "tier"] = inferred.where(inferred.notna(), np.nan)
-        self._inferred = {**getattr(self, "_inferred", {}), path: int(inferred.notna().sum())}
+        self._inferred[path] = int(inferred.notna().sum())
         return df
 
     def _check_tier_on_read(self, path: Path, df: pd.DataFrame) -> None:
@@ -191,8 +192,7 @@ class Store:
         foreign = tiers[tiers != self.tier]
         if len(foreign):
             found = ", ".join(f"{t!r} ({n} rows)" for t, n in foreign.value_counts().items())
-            how = (" (rows without a tier column: their keys name it)"
-                   if getattr(self, "_inferred", {}).get(path) else "")
+            how = " (rows without a tier column: their keys name it)" if self._inferred.get(path) else ""
             whole = "it" if len(foreign) == len(df) else f"it (or those {len(foreign)} rows)"
             raise TierMismatch(f"{path} holds rows of tier {found}{how}, but it is in the results folder of "
                                f"tier {self.tier!r}: copied from another tier's folder? Move {whole} back to "
