@@ -6,6 +6,7 @@ Run (heavy: share the machine, one at a time):
     python benchmarks/bench_wrinkled_dmesh.py level --eps-ratio 0.06 --level 1      # one ci solve
     python benchmarks/bench_wrinkled_dmesh.py steps            # per-step cost at 128k, no full solve
     python benchmarks/bench_wrinkled_dmesh.py nested --aspect 3  # λ-sized ladder + nested iteration, 128k
+    python benchmarks/bench_wrinkled_dmesh.py single --level 0 --opts '{"shift_memory": true}'  # one level
 
 Scene: L̃ = 8, ν = 0.4, T̃ = 0.01, load control, clamped (Part II, Secs. III, V).  ε_c = 9.90e-7 is the
 dmesh buckling threshold of this scene at ci +1 (solvers/dmesh/buckling.py).
@@ -244,6 +245,36 @@ def cmd_nested(args: argparse.Namespace) -> None:
                       "ladder": sol.meta.extra["ladder"]}, default=str))
 
 
+def cmd_single(args: argparse.Namespace) -> None:
+    """One level without continuation at t/W = ``--tw``: the ci level ``--level`` or a quarter mesh of
+    ``--counts NX NY`` (solvers/dmesh/wrinkled/ladder.py), start ``--start``, minimizer options ``--opts``
+    (JSON, e.g. '{"shift_memory": true}').  Prints per parity the steps, numeric factorizations, the step
+    kinds (n: Newton with μ, s: inertia-shifted Newton, c: negative curvature) and the timings."""
+    from solvers.dmesh.wrinkled.ladder import _level, expected_wavelength, level_mesh
+
+    sc = Scene.from_thickness(args.tw, state="wrinkled", T=0.01).replace(start=args.start)
+    if args.counts:
+        lev = _level(args.counts[0], args.counts[1], expected_wavelength(sc.eps, sc.L))
+        mesh, res = level_mesh(lev, sc.L), Resolution.budget(lev.n_triangles)
+    else:
+        mesh, res = None, Resolution("ci", args.level)
+    c0, t0 = time.process_time(), time.perf_counter()
+    sol, _ = wrinkled_driver._solve_wrinkled(
+        sc, res, parities=((1, 1), (1, -1)), rtol=1e-9, nc_rtol=1e-7, max_iter=400,
+        time_limit=args.time_limit, hessian="exact", mesh=mesh, continuation=False,
+        minimizer=json.loads(args.opts) if args.opts else None)
+    print(json.dumps({"n_tri": sol.meta.extra["n_triangles_mesh"], "wall": time.perf_counter() - t0,
+                      "cpu": time.process_time() - c0, "certified": sol.meta.converged,
+                      "options": args.opts}))
+    for p in sol.meta.extra["per_parity"]:
+        kinds = "".join("c" if k == "negative_curvature" else k[0] for k in p["step_kinds"])
+        print(p["parity"], "steps", p["iterations"], "n_factor", p["n_factor"],
+              p["certificate"]["per_sector"], kinds, {k: round(v, 2) for k, v in p["timings"].items()})
+    for b in sol.branches:
+        print(f"  {b.label[-24:]}: U = {b.energy:.16e}, lambda = {b.wavelength:.4f}, "
+              f"{b.n_wrinkles} half-waves, rows {b.wavelength / sol.h_across:.2f}, certified {b.certified}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -271,9 +302,16 @@ def main() -> None:
     p.add_argument("--expand", action="store_true")
     p.add_argument("--no-memory", action="store_true")
     p.add_argument("--time-limit", type=float, default=1800.0)
+    p = sub.add_parser("single")
+    p.add_argument("--tw", type=float, default=4e-5)
+    p.add_argument("--level", type=int, default=0)
+    p.add_argument("--counts", type=int, nargs=2, default=None)
+    p.add_argument("--start", default="default")
+    p.add_argument("--opts", default="")
+    p.add_argument("--time-limit", type=float, default=3000.0)
     args = ap.parse_args()
     {"speed": cmd_speed, "steps": cmd_steps, "rows": cmd_rows, "level": cmd_level,
-     "nested": cmd_nested}[args.cmd](args)
+     "nested": cmd_nested, "single": cmd_single}[args.cmd](args)
 
 
 if __name__ == "__main__":

@@ -211,6 +211,7 @@ def nc_newton_minimize(
     expand_indefinite: bool = False,
     trust_shift: bool = False,
     trust_floor: float = 1.0,
+    seek: bool = False,
 ) -> MinimizerResult:
     """Minimize U by modified Newton (M1) with negative-curvature steps; see the module docstring.
 
@@ -246,6 +247,10 @@ def nc_newton_minimize(
         Where the step needed μ above a value that failed (the Hessian is indefinite), a full Newton step
         that decreases U is doubled while U keeps decreasing (the shifted Newton step is dominated by
         the direction of negative curvature, so the escape from a saddle is not capped at α = 1).
+    seek : bool
+        After the Armijo step α, one more energy evaluation at the minimum of the parabola through U(0),
+        g·p and U(α) (within [α/4, 4α]), taken if lower: a line search that seeks the minimum along the
+        Newton direction, as Surface Evolver's ``hessian_seek``.
     trust_shift : bool
         In the inertia-correcting phase, τ of (K + τM) p = −g follows the gain ratio of the full step
         (a Levenberg–Marquardt trust region, Nielsen's update) instead of α of the line search; the update
@@ -326,6 +331,17 @@ def nc_newton_minimize(
                 rho = (U_full - U0) / pred if pred < 0.0 else -1.0
             alpha, U_try, accepted = backtrack(energy, q, p, lambda a, Ut: Ut <= U0 + c1 * a * slope,
                                                max_backtracks)
+            alpha_ls = alpha  # the Armijo step: what μ and τ adapt to
+            if seek and accepted and slope < 0.0:
+                # the minimum of the parabola through U(0), U'(0) = g·p and U(α) (Surface Evolver's
+                # hessian_seek seeks the minimum along the Newton direction; Nocedal & Wright §3.5)
+                curv = (U_try - U0 - alpha * slope) / alpha**2
+                if curv > 0.0:
+                    a_star = min(max(-slope / (2.0 * curv), 0.25 * alpha), 4.0 * alpha)
+                    if abs(a_star - alpha) > 0.1 * alpha:
+                        U_star = float(energy(q + a_star * p))
+                        if np.isfinite(U_star) and U_star < U_try:
+                            alpha, U_try = a_star, U_star
             if expand_indefinite and indefinite and accepted and alpha == 1.0:
                 for _ in range(10):  # along negative curvature: longer while U keeps decreasing
                     U_big = float(energy(q + 2.0 * alpha * p))
@@ -339,7 +355,7 @@ def nc_newton_minimize(
                 g = np.asarray(gradient(q), float)
                 mode = "newton" if tau is None else "shifted_newton"
                 if tau is None:
-                    if alpha >= 1.0:
+                    if alpha_ls >= 1.0:
                         mu = mu if hold else max(mu / 4.0, mu_min)
                     else:
                         mu = min(mu * 4.0, mu_max)
@@ -365,7 +381,7 @@ def nc_newton_minimize(
                     # successful strict Cholesky proves positive definite) — the floor 2|λ_min| of an
                     # earlier state kept the soft (pattern-phase) modes damped for ~100 steps at
                     # t/W = 4e-5 (benchmarks/RESULTS_wrinkled_dmesh.md §6)
-                    if alpha >= 1.0:
+                    if alpha_ls >= 1.0:
                         tau = tau if hold else 0.25 * tau
                     else:
                         tau = max(4.0 * tau, 1e-3 * nc_tol)
@@ -374,7 +390,7 @@ def nc_newton_minimize(
                     if tau > tau_max:
                         tau = None
                 else:
-                    tau = max(0.5 * tau, tau_floor) if alpha >= 1.0 else 4.0 * tau
+                    tau = max(0.5 * tau, tau_floor) if alpha_ls >= 1.0 else 4.0 * tau
                     if tau > tau_max:
                         tau = None
                 it += 1
