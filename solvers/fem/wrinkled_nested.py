@@ -24,7 +24,8 @@ from solvers.fem.linalg import SPDSolver
 from solvers.fem.newton import RTOL, minimize
 from solvers.fem import wrinkled as _wr
 from solvers.fem.wrinkled import (CERTIFICATE_RTOL, Y_PARITIES, ClassSolve, _scale, best_branch,
-                                  classify_branches, energy_scale, finish_wrinkled, solve_class)
+                                  classify_branches, energy_scale, finish_wrinkled, in_plane_relaxation,
+                                  solve_class)
 from solvers.fem.wrinkled_field import WrinkledField, prolong, wrinkle_count
 from solvers.fem.wrinkled_ladder import LadderLevel, expected_wavelength, ladder_levels
 from solvers.fem.wrinkled_starts import planar_state
@@ -33,6 +34,9 @@ __all__ = ["LADDER_ROWS", "RESEED_TOLERANCE", "refine_branch", "solve_nested"]
 
 #: Rows per period of the levels (coarse to fine): the finest one ``wrinkled.ROWS_NEEDED``.
 LADDER_ROWS: tuple[float, ...] = (6.0, 10.8)
+#: Relax the in-plane field of the prolonged state exactly for its ζ (``wrinkled.in_plane_relaxation``):
+#: the coarse u is in equilibrium with ζ on the coarse mesh only.
+RELAX_PROLONGED = True
 #: |λ_coarse/λ_exp − 1| beyond which the coarse level is re-seeded with the expected wavelength.
 RESEED_TOLERANCE = 0.3
 
@@ -47,6 +51,8 @@ def refine_branch(scene: Scene, branch: ClassSolve, coarse: tuple, level: Ladder
     solver = SPDSolver()
     U_plane = problem.enthalpy(planar_state(problem, solver))
     q0 = problem.from_raw(prolong(branch.raw, coarse, (level.x, level.y)))
+    if RELAX_PROLONGED:
+        q0 = in_plane_relaxation(problem, solver)(q0)
     res = minimize(problem, q0, _scale(problem, scaling, None), energy_scale=energy_scale(scene),
                    deadline=deadline, solver=solver, rtol=rtol)
     return ClassSolve(parity_y=branch.parity_y, label=f"{branch.label} → refined", problem=problem,
@@ -56,7 +62,7 @@ def refine_branch(scene: Scene, branch: ClassSolve, coarse: tuple, level: Ladder
 
 
 def _record(levels_out: list[dict[str, Any]], level: LadderLevel, solves: list[ClassSolve], wall: float,
-            wavelength: float) -> None:
+            wavelength: float, cpu: float = float("nan")) -> None:
     its = sum(s.result.iterations for s in solves)
     hist = solves[-1].result.history
     to_cert = next((i for i, h in enumerate(hist) if h["mu"] == 0.0 and h["decrement"] <= CERTIFICATE_RTOL),
@@ -65,7 +71,8 @@ def _record(levels_out: list[dict[str, Any]], level: LadderLevel, solves: list[C
     levels_out.append({"nx": level.nx, "ny": level.ny, "rows_per_period": level.rows_per_period,
                        "dofs": sum(s.problem.n for s in solves), "steps": its, "factorizations": fact,
                        "failed_factorizations": sum(s.result.failed_factorizations for s in solves),
-                       "wall_time": wall, "wavelength": wavelength, "steps_to_certificate_rtol": to_cert,
+                       "wall_time": wall, "cpu_time": cpu, "wavelength": wavelength,
+                       "steps_to_certificate_rtol": to_cert,
                        "classes": [s.label for s in solves],
                        "history": [(h["U"], h["decrement"], h["mu"], h["alpha"]) for h in hist]})
 
@@ -90,7 +97,7 @@ def solve_nested(scene: Scene, resolution: Resolution, *, rows: tuple[float, ...
     # coarsest level: every class, the escape, certificates
     lev0 = levels[0]
     mesh0 = (lev0.x, lev0.y)
-    tl = time.perf_counter()
+    tl, cl = time.perf_counter(), time.process_time()
     solves = [solve_class(scene, [mesh0], py, scaling=scaling, deadline=deadline) for py in Y_PARITIES]
     solves, certs, branches = classify_branches(scene, mesh0, solves, scaling=scaling, deadline=deadline)
     best = best_branch(solves, certs)
@@ -105,19 +112,19 @@ def solve_nested(scene: Scene, resolution: Resolution, *, rows: tuple[float, ...
         best = best_branch(solves, certs)
         lam0 = branches[best].wavelength
         reseeded = float(k)
-    _record(out, lev0, solves, time.perf_counter() - tl, lam0)
+    _record(out, lev0, solves, time.perf_counter() - tl, lam0, time.process_time() - cl)
     branch, mesh = solves[best], mesh0
     for lev in levels[1:]:
-        tl = time.perf_counter()
+        tl, cl = time.perf_counter(), time.process_time()
         branch = refine_branch(scene, branch, mesh, lev, deadline=deadline, scaling=scaling, rtol=fine_rtol)
         mesh = (lev.x, lev.y)
         lam = wrinkle_count(*WrinkledField(lev.x, lev.y, branch.raw, scene.nu).center_profile())[0]
-        _record(out, lev, [branch], time.perf_counter() - tl, lam)
+        _record(out, lev, [branch], time.perf_counter() - tl, lam, time.process_time() - cl)
     diag: dict[str, float] = {"ladder_levels": float(len(levels)), "ladder_expected_wavelength": lam_exp,
                               "ladder_reseeded_k": reseeded}
     for i, rec in enumerate(out):
         for key in ("nx", "ny", "rows_per_period", "dofs", "steps", "factorizations", "failed_factorizations",
-                    "wall_time", "wavelength"):
+                    "wall_time", "cpu_time", "wavelength"):
             diag[f"ladder_{i}_{key}"] = float(rec[key])
     if len(levels) == 1:
         return finish_wrinkled(scene, resolution, mesh, solves, scaling=scaling, t0=t0, deadline=deadline,

@@ -191,3 +191,20 @@ def test_nested_solve_records_each_level_and_polishes_on_the_finest() -> None:
     assert sol.diagnostics["ny"] == ladder[1]["ny"]
     assert abs(ladder[0]["wavelength"] / expected_wavelength(scene) - 1) < 0.3
     assert ladder[1]["wavelength"] == pytest.approx(sol.branches[0].wavelength, rel=1e-12)
+
+
+def test_in_plane_relaxation_of_a_prolonged_state_is_exact() -> None:
+    """The prolonged state's u is replaced by the exact minimizer at its ζ (U is quadratic in u there):
+    ∇_u U = 0 after, and U does not rise."""
+    coarse, fine = plate_lines(8.0, 4, 8), plate_lines(8.0, 6, 14)
+    kw = dict(nu=0.4, T=0.01, B=1e-8, parities=state_parities(1, 1))
+    pc, pf = FvKProblem(*coarse, **kw), FvKProblem(*fine, **kw)
+    q = planar_state(pc, SPDSolver())
+    q[pc.slices["zeta"]] = 1e-3 * np.random.default_rng(3).standard_normal(q[pc.slices["zeta"]].size)
+    q0 = pf.from_raw(prolong(pc.raw(q), coarse, fine))
+    q1 = wr.in_plane_relaxation(pf, SPDSolver())(q0)
+    su = slice(0, pf.slices["zeta"].start)
+    g0, g1 = pf.gradient(q0)[su], pf.gradient(q1)[su]
+    assert np.linalg.norm(g1) <= 1e-9 * np.linalg.norm(g0)
+    assert pf.enthalpy(q1) < pf.enthalpy(q0)
+    assert np.array_equal(q1[pf.slices["zeta"]], q0[pf.slices["zeta"]])
