@@ -208,3 +208,18 @@ def test_in_plane_relaxation_of_a_prolonged_state_is_exact() -> None:
     assert np.linalg.norm(g1) <= 1e-9 * np.linalg.norm(g0)
     assert pf.enthalpy(q1) < pf.enthalpy(q0)
     assert np.array_equal(q1[pf.slices["zeta"]], q0[pf.slices["zeta"]])
+
+
+def test_a_coarse_wavelength_far_from_expected_reseeds_with_it(monkeypatch) -> None:
+    """With the tolerance at 0 every coarse λ is 'far': the coarse level is solved again from sine<k>,
+    k = round(W/(2 λ_exp)) periods, and both starts' branches compete (the lowest certified one goes on)."""
+    import solvers.fem.wrinkled_nested as wn
+
+    monkeypatch.setattr(wn, "RESEED_TOLERANCE", 0.0)
+    scene = Scene.from_thickness(1e-4, T=0.01, nu=0.4, state="wrinkled", L=8.0)
+    sol = solve_nested(scene, Resolution("ci", 0), rows=(4.0, 6.0))
+    k = round(1.0 / (2.0 * expected_wavelength(scene)))
+    assert sol.diagnostics["ladder_reseeded_k"] == k
+    labels = sol.meta.extra["ladder"][0]["classes"]
+    assert any(lb.startswith("threshold") for lb in labels), labels
+    assert any(lb.startswith(f"sine k={k}") for lb in labels), labels
