@@ -118,6 +118,8 @@ ESCAPE_EIGENPAIRS = 6
 #: finer level needed 145 and 67 Newton iterations (after 77 and 76 on ci −2), against 96 and 107 for
 #: the direct solve; prolonging a converged coarse state lands in a strongly indefinite region.  Mesh
 #: sequencing is used to follow one branch across meshes (``trace``) in the convergence study.
+#: Ladders sized from the wavelength instead (5–8 rows per period on the coarse level, ``wrinkled_nested``,
+#: issue 19) did not make the fine level a polish either: 48–105 steps there (RESULTS §11).
 SEQUENCE_BASE_LEVEL = -2
 SEQUENCE_MAX_STEPS = 0
 #: Cost bound of one solve (s, all classes); a solve that runs out returns converged = False.
