@@ -116,3 +116,21 @@ def test_only_the_tension_field_stores_zones() -> None:
     sig = np.array([[1e-2, 1e-2, -1e-2], [1e-2, -1e-2, -1e-2], [0.0, 0.0, 0.0]])
     zone = STATES["tension_field"].fields(sol, sig)["zone"]
     assert zone.dtype == np.int8 and list(zone) == [2, 1, 0]
+
+
+#: Harness modules that decide per state through ``repro.states`` only (a state name as a string literal
+#: there would be a decision the specs do not declare).
+_BY_SPEC = ("repro/plan.py", "repro/execute.py", "repro/workprecision.py", "repro/report.py",
+            "repro/observables/__init__.py", "paper_figures/_common.py",
+            "paper_figures/fig_work_precision.py")
+
+
+@pytest.mark.parametrize("path", _BY_SPEC)
+def test_no_state_name_literals_where_the_specs_decide(path) -> None:
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / path).read_text()
+    names = "|".join(re.escape(s) for s in STATES)
+    found = re.findall(rf"[\"']({names})[\"']", text)
+    assert not found, f"{path} tests state names {found}: declare the decision in repro/states.py"
