@@ -38,9 +38,9 @@ from repro.studies import (
     gl_departure,
     resolution_study,
     tft_cross_check,
+    time_to,
     wrinkled_cross_check,
 )
-from repro.workprecision import time_to
 from solvers import SOLVER_NAMES
 
 __all__ = ["build_report", "provenance"]

@@ -19,7 +19,8 @@ from solvers.api import Scene
 
 __all__ = ["DEFAULT_SCENE", "select_scene", "resolution_study", "gl_departure", "tft_cross_check",
            "wrinkled_cross_check", "with_energy_over_tft", "branch_rows", "branch_summary", "branch_minima",
-           "BranchMinima", "BRANCH_COLUMNS", "CONVERGED_REL", "FVK_T_POWER", "as_small_strain_twin"]
+           "BranchMinima", "BRANCH_COLUMNS", "CONVERGED_REL", "FVK_T_POWER", "as_small_strain_twin",
+           "time_to"]
 
 #: The catalogue's default scene (L̃ = 8, ν = 0.4, T̃ = 0.01, clamped, load control); a study picks its
 #: state by ``replace``.
@@ -388,4 +389,42 @@ def branch_summary(obs: pd.DataFrame, tier: str, solvers: tuple[str, ...] | list
                 "λ spread within u_disc": b.spread("wrinkle_wavelength"),
                 "default path is lowest": "yes" if b.default_is_lowest else "NO",
             })
+    return pd.DataFrame(out)
+
+
+# ---- work–precision (rows of ``repro.workprecision``, table ``work_precision``) --------------------------
+
+def _not_measurable(g: pd.DataFrame) -> str | None:
+    """Why no error of the series ``g`` is measurable, or None."""
+    if "reference_kind" not in g or not (g.reference_kind == "none").all():
+        return None
+    fin = g.sort_values("level").iloc[-1]
+    rows = float(fin.get("rows_per_wavelength", math.nan))
+    return ("not measurable: its finest level is under-resolved"
+            + (f" (2λ/h = {rows:.3g} rows per wavelength)" if math.isfinite(rows) else ""))
+
+
+def time_to(df: pd.DataFrame, target: float) -> pd.DataFrame:
+    """Per solver × state × observable: the least wall time whose relative error is ≤ ``target``."""
+    out = []
+    for (s, st, ob), g in df.groupby(["solver", "state", "observable"]):
+        col = f"time to {target:g}"
+        why = _not_measurable(g)
+        if why:
+            out.append({"solver": s, "state": st, "observable": ob, col: why})
+            continue
+        # an error of exactly 0 is the reference compared with itself (order not measurable): no evidence
+        ok = g[(g.rel_error <= target) & (g.rel_error > 0)]
+        finest = g.level.max()
+        kind = "finest" if "reference_kind" in g and (g.reference_kind == "finest").any() else "richardson"
+        against = (" (against the finest level, no order: a coarser level under-resolved)"
+                   if kind == "finest" else "")
+        if ok.empty:
+            out.append({"solver": s, "state": st, "observable": ob, col: "not reached" + against})
+            continue
+        best = ok.sort_values("wall_time").iloc[0]
+        note = (" (finest levels: error estimated from the extrapolation itself)"
+                if best.level >= finest - 1 and kind == "richardson" else against)
+        out.append({"solver": s, "state": st, "observable": ob,
+                    col: f"{best.wall_time:.2f} s at {int(best.n_triangles)} triangles{note}"})
     return pd.DataFrame(out)

@@ -29,7 +29,7 @@ from repro.kexpr import matches
 from repro.plan import Job
 from repro.results import Store
 from repro.states import STATES, TENSION_FIELD, StateSpec, reference_scene
-from repro.studies import with_energy_over_tft
+from repro.studies import time_to, with_energy_over_tft
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import Resolution
 
@@ -139,39 +139,3 @@ def work_precision(store: Store, tier: str = "ci", solvers: tuple[str, ...] = SO
             for obs in st.headline if not table.empty else ():
                 rows += _series(name, st.name, obs, table, tier, version[name])
     return pd.DataFrame(rows)
-
-
-def _not_measurable(g: pd.DataFrame) -> str | None:
-    """Why no error of the series ``g`` is measurable, or None."""
-    if "reference_kind" not in g or not (g.reference_kind == "none").all():
-        return None
-    fin = g.sort_values("level").iloc[-1]
-    rows = float(fin.get("rows_per_wavelength", math.nan))
-    return ("not measurable: its finest level is under-resolved"
-            + (f" (2λ/h = {rows:.3g} rows per wavelength)" if math.isfinite(rows) else ""))
-
-
-def time_to(df: pd.DataFrame, target: float) -> pd.DataFrame:
-    """Per solver × state × observable: the least wall time whose relative error is ≤ ``target``."""
-    out = []
-    for (s, st, ob), g in df.groupby(["solver", "state", "observable"]):
-        col = f"time to {target:g}"
-        why = _not_measurable(g)
-        if why:
-            out.append({"solver": s, "state": st, "observable": ob, col: why})
-            continue
-        # an error of exactly 0 is the reference compared with itself (order not measurable): no evidence
-        ok = g[(g.rel_error <= target) & (g.rel_error > 0)]
-        finest = g.level.max()
-        kind = "finest" if "reference_kind" in g and (g.reference_kind == "finest").any() else "richardson"
-        against = (" (against the finest level, no order: a coarser level under-resolved)"
-                   if kind == "finest" else "")
-        if ok.empty:
-            out.append({"solver": s, "state": st, "observable": ob, col: "not reached" + against})
-            continue
-        best = ok.sort_values("wall_time").iloc[0]
-        note = (" (finest levels: error estimated from the extrapolation itself)"
-                if best.level >= finest - 1 and kind == "richardson" else against)
-        out.append({"solver": s, "state": st, "observable": ob,
-                    col: f"{best.wall_time:.2f} s at {int(best.n_triangles)} triangles{note}"})
-    return pd.DataFrame(out)
