@@ -41,8 +41,10 @@ CM_PREFACTOR = (16.0 * math.pi**2) ** 0.25
 #: sizes its rows with it and a margin in ``rows_start``.
 LAMBDA_OVER_CM = 0.83
 #: Rows per expected period of the coarsest level solved (the start of the nested iteration).
-#: NOTE: measured in benchmarks/RESULTS_wrinkled_dmesh.md §6 (the ladder study); Surface Evolver kept
-#: the pattern at 4.7 rows (issue 19).
+#: Measured at t/W = 4e-5 (benchmarks/RESULTS_wrinkled_dmesh.md §6.4, §6.1): a coarse level at 3.9 rows
+#: (19 half-waves) cut the 40.5k level to 56 / 63 steps, one at 2.1 rows (ci 0, 17 half-waves) left ci +1
+#: at 130 / 91; neither kept the fine pattern (11).  Surface Evolver kept it at 4.7 rows (issue 19), so
+#: 5 is the default; that 5 rows make the fine level a polish is NOT yet measured.
 ROWS_START = 5.0
 
 
