@@ -372,6 +372,8 @@ class ElementAssembler:
     #: set (8 × 66 MB: the ε and T̃ sweeps' reuse), where 1.5 GB let a run's resident size grow to the
     #: bound plus as much again (1.54 GB resident at 0.70 GB of index arrays, `run -k "fem and wrinkle"`).
     CACHE_BYTES = 0.6e9
+    #: Structures one wrinkled solve looks up, each once (two y-classes × four mirror sectors; measured).
+    SET_SIZE = 8
     _cache: dict[tuple, "ElementAssembler"] = {}
 
     @staticmethod
@@ -382,12 +384,21 @@ class ElementAssembler:
 
     @classmethod
     def cached(cls, p: FvKProblem) -> "ElementAssembler":
-        """The assembler of p's structure, built once per process (the least recently used dropped
-        while the cache holds more than ``CACHE_BYTES``)."""
+        """The assembler of p's structure, built once per process.  The cache holds one mesh's structures,
+        the latest mesh's (a new mesh drops the others), and only while that mesh's set of ``SET_SIZE``
+        fits in ``CACHE_BYTES``, else only the newest; the least recently used go first beyond the bound.
+
+        NOTE: a solve looks each of its ``SET_SIZE`` structures up once, in the same order every solve, so
+        an LRU cache with fewer places hits nothing and only holds memory (issue 22, measured on ci 0,
+        L̃ = 16: peak resident 2.22 GB with a 0.6 GB cache against 1.80 GB without, same time)."""
         key = cls.structure_key(p)
         asm = cls._cache.pop(key, None)
         if asm is None:
             asm = cls(p)
+        mesh = key[:2]
+        keep_set = asm.nbytes * cls.SET_SIZE <= cls.CACHE_BYTES
+        for k in [k for k in cls._cache if k[:2] != mesh or not keep_set]:
+            del cls._cache[k]
         cls._cache[key] = asm
         while len(cls._cache) > 1 and sum(a.nbytes for a in cls._cache.values()) > cls.CACHE_BYTES:
             cls._cache.pop(next(iter(cls._cache)))

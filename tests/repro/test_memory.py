@@ -34,20 +34,30 @@ def cache(monkeypatch):
 
 def _solve(E, mesh: str, entry: int) -> list:
     """The lookups of one fem wrinkled solve: 8 structures (two y-classes × four mirror sectors), each
-    looked up once (measured on ci −1, ε = 2e-7)."""
-    return [E.cached(_P((mesh, k), entry)) for k in range(8)]
+    looked up once (measured on ci −1, ε = 2e-7).  A structure key starts with the mesh (x and y nodes)."""
+    return [E.cached(_P((mesh + "-x", mesh + "-y", k), entry)) for k in range(8)]
+
+
+def _bytes(E) -> int:
+    return sum(a.nbytes for a in E._cache.values())
 
 
 def test_structure_cache_keeps_one_mesh_not_every_mesh(cache):
     E = cache
-    # the ci 0 wrinkled sweep of the claims: L̃ = 4, 8, 16 (index arrays ≈ 33, 66, 132 MB per structure)
-    for mesh, entry in (("L8", 66 * MB), ("L4", 33 * MB), ("L16", 132 * MB), ("L8", 66 * MB)):
-        _solve(E, mesh, entry)
-        assert sum(a.nbytes for a in E._cache.values()) <= E.CACHE_BYTES
     assert E.CACHE_BYTES <= 0.6e9  # was 1.5e9: 1.5 GB of index arrays, and as much again resident
-    # the next solve on the last mesh (an ε or T̃ sweep) reuses all of its 8 structures
+    # the ci 0 wrinkled sweep of the claims: L̃ = 8, 4, 16 (index arrays ≈ 66, 33, 132 MB per structure)
+    _solve(E, "L8", 66 * MB)
+    assert len(E._cache) == 8  # one L̃ = 8 set fits: the ε and T̃ sweeps on that mesh reuse it
+    _solve(E, "L4", 33 * MB)
+    assert {k[0] for k in E._cache} == {"L4-x"} and len(E._cache) == 8  # a new mesh drops the others
+    _solve(E, "L16", 132 * MB)
+    # 8 × 132 MB does not fit: an LRU of fewer places would hit nothing, so only the newest is kept
+    assert len(E._cache) == 1 and _bytes(E) <= 132 * MB
+    # the next solves on one mesh (an ε or T̃ sweep) reuse all 8 of its structures
+    _solve(E, "L8", 66 * MB)
     held = dict(E._cache)
-    assert all(a is held[("L8", k)] for k, a in enumerate(_solve(E, "L8", 66 * MB)))
+    assert all(a is held[("L8-x", "L8-y", k)] for k, a in enumerate(_solve(E, "L8", 66 * MB)))
+    assert _bytes(E) <= E.CACHE_BYTES
 
 
 def test_newest_structure_kept_even_above_the_bound(cache):
