@@ -56,3 +56,27 @@ def test_readme_without_markers_is_refused(tmp_path):
     readme.write_text("no block here\n")
     with pytest.raises(ValueError, match="costs:begin"):
         update_readme(readme, "x")
+
+
+def test_cli_costs_prints_the_table_and_rewrites_the_readme(tmp_path, capsys):
+    from repro.cli import main
+    from repro.results import Store
+
+    store = Store(tmp_path / "res" / "ci", tier="ci")
+    for i, (state, wall) in enumerate([("planar", 0.5), ("wrinkled", 12.0)]):
+        store.put({"key": f"fem-scene{i}-ci+0-v1", "solver": "fem", "state": state, "start": "default",
+                   "level": 0, "wall_time": wall, "code_version": "v1"})
+    readme = tmp_path / "README.md"
+    readme.write_text(f"x\n{BEGIN}\n{END}\n")
+    assert main(["costs", "--results", str(tmp_path / "res"), "--readme", str(readme)]) == 0
+    out = capsys.readouterr().out
+    assert "| `ci` | wrinkled | fem | 1 | 12 s / 12 s | 12 s |" in out
+    assert "| `ci` | whole job | all | 2 |" in out and "code versions: fem v1" in out
+    assert out.strip() in readme.read_text()
+
+
+def test_cli_costs_on_an_empty_folder_is_exit_3(tmp_path, capsys):
+    from repro.cli import main
+
+    assert main(["costs", "--results", str(tmp_path)]) == 3
+    assert "nothing stored" in capsys.readouterr().err
