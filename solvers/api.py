@@ -26,6 +26,7 @@ import hashlib
 import json
 import math
 import numbers
+import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Protocol, runtime_checkable
 
@@ -50,6 +51,7 @@ __all__ = [
     "MinimumCertificate",
     "SADDLE_LOWER_BY",
     "saddle_below_minima",
+    "budget_clock",
     "Branch",
     "Solution",
     "Solver",
@@ -353,6 +355,17 @@ def saddle_below_minima(saddle_energy: float, minimum_energies: list[float]) -> 
         return True
     low = min(minimum_energies)
     return saddle_energy < low - SADDLE_LOWER_BY * abs(low)
+
+
+def budget_clock() -> float:
+    """The clock of a solver's cost bound (``time_limit``, ``TIME_BUDGET``): the CPU seconds of the
+    calling thread (``time.thread_time``), not wall seconds.  A bound on wall time made the rows depend
+    on the machine's load: at load ≈ 20 on 2 cores fem's tension-field ci 0 solves ran out of their
+    27 s budget and came back not converged, where they converge in ≈ 5 s alone (measured 2026-12-20).
+    The thread's CPU time advances only while it runs, so a loaded machine stops a solve after the same
+    work as an idle one; it never exceeds the wall time, so no solve that fits today is cut shorter.
+    ``SolveMeta.wall_time`` stays wall time: it reports the cost, it decides nothing."""
+    return time.thread_time()
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from solvers.api import Resolution, Scene, Solution, SolveMeta
+from solvers.api import Resolution, Scene, Solution, SolveMeta, budget_clock
 from solvers.dmesh.mesh import TriangleLocator, mirror_quarter, mirror_quarter_sources, vertex_average
 from solvers.dmesh.newton import MinimizerResult
 from solvers.dmesh.planar import planar_mesh
@@ -111,6 +111,7 @@ def solve_tension_field(
         the full mesh), the full sheet for ``symmetry="none"``.
     """
     t_start = time.perf_counter()
+    c_start = budget_clock()  # time_limit counts CPU seconds of this thread (solvers.api.budget_clock)
     if scene.state != "tension_field":
         raise ValueError(f"solvers.dmesh.tension_field solves state 'tension_field', got {scene.state!r}")
     if symmetry not in ("quarter", "none"):
@@ -125,7 +126,7 @@ def solve_tension_field(
                                      max_iter=max_iter, time_limit=time_limit)
         if not (coarse.meta.converged and coarse.meta.extra["folded"]):
             coarse = None
-    t_coarse = time.perf_counter() - t_start
+    t_coarse = budget_clock() - c_start
     n_budget = resolution.n_triangles(scene.L)
     h = resolution.h(scene.L)
     kappa = nc_rtol * scene.T / h**2
@@ -162,7 +163,7 @@ def solve_tension_field(
         if res.converged and not check["stable"]:
             # NOTE: a symmetric critical point that is unstable to a non-symmetric mode: the symmetric
             # answer is not a local minimum of the full problem, so continue there (honest, slow).
-            left = time_limit - (time.perf_counter() - t_start)
+            left = time_limit - (budget_clock() - c_start)
             res2 = minimize(problem, q, max(max_iter - res.iterations, 1), max(left, 1.0))
             phases.append(res2)
             q = res2.q

@@ -45,6 +45,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from solvers.api import budget_clock
 from solvers.dmesh.newton import MinimizerResult, backtrack
 
 __all__ = ["SPDFactor", "lowest_eigenpair", "nc_newton_minimize", "second_order_check"]
@@ -231,7 +232,7 @@ def nc_newton_minimize(
     nc_length : float
         Initial max-norm length of a negative-curvature step.
     max_iter, time_limit : int, float
-        Bounds on steps (of both kinds) and wall time (s).
+        Bounds on steps (of both kinds) and on this thread's CPU seconds (``solvers.api.budget_clock``).
     stall_steps : int
         A negative-curvature check is also made when the residual has not halved for this many steps.
     strict_spd : bool
@@ -259,6 +260,7 @@ def nc_newton_minimize(
     ``timings["n_factor"]`` counts the numeric factorizations (failed ones included).
     """
     t0 = time.perf_counter()
+    c0 = budget_clock()  # the time limit counts this thread's CPU time (solvers.api.budget_clock)
     rng = np.random.default_rng(seed)
     timings = {"hessian": 0.0, "factor": 0.0, "energy_grad": 0.0, "eigen": 0.0, "n_factor": 0.0}
     hold = False  # shift_memory: the last factorization needed a larger shift, so keep it for the next step
@@ -282,8 +284,8 @@ def nc_newton_minimize(
     tau_floor = 0.0
     tau_max = 1e3 * nc_tol
     while it < max_iter:
-        if time.perf_counter() - t0 > time_limit:
-            message = f"time limit {time_limit:.0f} s reached"
+        if budget_clock() - c0 > time_limit:
+            message = f"time limit {time_limit:.0f} s (CPU) reached"
             break
         t = time.perf_counter()
         K, Kp = hessians(q)

@@ -10,7 +10,7 @@ import time
 
 import numpy as np
 
-from solvers.api import (Branch, MinimumCertificate, Resolution, Scene, Solution, SolveMeta,
+from solvers.api import (Branch, MinimumCertificate, Resolution, Scene, Solution, SolveMeta, budget_clock,
                          saddle_below_minima)
 from solvers.dmesh.bending import bending_stencil
 from solvers.dmesh.mesh import TriangleLocator, mirror_quarter, vertex_average
@@ -143,6 +143,7 @@ def _prolong(prob: WrinkledProblem, coarse: tuple[np.ndarray, np.ndarray, np.nda
 def _solve_wrinkled(scene: Scene, resolution: Resolution, *, parities, rtol, nc_rtol, max_iter, time_limit,
                     hessian, mesh, continuation, coarse_resolution=None, given_coarse=None, minimizer=None):
     t_start = time.perf_counter()
+    c_start = budget_clock()  # time_limit counts CPU seconds of this thread (solvers.api.budget_clock)
     if scene.state != "wrinkled":
         raise ValueError(f"solvers.dmesh.wrinkled solves state 'wrinkled', got {scene.state!r}")
     coarse_states: dict = {}
@@ -177,7 +178,7 @@ def _solve_wrinkled(scene: Scene, resolution: Resolution, *, parities, rtol, nc_
         prob = build_wrinkled_problem(pq, tq, scene, par, stencil)
         problems[par] = prob
         q_plane = prob.quarter.unknowns(u_plane_q)
-        left = time_limit - (time.perf_counter() - t_start)
+        left = time_limit - (budget_clock() - c_start)
         q_start = _prolong(prob, coarse_states[par][:3]) if par in coarse_states else None
         label = f"{coarse_states[par][4]}; continued from {coarse_key}" if par in coarse_states else ""
         results.append(solve_parity(prob, scene, resolution, q_plane, stencil, rtol=rtol, nc_rtol=nc_rtol,
@@ -186,7 +187,7 @@ def _solve_wrinkled(scene: Scene, resolution: Resolution, *, parities, rtol, nc_
     U_plane = problems[parities[0]].energy.energy(problems[parities[0]].quarter.unknowns(u_plane_q))
     r0 = saddle_to_continue(results)
     if r0 is not None:
-        left = time_limit - (time.perf_counter() - t_start)
+        left = time_limit - (budget_clock() - c_start)
         half, rh = solve_half(problems[r0.parity], r0, scene, resolution, stencil, rtol=rtol, nc_rtol=nc_rtol,
                                max_iter=max_iter, time_limit=max(left, 1.0), hessian=hessian,
                                minimizer=minimizer)

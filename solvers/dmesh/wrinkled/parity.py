@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from solvers.api import Resolution, Scene
+from solvers.api import Resolution, Scene, budget_clock
 from solvers.dmesh.tension_field.minimize import nc_newton_minimize
 from solvers.dmesh.wrinkled.certificate import certify, certify_half, negative_direction
 from solvers.dmesh.wrinkled.problem import HalfProblem, WrinkledProblem, build_half_problem
@@ -83,6 +83,7 @@ def solve_half(prob: WrinkledProblem, r: ParityResult, scene: Scene, resolution:
                minimizer: dict[str, Any] | None = None) -> tuple[HalfProblem, ParityResult]:
     """Continue a quarter saddle (negative only in the y-asymmetric sector) on the half sheet."""
     t0 = time.perf_counter()
+    c0 = budget_clock()  # time_limit counts CPU seconds of this thread (solvers.api.budget_clock)
     half = build_half_problem(prob, stencil)
     u = prob.energy.displacement(r.q)
     q0 = half.R.T @ half.full.unknowns(u)
@@ -102,7 +103,7 @@ def solve_half(prob: WrinkledProblem, r: ParityResult, scene: Scene, resolution:
         # eigenvector by shift-invert inside an inertia bracket, step along it, and minimize again
         if cert is None or cert["certified"] or cert["per_sector"].get("x-even", 0) == 0:
             break
-        left = time_limit - (time.perf_counter() - t0)
+        left = time_limit - (budget_clock() - c0)
         d = negative_direction(half.hessians(res.q)[0], half.mass)
         if d is None or left <= 1.0:
             break

@@ -1,0 +1,70 @@
+"""Solver cost bounds count the solving thread's CPU time (solvers.api.budget_clock), not wall time:
+a loaded machine (the thread descheduled, wall time passing) must give the same rows as an idle one."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.sparse as sp
+
+from solvers.api import budget_clock
+
+
+def test_budget_clock_ignores_time_the_thread_does_not_run():
+    c0, t0 = budget_clock(), time.perf_counter()
+    time.sleep(0.3)  # what a descheduled thread sees on a loaded machine: wall time passes, no CPU
+    assert time.perf_counter() - t0 >= 0.3
+    assert budget_clock() - c0 < 0.1
+
+
+def test_budget_clock_counts_work():
+    c0 = budget_clock()
+    x = 0.0
+    while budget_clock() - c0 < 0.05:
+        x += float(np.sum(np.arange(1000.0)))
+    assert budget_clock() - c0 >= 0.05 and x > 0
+
+
+def _double_well():
+    """U = (q0² − 1)² + q1², a start on the ridge q0 = 0: a few Newton and negative-curvature steps."""
+    def U(q):
+        return float((q[0] ** 2 - 1.0) ** 2 + q[1] ** 2)
+
+    def g(q):
+        return np.array([4.0 * q[0] * (q[0] ** 2 - 1.0), 2.0 * q[1]])
+
+    def H(q):
+        K = sp.csr_matrix(np.diag([12.0 * q[0] ** 2 - 4.0, 2.0]))
+        Kp = sp.csr_matrix(np.diag([max(12.0 * q[0] ** 2 - 4.0, 0.0), 2.0]))
+        return K, Kp
+
+    return U, g, H
+
+
+def _minimize(time_limit: float):
+    from solvers.dmesh.tension_field.minimize import nc_newton_minimize
+
+    U, g, H = _double_well()
+    return nc_newton_minimize(U, g, H, np.zeros(2), np.ones(2), force_scale=1.0, nc_tol=1e-8, nc_length=0.1,
+                              rtol=1e-10, time_limit=time_limit)
+
+
+def test_dmesh_minimizer_is_not_cut_short_by_wall_time(monkeypatch):
+    """Wall time jumping 100 s per reading (a heavily loaded machine) does not stop the minimizer."""
+    import solvers.dmesh.tension_field.minimize as mod
+
+    clock = iter(np.arange(0.0, 1e6, 100.0))
+    monkeypatch.setattr(mod.time, "perf_counter", lambda: float(next(clock)))
+    res = _minimize(time_limit=10.0)
+    assert res.converged, res.message
+
+
+def test_dmesh_minimizer_stops_on_its_cpu_budget(monkeypatch):
+    """The bound still binds: a CPU clock that advances 100 s per reading stops it at the first check."""
+    import solvers.dmesh.tension_field.minimize as mod
+
+    clock = iter(np.arange(0.0, 1e6, 100.0))
+    monkeypatch.setattr(mod, "budget_clock", lambda: float(next(clock)))
+    res = _minimize(time_limit=10.0)
+    assert not res.converged and "time limit" in res.message
