@@ -30,13 +30,13 @@ the predicted drop is under the round-off of U itself.
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol
 
 import numpy as np
 import scipy.sparse as sp
 
+from solvers.api import budget_clock
 from solvers.fem.linalg import Factor, SPDSolver
 
 __all__ = [
@@ -133,7 +133,8 @@ def minimize(
         Energy unit of the convergence test (δ² ≤ rtol² · energy_scale).
     rtol, max_iterations : float, int
     deadline : float, optional
-        ``time.perf_counter()`` after which no new iteration starts (reported as not converged).
+        ``solvers.api.budget_clock()`` value (CPU seconds of this thread) after which no new iteration
+        starts (reported as not converged).
     solver : SPDSolver, optional
         Reused to keep CHOLMOD's symbolic analysis.
     relax : callable q ↦ q, optional
@@ -195,7 +196,7 @@ def minimize(
         if it == max_iterations:
             message = f"not converged after {max_iterations} iterations (decrement {decrement:.1e})"
             break
-        if deadline is not None and time.perf_counter() > deadline:
+        if deadline is not None and budget_clock() > deadline:
             message = f"time budget exhausted after {it} iterations (decrement {decrement:.1e})"
             break
         dq = s * d
@@ -410,7 +411,8 @@ def semismooth_newton(
     rtol, max_iterations, regularization : float, int, float
         Tolerance, iteration bound, and δ of the Newton-matrix regularization.
     deadline : float, optional
-        ``time.perf_counter()`` value after which no new iteration is started (a cost bound: the
+        ``solvers.api.budget_clock()`` value (this thread's CPU seconds) after which no new iteration is
+        started (a cost bound: the
         result then says converged = False and why).
     linear_solver : SPDSolver, optional
         Reused between calls to keep CHOLMOD's symbolic analysis.
@@ -425,7 +427,7 @@ def semismooth_newton(
     it = 0
     message = "converged" if converged else ""
     while not converged and it < max_iterations:
-        if deadline is not None and time.perf_counter() > deadline:
+        if deadline is not None and budget_clock() > deadline:
             message = (f"time budget exhausted after {it} iterations "
                        f"(residual {res_hist[-1]:.1e} > {rtol:.0e})")
             break

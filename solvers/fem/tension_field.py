@@ -39,12 +39,13 @@ on the quadrant [0, L̃/2] × [0, ½] of the same mesh with u_x = 0 on x = 0 and
 of the work, and the fields are mirrored back (u_x odd in x, u_y odd in y); ``quarter=False`` solves the
 full sheet (the two agree to rounding: ``test_quarter_equals_full_sheet``), at ≈ 4× the cost.
 
-Cost bound: every solve stops after ``default_time_budget(n_triangles)`` wall seconds (10 ms per
-solved triangle, clipped to [10, 120] s) and then returns converged = False with the reason in
-``meta.message``; measured runs on the shared 2-core machine are in
+Cost bound: every solve stops after ``default_time_budget(n_triangles)`` CPU seconds of the solving
+thread (``solvers.api.budget_clock``; 10 ms per solved triangle, clipped to [10, 120] s) and then returns
+converged = False with the reason in ``meta.message``; measured runs on the shared 2-core machine are in
 benchmarks/RESULTS_tension_field_fem.md (ci 0: ≈ 4 s on the quadrant, converged).
-NOTE: a wall-time bound makes the iteration count of an *unconverged* solve machine dependent;
-converged solves do not depend on it.
+NOTE: the bound was on wall seconds until 2026-12-20; at load ≈ 20 the ci 0 solves then ran out of it
+(NOT CONVERGED after 11–26 iterations, where they converge in 4–8 s alone) and 8 ci verdicts changed.
+CPU time advances only while the thread runs, so the load no longer changes the rows.
 
 The initial guess is the planar (Hookean) solution, computed on the same mesh (it also gives the
 planar reference values U_plane, x*_plane reported in ``diagnostics``), or, with mesh sequencing, the
@@ -60,7 +61,7 @@ from typing import Any
 
 import numpy as np
 
-from solvers.api import Resolution, Scene, SolveMeta, Solution
+from solvers.api import Resolution, Scene, SolveMeta, Solution, budget_clock
 from solvers.fem import relaxed
 from solvers.fem.mesh import TENSION_FIELD_GRADING, DensityGrading, GradedRectangle, ribbon_mesh
 from solvers.fem.newton import (
@@ -82,7 +83,8 @@ __all__ = ["default_time_budget", "tension_field_grid", "solve", "solve_tension_
 
 #: Mesh sequencing: solve first on coarser meshes (level − 1, …) down to this many triangles.
 SEQUENCE_BASE_TRIANGLES = 1000
-#: Cost bound of one ``solve_tension_field`` call (wall seconds, all sequencing levels together):
+#: Cost bound of one ``solve_tension_field`` call (CPU seconds of the solving thread,
+#: ``solvers.api.budget_clock``, so the machine's load does not change the rows; all sequencing levels):
 #: TIME_BUDGET_PER_TRIANGLE · n_triangles, clipped to [TIME_BUDGET_MIN, TIME_BUDGET_MAX].  A solve that
 #: runs out of it stops and returns converged = False with the reason in ``meta.message``.
 #: ``n_triangles`` counts the triangles actually solved (the quadrant by default).
@@ -95,7 +97,7 @@ TIME_BUDGET_MAX = 120.0
 
 
 def default_time_budget(n_triangles: int) -> float:
-    """Wall-time bound (s) of a solve on ``n_triangles`` triangles (see ``TIME_BUDGET_PER_TRIANGLE``)."""
+    """CPU-time bound (s) of a solve on ``n_triangles`` triangles (see ``TIME_BUDGET_PER_TRIANGLE``)."""
     return min(TIME_BUDGET_MAX, max(TIME_BUDGET_MIN, TIME_BUDGET_PER_TRIANGLE * n_triangles))
 
 
@@ -167,7 +169,8 @@ def solve_tension_field(
     grading : DensityGrading
         Mesh grading towards the clamps and the free edges (``tension_field_grid``).
     time_budget : float, optional
-        Wall-time bound in seconds for the whole call (coarser sequencing levels included); default
+        CPU-time bound in seconds (``budget_clock``) for the whole call (coarser sequencing levels
+        included); default
         ``default_time_budget(n_triangles)``.  When it runs out the iterate reached so far is returned
         with ``meta.converged = False`` and the reason in ``meta.message``.
     Other parameters: see the module docstring.
@@ -185,7 +188,8 @@ def solve_tension_field(
     mult = 4.0 if quarter else 1.0  # the quarter holds a quarter of the energy
     if time_budget is None:
         time_budget = default_time_budget(int(mesh.t.shape[1]))
-    deadline = t0 + time_budget if _deadline is None else min(_deadline, t0 + time_budget)
+    c0 = budget_clock()  # the budget counts this thread's CPU seconds (solvers.api.budget_clock)
+    deadline = c0 + time_budget if _deadline is None else min(_deadline, c0 + time_budget)
     problem, info = relaxed_ribbon_problem(scene, mesh, quarter)
     q_plane = hooke_solution(problem)
     hooke = problem.with_material("hooke")
@@ -301,7 +305,7 @@ def solve(scene: Scene, resolution: Resolution) -> Solution:
     """State "tension_field" of the FEM solver (``solvers.api`` interface).
 
     Continuation on the smoothed relaxed density from the planar initial guess (``continuation``),
-    within the wall-time bound ``default_time_budget``.  Convergence (exact-density residual ≤ RTOL)
+    within the CPU-time bound ``default_time_budget``.  Convergence (exact-density residual ≤ RTOL)
     is reported in ``meta``, never assumed.
     """
     return solve_tension_field(scene, resolution, initial="planar", method="continuation")

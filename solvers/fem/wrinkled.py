@@ -57,7 +57,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from solvers.api import (Branch, MinimumCertificate, NotSupported, Resolution, Scene, Solution, SolveMeta,
-                         saddle_below_minima)
+                         budget_clock, saddle_below_minima)
 from solvers.fem.eigen import inertia
 from solvers.fem.fvk import FvKProblem, state_parities
 from solvers.fem.linalg import SPDSolver, condition_estimate
@@ -122,7 +122,8 @@ ESCAPE_EIGENPAIRS = 6
 #: issue 19) did not make the fine level a polish either: 48–105 steps there (RESULTS §11).
 SEQUENCE_BASE_LEVEL = -2
 SEQUENCE_MAX_STEPS = 0
-#: Cost bound of one solve (s, all classes); a solve that runs out returns converged = False.
+#: Cost bound of one solve (CPU s of the solving thread, ``solvers.api.budget_clock``; all classes); a
+#: solve that runs out returns converged = False.
 TIME_BUDGET = 600.0
 
 
@@ -425,7 +426,7 @@ def solve_wrinkled(
     if scene.clamp != "clamped":
         raise NotSupported("fem wrinkled: only clamped short edges (u_y = 0) are implemented")
     t0 = time.perf_counter()
-    deadline = t0 + TIME_BUDGET
+    deadline = budget_clock() + TIME_BUDGET  # CPU seconds of this thread (solvers.api.budget_clock)
     meshes = [wrinkle_nodes(scene.L, r) for r in sequence_levels(resolution)]
     x, y = meshes[-1]
     solver = SPDSolver()

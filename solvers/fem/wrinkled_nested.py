@@ -18,7 +18,7 @@ import dataclasses
 import time
 from typing import Any
 
-from solvers.api import NotSupported, Resolution, Scene, Solution
+from solvers.api import NotSupported, Resolution, Scene, Solution, budget_clock
 from solvers.fem.fvk import FvKProblem
 from solvers.fem.linalg import SPDSolver
 from solvers.fem.newton import RTOL, minimize
@@ -89,7 +89,7 @@ def solve_nested(scene: Scene, resolution: Resolution, *, rows: tuple[float, ...
     if scene.clamp != "clamped":
         raise NotSupported("fem wrinkled: only clamped short edges (u_y = 0) are implemented")
     t0 = time.perf_counter()
-    deadline = t0 + _wr.TIME_BUDGET
+    deadline = budget_clock() + _wr.TIME_BUDGET  # CPU seconds of this thread (solvers.api.budget_clock)
     kw = {} if x_cells_per_y is None else {"x_cells_per_y": x_cells_per_y}
     levels = ladder_levels(scene, rows, **kw)
     lam_exp = expected_wavelength(scene)

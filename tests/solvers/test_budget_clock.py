@@ -68,3 +68,35 @@ def test_dmesh_minimizer_stops_on_its_cpu_budget(monkeypatch):
     monkeypatch.setattr(mod, "budget_clock", lambda: float(next(clock)))
     res = _minimize(time_limit=10.0)
     assert not res.converged and "time limit" in res.message
+
+
+def test_fem_tension_field_is_not_cut_short_by_wall_time(monkeypatch):
+    """fem's tension-field budget (10 s at ci −2) holds though wall time jumps 1000 s per reading: the
+    load of the machine does not turn a converging solve into NOT CONVERGED (it did, 2026-12-20)."""
+    import time as _time
+
+    from solvers.api import Resolution, Scene
+    from solvers.fem.tension_field import solve_tension_field
+
+    real = _time.perf_counter
+    state = {"n": 0}
+
+    def jumping() -> float:
+        state["n"] += 1
+        return real() + 1000.0 * state["n"]
+
+    monkeypatch.setattr(_time, "perf_counter", jumping)
+    sol = solve_tension_field(Scene(state="tension_field"), Resolution("ci", -2))
+    assert sol.meta.converged, sol.meta.message
+
+
+def test_fem_newton_stops_on_its_cpu_budget(monkeypatch):
+    """The bound still binds: a CPU clock past the deadline stops fem's tension-field Newton."""
+    import solvers.fem.newton as newton
+    from solvers.api import Resolution, Scene
+    from solvers.fem.tension_field import solve_tension_field
+
+    clock = iter(np.arange(0.0, 1e9, 1000.0))
+    monkeypatch.setattr(newton, "budget_clock", lambda: float(next(clock)))
+    sol = solve_tension_field(Scene(state="tension_field"), Resolution("ci", -2), time_budget=10.0)
+    assert not sol.meta.converged and "budget" in sol.meta.message
