@@ -3,7 +3,7 @@
 Run:  flock /tmp/ribbon-heavy.lock python -u benchmarks/bench_tension_field_cross.py
 
 Default scene (L̃ = 8, ν = 0.4, load control, clamped).  For each solve, the harness's own observables
-(``repro.observables.observe``, the same code for both solvers): x*_TFT = the first distance from the
+(``repro.states.observe``, the same code for both solvers): x*_TFT = the first distance from the
 clamp where the smaller principal stress σ₂ on the midline falls below θ·T̃, for θ = 1e-5 (the harness's
 ``TAUT_THRESHOLD``) and larger θ (to show how the definition matters); the energy gain
 (U_plane − U_TFT)/|U_plane| on the same mesh; U_TFT/T̃²; Δ̃(0)/T̃.  Rows: fem on ci −1 … +1, dmesh on
@@ -17,7 +17,8 @@ import time
 
 import numpy as np
 
-from repro.observables import N_S, TAUT_THRESHOLD, first_crossing, sigma2_mid, observe
+from repro.observables import N_S, TAUT_THRESHOLD, first_crossing, sigma2_mid
+from repro.states import observe
 from solvers import get_solver
 from solvers.api import Resolution, Scene
 

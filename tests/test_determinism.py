@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from repro.observables import observe
+from repro.states import observe
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import Resolution, Scene
 

@@ -100,7 +100,7 @@ def test_timeout_is_reported_not_raised() -> None:
 def test_harness_planar_observables_match_dmesh_on_the_same_mesh() -> None:
     """One harness observable pinned against dmesh (issue 13): the peak σ_yy compression at y = 0 and
     Δ̃(0), as repro.observables computes them from either Solution, agree to 1e-8 relative."""
-    from repro.observables import observe
+    from repro.states import observe
     from solvers.dmesh.planar import solve_planar as dmesh_planar
 
     scene = Scene(state="planar")

@@ -91,7 +91,7 @@ def test_same_fold_state_as_dmesh_on_the_same_mesh(tf, dmesh_tf) -> None:
 def test_harness_observables_match_dmesh(tf, dmesh_tf) -> None:
     """The harness's own observables (repro.observables) of both solutions, to the 1 % of the fold-state
     comparison above (Δ̃(0), U, U_plane to far better: they are macroscale and the states coincide)."""
-    from repro.observables import observe
+    from repro.states import observe
 
     o_se, _ = observe(tf)
     o_dm, _ = observe(dmesh_tf)
