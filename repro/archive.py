@@ -247,6 +247,12 @@ def write_table(path: Path, df: Any) -> str:
     return digest
 
 
+#: Columns whose names end so are identities (row and solve keys, code versions): read as text.  A
+#: version is a hex digest, and pandas read "31020e0716" as the float 3.1e+720 = inf (found 2026-12-20,
+#: when a real code version had that form: test_executors compared inf with the version it wrote).
+TEXT_SUFFIXES = ("key", "version")
+
+
 def read_table(path: Path, again: str) -> tuple[Any, str | None]:
     """The table at ``path`` and its digest (``None`` when there is no file); ``ResultsCorrupt`` when it
     fails its checksum line (``again``: what recomputes it once it is moved aside)."""
@@ -264,7 +270,8 @@ def read_table(path: Path, again: str) -> tuple[Any, str | None]:
                              f"need go: {again}")
     if not head.strip():
         return pd.DataFrame(), text
-    return pd.read_csv(io.BytesIO(head)), text
+    names = pd.read_csv(io.BytesIO(head), nrows=0).columns
+    return pd.read_csv(io.BytesIO(head), dtype={c: str for c in names if c.endswith(TEXT_SUFFIXES)}), text
 
 
 def tail_digest(path: Path) -> str | None:
