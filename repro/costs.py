@@ -18,6 +18,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from solvers.api import STATES
+
 __all__ = ["cost_table", "cost_markdown", "update_readme", "BEGIN", "END"]
 
 BEGIN = "<!-- costs:begin -->"
@@ -67,15 +69,25 @@ def _s(v: float) -> str:
 
 
 def cost_markdown(table: pd.DataFrame, label: str = "") -> str:
-    """The table as Markdown (times rounded for display only), with ``label`` as its provenance line."""
-    lines = ["| tier | state | solver | solves | per solve (median / max) | total |",
-             "|---|---|---|---|---|---|"]
-    for r in table.itertuples(index=False):
-        per = "" if r.part == "whole job" else f"{_s(r.median_s)} / {_s(r.max_s)}"
-        lines.append(f"| `{r.tier}` | {r.part} | {r.solver} | {int(r.solves)} | {per} | {_s(r.total_s)} |")
+    """The table as Markdown, one row per (tier, state) and one column per solver: "n × median (max);
+    total" (times rounded for display only); the last row per tier is the whole job.  ``label`` is the
+    provenance line under it."""
+    solvers = [s for s in dict.fromkeys(table["solver"]) if s != "all"]
+    lines = ["| tier | state | " + " | ".join(solvers) + " | all |",
+             "|---|---|" + "---|" * (len(solvers) + 1)]
+    order = {st: i for i, st in enumerate(STATES)}
+    table = table.assign(_o=[(order.get(part.split(" ")[0], len(order)), part == "whole job", part)
+                             for part in table.part])
+    for (tier, part), g in table.sort_values(["tier", "_o"]).groupby(["tier", "part"], sort=False):
+        by = {r.solver: r for r in g.itertuples(index=False)}
+        if part == "whole job":
+            cells = [""] * len(solvers) + [f"{int(by['all'].solves)} solves, **{_s(by['all'].total_s)}**"]
+        else:
+            cells = [f"{int(by[s].solves)} × {_s(by[s].median_s)} ({_s(by[s].max_s)}); {_s(by[s].total_s)}"
+                     if s in by else "—" for s in solvers] + [_s(g.total_s.sum())]
+        lines.append(f"| `{tier}` | {part} | " + " | ".join(cells) + " |")
     if label:
-        lines.append("")
-        lines.append(label)
+        lines += ["", label]
     return "\n".join(lines)
 
 

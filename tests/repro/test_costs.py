@@ -41,8 +41,10 @@ def test_empty_store_gives_empty_table():
 
 def test_markdown_and_readme_block(tmp_path):
     md = cost_markdown(cost_table(_obs()), label="from a test store")
-    assert md.splitlines()[0].startswith("| tier | state | solver |")
-    assert "| `ci` | whole job | all | 5 |  | 78 s |" in md
+    assert md.splitlines()[0] == "| tier | state | fem | dmesh | all |"
+    assert "| `ci` | planar | 2 × 2 s (3 s); 4 s | — | 4 s |" in md
+    assert "| `ci` | whole job |  |  | 5 solves, **78 s** |" in md
+    assert md.index("| planar |") < md.index("| wrinkled |") < md.index("| whole job |")
     readme = tmp_path / "README.md"
     readme.write_text(f"intro\n{BEGIN}\nold\n{END}\noutro\n")
     assert update_readme(readme, md)
@@ -70,8 +72,8 @@ def test_cli_costs_prints_the_table_and_rewrites_the_readme(tmp_path, capsys):
     readme.write_text(f"x\n{BEGIN}\n{END}\n")
     assert main(["costs", "--results", str(tmp_path / "res"), "--readme", str(readme)]) == 0
     out = capsys.readouterr().out
-    assert "| `ci` | wrinkled | fem | 1 | 12 s / 12 s | 12 s |" in out
-    assert "| `ci` | whole job | all | 2 |" in out and "code versions: fem v1" in out
+    assert "| `ci` | wrinkled | 1 × 12 s (12 s); 12 s | 12 s |" in out
+    assert "| `ci` | whole job |  | 2 solves, **12 s** |" in out and "code versions: fem v1" in out
     assert out.strip() in readme.read_text()
 
 
