@@ -14,7 +14,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from repro import execute, versions
+from repro import execute, observe_job, versions
 from repro.claims import CLAIMS
 from repro.results import Store
 from repro.run import planned_jobs
@@ -28,13 +28,13 @@ def main(folder: str, tier: str = "ci") -> None:
     jobs = planned_jobs(CLAIMS, {c.id: list(SOLVER_NAMES) for c in CLAIMS}, tier)
     versions.observables_version = lambda: "edited"  # what an edit of repro/observables/ changes
     solves = {"n": 0}
-    real = execute.get_solver
+    real = observe_job.get_solver
 
     def counting(name: str):  # type: ignore[no-untyped-def]
         solves["n"] += 1
         return real(name)
 
-    execute.get_solver = counting
+    observe_job.get_solver = counting
     t0 = time.perf_counter()
     execute.run_jobs(store, jobs, quiet=True)
     n_sol = len(list((work / "solutions").glob("*.sol")))

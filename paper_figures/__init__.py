@@ -4,7 +4,8 @@
 (writes one PNG into ``out`` and returns its path, or None when the rows it needs are not stored),
 ``CAPTION`` and ``CLAIMS`` (the ids of the claims it illustrates, which the report links to it).
 ``fits.fit_plot`` draws the fit behind one claim.  matplotlib (extra ``figures``) is imported only when a
-figure is drawn.  Run one by hand: ``python -m paper_figures results/ci out/``.
+figure is drawn.  Run one by hand: ``python -m paper_figures results/ci out/``.  The report finds this
+package as a plugin (pyproject.toml's entry point ``ribbon_repro.figures``), never by an import.
 """
 
 from __future__ import annotations
@@ -25,7 +26,9 @@ from . import (
     fig_wrinkled_xstar,
 )
 
-__all__ = ["FIGURES", "by_claim"]
+from .fits import fit_plot
+
+__all__ = ["FIGURES", "by_claim", "fit_plot"]
 
 FIGURES: tuple[ModuleType, ...] = (
     fig_planar_profiles,  # Part I; Fig. 2A's planar curve

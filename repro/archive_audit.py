@@ -25,12 +25,19 @@ import datetime as _dt
 import hashlib
 import json
 import math
+import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+from repro import execute
 from repro.archive import atomic_write_bytes
-from repro.results import ResultsError, Store
+from repro.claims import select
+from repro.execute import versions
+from repro.plan import Job
+from repro.results import SCENE_COLUMNS, UNDER_RESOLVED, ResultsError, Store
+from solvers.api import Resolution, Scene
 
 __all__ = ["MANIFEST", "COMMAND", "TOLERANCES", "MAX_MB", "ResolveResult", "AuditReport", "write_manifest",
            "read_manifest", "audit", "cheapest_rows", "resolve_and_compare", "expected_claim_rows"]
@@ -110,8 +117,6 @@ def write_manifest(folder: Path | str, command: str = COMMAND) -> dict[str, Any]
 
 def expected_claim_rows() -> list[tuple[str, str]]:
     """Every (claim, solver) row a complete run writes (``run.select`` of everything)."""
-    from repro.run import select
-
     return [(c.id, s) for c, s in select(None)]
 
 
@@ -206,7 +211,6 @@ def audit(folder: Path | str, resolve: bool = True, quiet: bool = True,
     """Checksums and provenance of every archived table of ``folder``, the pending claims, and (with
     ``resolve``) the re-solve of the cheapest archived row per solver of each of ``states`` (default: the
     wrinkled state, ``cheapest_rows``)."""
-    from repro.execute import versions
 
     folder = Path(folder)
     rep = AuditReport(folder)
@@ -236,7 +240,6 @@ def cheapest_rows(folder: Path | str, state: str = "wrinkled",
     """Per solver, the archived row of ``state`` (default start, converged) that took the least wall
     time: the one the audit solves again; among the rows of the ``current`` code version (solver →
     version) where the solver has any, so that a stale row is picked only when every row is stale."""
-    from repro.execute import UNDER_RESOLVED
 
     obs = Store(folder).observations(latest=False)  # every version's rows: the current one preferred
     if obs.empty or "state" not in obs:
@@ -253,9 +256,6 @@ def cheapest_rows(folder: Path | str, state: str = "wrinkled",
 
 def _job_of(row: Mapping[str, Any]) -> Any:
     """The job that computed an observation row (its solver, scene columns, tier and level)."""
-    from repro.execute import SCENE_COLUMNS
-    from repro.plan import Job
-    from solvers.api import Resolution, Scene
 
     ints = {"n_modes", "seed"}
     strs = {"state", "loading", "clamp", "start"}
@@ -275,10 +275,7 @@ def resolve_and_compare(row: Mapping[str, Any], quiet: bool = True) -> ResolveRe
     status, and each observable of ``TOLERANCES`` stored finite, to its relative tolerance.  A row whose
     code version is not the current one is not solved (status "stale": the archive is out of date, not
     wrong); one whose key is not its job's is irreproducible (a row edited or moved)."""
-    import sys
-    import time
 
-    from repro import execute
 
     solver, key = str(row["solver"]), str(row["key"])
     current = execute.code_version(solver)

@@ -16,18 +16,16 @@ from __future__ import annotations
 import math
 from typing import Iterable
 
-import pandas as pd
 
 from repro.claims import Claim
-from repro.execute import run_jobs, versions
-from repro.plan import Job
+from repro.plan import Job, claim_scenes
 from repro.results import Store
 from repro.scenes import SCENE_SETS
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import Resolution, Scene
 
 __all__ = ["BRANCH_LEVEL", "BRANCH_SCENES", "branch_starts", "default_jobs", "start_jobs",
-           "solve_branch_study", "run_branch_study", "uses_branch_study"]
+           "uses_branch_study", "wrinkled_solvers"]
 
 #: Ladder level of the study (the middle of −2, −1, 0): six solves per ε and solver must stay cheap.
 BRANCH_LEVEL = -1
@@ -41,14 +39,15 @@ def branch_starts(k: int) -> tuple[str, ...]:
     return ("threshold", *(f"sine{j}" for j in (k - 1, k, k + 1) if j >= 1), "random")
 
 
-def _capable(solvers: Iterable[str]) -> list[str]:
+def wrinkled_solvers(solvers: Iterable[str]) -> list[str]:
+    """The solvers among ``solvers`` that have the wrinkled state (those the study runs)."""
     return [s for s in solvers if "wrinkled" in get_solver(s).states]
 
 
 def default_jobs(tier: str, solvers: Iterable[str] = SOLVER_NAMES) -> list[Job]:
     """The default-path solves of the study (the claims' own scenes, at the study's level)."""
     out = []
-    for s in _capable(solvers):
+    for s in wrinkled_solvers(solvers):
         res = Resolution(tier, BRANCH_LEVEL + get_solver(s).ladder_shift.get("wrinkled", 0))
         out += [Job(s, sc, res) for sc in SCENE_SETS[BRANCH_SCENES].scenes(tier)]
     return out
@@ -71,31 +70,9 @@ def start_jobs(store: Store, defaults: list[Job], version: dict[str, str]) -> li
     return out
 
 
-def solve_branch_study(store: Store, tier: str = "ci", solvers: Iterable[str] = SOLVER_NAMES,
-                       n_workers: int = 1, quiet: bool = False, executor=None) -> None:
-    """Solve the study (what is stored is reused); ``executor`` as for ``execute.run_jobs``."""
-    solvers = _capable(solvers)
-    ver = versions(solvers)
-    defaults = default_jobs(tier, solvers)
-    run_jobs(store, defaults, n_workers, quiet, ver, executor)
-    run_jobs(store, start_jobs(store, defaults, ver), n_workers, quiet, ver, executor)
-
-
-def run_branch_study(store: Store, tier: str = "ci", solvers: Iterable[str] = SOLVER_NAMES,
-                     n_workers: int = 1, quiet: bool = False, executor=None) -> pd.DataFrame:
-    """Solve the study (``solve_branch_study``) and return its rows (``studies.branch_rows``)."""
-    from repro.studies import branch_rows
-
-    solvers = _capable(solvers)
-    solve_branch_study(store, tier, solvers, n_workers, quiet, executor)
-    return branch_rows(store.observations(), tier, solvers)
-
-
 def uses_branch_study(c: Claim, tier: str) -> bool:
     """Whether claim ``c``'s verdict reads the study (``repro.evaluate``): a wrinkled claim with a scene
     of the study among its own (at the claim's T̃)."""
-    from repro.plan import claim_scenes
-
     return "wrinkled" in c.needs and bool(set(claim_scenes(c, tier)) & set(study_scenes(tier)))
 
 

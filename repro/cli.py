@@ -287,8 +287,7 @@ def _note_accelerators(args: argparse.Namespace) -> None:
     if getattr(args, "_accelerators_noted", False):
         return
     args._accelerators_noted = True
-    note = start_note(figures=args.cmd == "all" or bool(getattr(args, "report", False)))
-    if note:
+    if note := start_note(figures=args.cmd == "all" or bool(getattr(args, "report", False))):
         print(note, file=sys.stderr, flush=True)
 
 
@@ -367,14 +366,15 @@ def _extremes(args: argparse.Namespace, expr: str | None, solvers: tuple[str, ..
 
 
 def _branches(args: argparse.Namespace, solvers: tuple[str, ...]) -> None:
-    from repro.branches import run_branch_study
-    from repro.studies import branch_summary
+    from repro.run import solve_branch_study
+    from repro.studies import branch_rows, branch_summary
 
     store = _open_store(args, write=True)
-    rows = run_branch_study(store, args.tier, solvers, quiet=args.quiet)
-    summary = branch_summary(store.observations(), args.tier, solvers)
+    solve_branch_study(store, args.tier, solvers, quiet=args.quiet)
+    obs = store.observations()
+    summary, n = branch_summary(obs, args.tier, solvers), len(branch_rows(obs, args.tier, solvers))
     print(summary.to_string(index=False) if not summary.empty
-          else f"{len(rows)} branch-study rows; no summary (a default path or the finer level is missing)")
+          else f"{n} branch-study rows; no summary (a default path or the finer level is missing)")
 
 
 def _report(args: argparse.Namespace) -> None:

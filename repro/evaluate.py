@@ -17,12 +17,13 @@ from typing import Callable
 import numpy as np
 
 from repro import verdict as V
+from repro.branches import study_scenes
 from repro.claims import Claim
-from repro.execute import UNDER_RESOLVED
 from repro.fit import FitRefused, claim_number, ladder_error
 from repro.plan import LADDER, Job, claim_scenes, ladder_text, reference_scenes, resolution_for
-from repro.results import Store, code_version
+from repro.results import UNDER_RESOLVED, Store, code_version
 from repro.scenes import SCENE_SETS
+from repro.studies import branch_minima
 from solvers import get_solver
 
 __all__ = ["ClaimResult", "COMBINES", "evaluate", "MissingObservation"]
@@ -233,9 +234,6 @@ class _BranchTerms:
     does not cover (other T̃ or L̃, the small-strain twins) get no term."""
 
     def __init__(self, c: Claim, solver: str, tier: str, store: Store, scenes: tuple, scale_T: float) -> None:
-        from repro.branches import study_scenes
-        from repro.studies import branch_minima
-
         self.minima: list = [None] * len(scenes)
         self.eps = [sc.eps for sc in scenes]
         studied = set(study_scenes(tier)) if "wrinkled" in c.needs and scale_T == 1.0 else set()

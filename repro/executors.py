@@ -41,6 +41,10 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Iterator, Protocol
 
+from repro import observe_job
+from repro.observe_job import job_error_row
+from repro.versions import code_version
+
 if TYPE_CHECKING:
     from repro.plan import Job
 
@@ -74,11 +78,10 @@ class Executor(Protocol):
 def solve_job(job: Job) -> tuple[dict, dict, dict, bytes | None]:
     """Solve one job where it runs (a worker): ``(row, profiles, fields, packed solution or None)``, as
     ``solve_and_observe``."""
-    from repro import execute  # through the module, so that a test's monkeypatch of it is seen
-
     fields: dict = {}
     packed: list[bytes] = []
-    row, prof = execute.solve_and_observe(job, fields, packed)
+    # through the module, so that a test's monkeypatch of it is seen
+    row, prof = observe_job.solve_and_observe(job, fields, packed)
     if float(row.get("wall_time") or 0.0) >= 1.0:
         release_freed_memory()
     return row, prof, fields, (packed[0] if packed else None)
@@ -106,9 +109,7 @@ _libc: Any = None
 
 def _solve_job_versioned(job: Job) -> tuple[dict, dict, dict, bytes | None, str]:
     """``solve_job`` plus the code version of the job's solver on this worker (checked by the submitter)."""
-    from repro import execute
-
-    return (*solve_job(job), execute.code_version(job.solver))
+    return (*solve_job(job), code_version(job.solver))
 
 
 def _worker_init(parent: int) -> None:
@@ -119,7 +120,7 @@ def _worker_init(parent: int) -> None:
 
 
 #: Thread counts of the BLAS/OpenMP libraries, set to 1 for pool workers (as Dask's nanny does).
-THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OMP_THREAD_LIMIT", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 @contextlib.contextmanager
@@ -230,8 +231,6 @@ class DaskExecutor:
         if not batch:
             return
         distributed = _distributed()
-        from repro.execute import code_version, job_error_row
-
         client = self.client
         self._versions: dict[str, str] = {}  # this process's code version per solver, hashed once a batch
         # pure=False and a unique key: a resubmitted job is solved again, never taken from a cache

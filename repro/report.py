@@ -29,7 +29,7 @@ from repro.report_archive import archive_section
 from repro.report_html import Figure, render
 from repro.archive import clean_temporaries
 from repro.results import ResultsCorrupt, Store, atomic_write_bytes, code_version
-from repro.execute import versions
+from repro.versions import code_versions as versions
 from repro.states import STATES, TENSION_FIELD, WRINKLED
 from repro.studies import (
     CONVERGED_REL,
@@ -109,24 +109,43 @@ def _provenance_warnings(store: Store, warnings: list[str]) -> str:
             "\n\n" + "\n".join(f"- {w}" for w in warnings) + "\n")
 
 
+#: The entry-point group of figure sets (pyproject.toml registers ``paper_figures`` in it): the report
+#: draws the sets that are installed and imports none by name, so the figures stand on the stored
+#: results and ``repro`` never imports them (issue 21).  A set is a module with ``FIGURES`` (modules with
+#: ``main(store, out)``, ``CAPTION``, ``CLAIMS``) and ``fit_plot(store, claim_id, out)``.
+FIGURE_GROUP = "ribbon_repro.figures"
+
+
+def figure_sets() -> tuple[list, str]:
+    """(the installed figure sets, why there are none or "")."""
+    sets, why = [], ""
+    for ep in metadata.entry_points(group=FIGURE_GROUP):
+        try:
+            sets.append(ep.load())
+        except ImportError as exc:  # the figures' own dependencies (matplotlib: extra ``figures``)
+            why = f"figures skipped: figure set {ep.name!r} cannot be loaded: {exc}"
+    if not sets and not why:
+        why = (f"figures skipped: no figure set is installed (entry points {FIGURE_GROUP!r}; "
+               "`pip install -e .` registers paper_figures)")
+    return sets, why
+
+
 def _figures(store: Store, out: Path) -> tuple[list[Figure], list[str]]:
-    """Draw every figure of ``paper_figures.FIGURES`` that has its data; (drawn, one line per failure).
+    """Draw every figure of the installed figure sets (``figure_sets``) that has its data; (drawn, one
+    line per failure).
 
     A figure that raises is reported in the report, not fatal: the report of a long run must still be
     written (the figures' smoke test, tests/repro/test_figures.py, is where a failure turns CI red)."""
     from repro.accelerators import figures_missing
 
     why = figures_missing()  # without matplotlib the section says why it is empty, data stored or not
+    sets, no_sets = figure_sets() if not why else ([], "")
+    why = why or no_sets
     if why:
         print(why, file=sys.stderr)
         return [], [why]
-    try:
-        from paper_figures import FIGURES
-    except ImportError as exc:  # matplotlib is an optional extra; paper_figures needs the source tree
-        print(f"figures skipped: {exc}", file=sys.stderr)
-        return [], [f"figures skipped: {exc}"]
     figs, failed = [], []
-    for mod in FIGURES:
+    for mod in (m for fs in sets for m in fs.FIGURES):
         name = mod.__name__.rsplit(".", 1)[-1]
         try:
             path = mod.main(store, out)
@@ -147,24 +166,25 @@ def _figures(store: Store, out: Path) -> tuple[list[Figure], list[str]]:
 
 
 def _fit_plots(store: Store, out: Path) -> dict[str, Path]:
-    """The fit plot of every claim with a stored number (``paper_figures.fits``), by claim id."""
-    try:
-        from paper_figures.fits import fit_plot
-    except ImportError as exc:
-        print(f"fit plots skipped: {exc}", file=sys.stderr)
-        return {}
-    plots = {}
-    for c in CLAIMS:
-        try:
-            path = fit_plot(store, c.id, out)
-        except ImportError as exc:
-            print(f"fit plots skipped: {exc}", file=sys.stderr)
-            return plots
-        except Exception as exc:  # noqa: BLE001 — as for the figures
-            print(f"fit plot of {c.id} failed: {type(exc).__name__}: {exc}", file=sys.stderr)
-            continue
-        if path is not None:
-            plots[c.id] = Path(path)
+    """The fit plot of every claim with a stored number (each figure set's ``fit_plot``), by claim id."""
+    sets, why = figure_sets()
+    if why:
+        print(why.replace("figures skipped", "fit plots skipped"), file=sys.stderr)
+    plots: dict[str, Path] = {}
+    for fit_plot in (fs.fit_plot for fs in sets):
+        for c in CLAIMS:
+            if c.id in plots:
+                continue
+            try:
+                path = fit_plot(store, c.id, out)
+            except ImportError as exc:
+                print(f"fit plots skipped: {exc}", file=sys.stderr)
+                return plots
+            except Exception as exc:  # noqa: BLE001 — as for the figures
+                print(f"fit plot of {c.id} failed: {type(exc).__name__}: {exc}", file=sys.stderr)
+                continue
+            if path is not None:
+                plots[c.id] = Path(path)
     return plots
 
 
@@ -249,9 +269,9 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     fits = _fit_plots(store, out / "figures")
     table = _claims_table(claims) if not claims.empty else pd.DataFrame()
     counts = claims.verdict.value_counts().to_dict() if not claims.empty else {}
-    warnings = store.check_provenance(versions())
+    warnings = store.check_provenance(versions(SOLVER_NAMES))
     # the committed standard tier beside this tier's verdicts (repro.report_archive)
-    archive_md = (archive_section(store.root.parent / "standard", claims, versions())
+    archive_md = (archive_section(store.root.parent / "standard", claims, versions(SOLVER_NAMES))
                   if tier != "standard" else "")
     md = [f"# ribbon-repro — reproduction report (tier `{tier}`)\n",
           "Xin & Davidovitch, *Stretching Hookean ribbons, Part II* — its claims, Part I's baselines and the "

@@ -60,11 +60,16 @@ from repro.archive import write_table as _write_table
 from repro.versions import code_version
 
 __all__ = ["ResultsError", "ResultsCorrupt", "TierMismatch", "ResultsFolderError", "Store", "code_version",
-           "atomic_write_bytes", "row_key", "TIERS", "CLAIM_KEYS", "EXTREME_KEYS", "WORK_PRECISION_KEYS"]
+           "atomic_write_bytes", "row_key", "TIERS", "CLAIM_KEYS", "EXTREME_KEYS", "WORK_PRECISION_KEYS",
+           "SCENE_COLUMNS", "UNDER_RESOLVED"]
 
 
 #: Tier names (as ``solvers.api.TIERS``; repeated here so that this module imports no solver code).
 TIERS: tuple[str, ...] = ("ci", "standard", "paper")
+#: The scene's columns of an observation row (``repro.observe_job``).
+SCENE_COLUMNS = ("state", "L", "nu", "T", "eps", "loading", "clamp", "n_modes", "seed", "start")
+#: Row status of a wrinkled solve whose mesh does not resolve its wavelength (λ/h < rows needed).
+UNDER_RESOLVED = "under-resolved"
 #: The columns that identify a row of each upserted table.
 CLAIM_KEYS: tuple[str, ...] = ("claim", "solver")
 EXTREME_KEYS: tuple[str, ...] = ("extreme", "solver")

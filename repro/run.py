@@ -8,27 +8,38 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING, Callable, Iterable
+from typing import Callable, Iterable
 
 import pandas as pd
 
 from repro.agreement import apply_agreement, small_strain_limit
-from repro.branches import solve_branch_study, uses_branch_study
-from repro.claims import CLAIMS, Claim
+from repro.archive_audit import write_manifest
+from repro.branches import default_jobs, start_jobs, uses_branch_study, wrinkled_solvers
+from repro.claims import CLAIMS, Claim, select
 from repro.evaluate import ClaimResult, evaluate
 from repro.execute import results_dir, run_jobs, solve_and_observe, versions
 from repro.plan import LADDER, SMALL_STRAIN_FACTOR, Job, claim_scenes, jobs_for, resolution_for
-from repro.results import Store
+from repro.results import ResultsError, Store
 from repro.states import claim_state
 from solvers import SOLVER_NAMES, get_solver
 
-if TYPE_CHECKING:
-    from repro.executors import Executor
+from repro.executors import Executor, LocalExecutor
 
 __all__ = ["LADDER", "Job", "ClaimResult", "jobs_for", "solve_and_observe", "run_jobs", "evaluate",
            "apply_agreement", "evaluate_claim", "run", "select", "results_dir", "versions", "claim_scenes",
            "resolution_for", "SMALL_STRAIN_FACTOR", "needs_twin", "late_twin", "twin_comparable",
-           "planned_jobs", "ClaimReads"]
+           "planned_jobs", "ClaimReads", "solve_branch_study"]
+
+
+def solve_branch_study(store: Store, tier: str = "ci", solvers: Iterable[str] = SOLVER_NAMES,
+                       n_workers: int = 1, quiet: bool = False, executor=None) -> None:
+    """Solve the branch study (``repro.branches``; what is stored is reused); ``executor`` as for
+    ``execute.run_jobs``."""
+    solvers = wrinkled_solvers(solvers)
+    ver = versions(solvers)
+    defaults = default_jobs(tier, solvers)
+    run_jobs(store, defaults, n_workers, quiet, ver, executor)
+    run_jobs(store, start_jobs(store, defaults, ver), n_workers, quiet, ver, executor)
 
 
 def needs_twin(c: Claim, solver: str) -> bool:
@@ -92,14 +103,6 @@ def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = S
     return [r for r in results if r.solver in set(wanted)]
 
 
-def select(expr: str | None, claims: Iterable[Claim] = CLAIMS, solvers: Iterable[str] = SOLVER_NAMES
-           ) -> list[tuple[Claim, str]]:
-    """(claim, solver) pairs whose name ``<solver>-<claim id>`` matches a pytest-style -k expression."""
-    from repro.kexpr import matches
-
-    return [(c, s) for c in claims for s in solvers if not expr or matches(expr, f"{s}-{c.id}")]
-
-
 def run(expr: str | None = None, tier: str = "ci", solvers: Iterable[str] = SOLVER_NAMES,
         base: Path | str = "results", n_workers: int = 1, quiet: bool = False,
         executor: Executor | None = None) -> pd.DataFrame:
@@ -126,9 +129,6 @@ def run(expr: str | None = None, tier: str = "ci", solvers: Iterable[str] = SOLV
 def _seal(store: Store) -> None:
     """Rewrite the archive's manifest (``archive_audit.write_manifest``) if the folder holds tables; a
     table that fails its checksum is left to the audit (the run's own error, if any, is the one raised)."""
-    from repro.archive_audit import write_manifest
-    from repro.results import ResultsError
-
     if any(store.root.glob("*.csv")):
         try:
             write_manifest(store.root)
@@ -138,8 +138,6 @@ def _seal(store: Store) -> None:
 
 def _run(store: Store, expr: str | None, tier: str, solvers: tuple[str, ...], n_workers: int, quiet: bool,
          executor: Executor | None) -> pd.DataFrame:
-    from repro.executors import LocalExecutor
-
     pairs = select(expr, CLAIMS, solvers)
     ver = versions()
     claims = list(dict.fromkeys(c for c, _ in pairs))

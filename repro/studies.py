@@ -12,7 +12,8 @@ import numpy as np
 import pandas as pd
 
 from repro import verdict as V
-from repro.execute import SCENE_COLUMNS, UNDER_RESOLVED
+from repro.branches import BRANCH_LEVEL, study_scenes
+from repro.results import SCENE_COLUMNS, UNDER_RESOLVED
 from repro.fit import ladder_error, richardson
 from repro.states import PLANAR, TENSION_FIELD, WRINKLED, spec
 from solvers.api import Scene
@@ -261,7 +262,6 @@ BRANCH_COLUMNS = {"U": "U", "wrinkle_wavelength": "λ", "wrinkle_count": "zero c
 
 def _study_rows(obs: pd.DataFrame, tier: str, solver: str, eps: float) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(rows of every start at the study's level, default-start rows at every level) of one ε."""
-    from repro.branches import BRANCH_LEVEL, study_scenes
     from solvers import get_solver
 
     sc = [s for s in study_scenes(tier) if math.isclose(s.eps, eps, rel_tol=1e-12)][0]
@@ -276,7 +276,6 @@ def _study_rows(obs: pd.DataFrame, tier: str, solver: str, eps: float) -> tuple[
 def branch_rows(obs: pd.DataFrame, tier: str, solvers: tuple[str, ...] | list[str]) -> pd.DataFrame:
     """Every start of the branch study (``repro.branches``) that is stored: per solver and ε, its energy,
     λ, wrinkle count, certificate and 2λ/h, the lowest energy first."""
-    from repro.branches import study_scenes
 
     if obs.empty or not {"state", "start", "U", "level"} <= set(obs.columns):
         return pd.DataFrame()  # no wrinkled rows stored (their U is the ranking)
@@ -371,7 +370,6 @@ def branch_summary(obs: pd.DataFrame, tier: str, solvers: tuple[str, ...] | list
     lowest-energy minimum, their energy difference against the energy's discretization error, and the
     spread of λ among the minima closer than that to the lowest — the λ uncertainty a branch choice
     cannot resolve on this mesh (``BranchMinima``; the claims add it, ``repro.evaluate``)."""
-    from repro.branches import study_scenes
 
     out = []
     for solver in solvers:

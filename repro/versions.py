@@ -16,7 +16,7 @@ import hashlib
 from pathlib import Path
 from typing import Iterable
 
-__all__ = ["solver_version", "observables_version", "code_version"]
+__all__ = ["solver_version", "observables_version", "code_version", "code_versions"]
 
 _ROOT = Path(__file__).resolve().parent.parent
 
@@ -46,3 +46,8 @@ def code_version(solver: str | None = None) -> str:
     """Hash of everything that determines an observation row: ``solver_version`` and
     ``observables_version``."""
     return hashlib.sha1(f"{solver_version(solver)}+{observables_version()}".encode()).hexdigest()[:10]
+
+
+def code_versions(solvers: Iterable[str]) -> dict[str, str]:
+    """``code_version`` per solver, computed once per run so that rows and lookups use the same one."""
+    return {s: code_version(s) for s in solvers}

@@ -10,11 +10,23 @@ package's ``STATE_MODULES``.  The two solvers never import each other.
 from __future__ import annotations
 
 import importlib
+import os
 import time
 
-from solvers.api import NotSupported, Resolution, Scene, Solution
+#: Thread counts of the native libraries under the sparse factorizations, one each unless the user
+#: set them (before CHOLMOD, its GNU OpenMP runtime and its OpenBLAS load: they read them at load).
+#: NOTE: measured (benchmarks/bench_omp_threads.py, RESULTS_wrinkled_fem.md §12): Debian's CHOLMOD starts
+#: a team of OpenMP threads at its first factorization even with OMP_NUM_THREADS=1 (only
+#: OMP_THREAD_LIMIT caps it), and on 2 cores they only spin: a fem wrinkled ci 0 solve took 194 s wall
+#: (339 s CPU) by default, 128 s (222 s) with OMP_THREAD_LIMIT=1, 123 s (123 s) with both set to 1; ci −1
+#: 12.7 → 7.0 s; dmesh wrinkled ci 0 8.4 → 6.6 s.  Same iterations and U (to the last digits).
+NATIVE_THREADS = {"OMP_THREAD_LIMIT": "1", "OPENBLAS_NUM_THREADS": "1"}
+for _name, _value in NATIVE_THREADS.items():
+    os.environ.setdefault(_name, _value)
 
-__all__ = ["SOLVER_NAMES", "get_solver", "StateDispatchSolver"]
+from solvers.api import NotSupported, Resolution, Scene, Solution  # noqa: E402 — after the thread counts
+
+__all__ = ["SOLVER_NAMES", "NATIVE_THREADS", "get_solver", "StateDispatchSolver"]
 
 SOLVER_NAMES = ("fem", "dmesh", "evolver")
 

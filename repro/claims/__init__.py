@@ -26,10 +26,15 @@ itself on import (``validate``).
 
 from __future__ import annotations
 
+from typing import Iterable
+
 from repro.claims import cerda_mahadevan, planar, tension_field, threshold, wrinkled
 from repro.claims.record import COMBINES, FITS, OBSERVABLES, POINTS, Claim, scenes_of, validate
+from repro.kexpr import matches
+from solvers import SOLVER_NAMES
 
-__all__ = ["Claim", "CLAIMS", "FITS", "COMBINES", "POINTS", "OBSERVABLES", "validate", "by_id", "scenes_of"]
+__all__ = ["Claim", "CLAIMS", "FITS", "COMBINES", "POINTS", "OBSERVABLES", "validate", "by_id", "scenes_of",
+           "select"]
 
 #: Every claim, in the paper's order: Part I's baselines, the tension field, the wrinkled state, CM.
 CLAIMS: tuple[Claim, ...] = (planar.CLAIMS + threshold.CLAIMS + tension_field.CLAIMS + wrinkled.CLAIMS
@@ -41,6 +46,12 @@ def by_id(claim_id: str) -> Claim:
         if c.id == claim_id:
             return c
     raise KeyError(f"no claim {claim_id!r}; see `python -m repro list`")
+
+
+def select(expr: str | None, claims: Iterable[Claim] = CLAIMS, solvers: Iterable[str] = SOLVER_NAMES
+           ) -> list[tuple[Claim, str]]:
+    """(claim, solver) pairs whose name ``<solver>-<claim id>`` matches a pytest-style -k expression."""
+    return [(c, s) for c in claims for s in solvers if not expr or matches(expr, f"{s}-{c.id}")]
 
 
 validate(CLAIMS)

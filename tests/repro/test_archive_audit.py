@@ -15,7 +15,7 @@ import pytest
 
 from repro import archive_audit as A
 from repro import cli
-from repro import execute
+from repro import execute, observe_job
 from repro.plan import Job
 from repro.results import Store
 from solvers import SOLVER_NAMES
@@ -46,7 +46,7 @@ def _tiny_archive(tmp_path: Path) -> Path:
 
 def _perturb_energy(monkeypatch: pytest.MonkeyPatch, factor: float) -> None:
     """A solver change: every solution's energy multiplied by ``factor`` (code version unchanged)."""
-    real = execute.get_solver
+    real = observe_job.get_solver
 
     class Changed:
         def __init__(self, name: str) -> None:
@@ -57,7 +57,7 @@ def _perturb_energy(monkeypatch: pytest.MonkeyPatch, factor: float) -> None:
             sol.energy = sol.energy * factor
             return sol
 
-    monkeypatch.setattr(execute, "get_solver", Changed)
+    monkeypatch.setattr(observe_job, "get_solver", Changed)
 
 
 @pytest.fixture

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 import repro
+from repro import observe_job
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import STATES, Solution, Solver
 
@@ -52,7 +53,8 @@ def test_the_harness_reads_only_the_protocol(tmp_path, monkeypatch):
 
     seen: set[str] = set()
     cache = {n: Audited(get_solver(n), seen) for n in SOLVER_NAMES}
-    mods = [m for m in (cli, evaluate, execute, extremes, plan, workprecision, R) if hasattr(m, "get_solver")]
+    mods = [m for m in (cli, evaluate, execute, observe_job, extremes, plan, workprecision, R)
+            if hasattr(m, "get_solver")]
     for m in mods:
         monkeypatch.setattr(m, "get_solver", lambda n: cache[n])
     monkeypatch.setattr(plan, "LADDER", (-4, -3, -2))  # coarse: the plumbing is tested, not the numbers

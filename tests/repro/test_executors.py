@@ -21,7 +21,7 @@ import pandas as pd
 import pytest
 
 from repro import cli
-from repro import execute
+from repro import execute, observe_job
 from repro import run as R
 from repro.claims import by_id
 from repro.executors import DaskExecutor, ExecutorError, LocalExecutor, MissingExtra, make_executor
@@ -200,7 +200,7 @@ class FakeOnWorkers(WorkerPlugin):  # type: ignore[misc,valid-type]
 
     def setup(self, worker) -> None:  # type: ignore[no-untyped-def]
         fake = SlowFake(self.slow, self.marker_dir)
-        execute.get_solver = lambda name: fake
+        observe_job.get_solver = lambda name: fake
 
 
 def _kill_when_started(markers: Path, store_root: Path, n_before: int, seen: dict) -> threading.Thread:
@@ -307,5 +307,5 @@ def test_pool_workers_get_one_blas_thread_unless_the_user_chose(monkeypatch):
         monkeypatch.delenv(k, raising=False)
     monkeypatch.setenv("MKL_NUM_THREADS", "3")  # the user's choice is kept
     with single_threaded_children():
-        assert child_sees() == ["1", "1", "3"]
-    assert child_sees() == ["-", "-", "3"]  # restored
+        assert child_sees() == ["1", "1", "1", "3"]
+    assert child_sees() == ["-", "-", "-", "3"]  # restored

@@ -38,9 +38,9 @@ class MeshFake(FakeSolver):
 def use_fake(monkeypatch: pytest.MonkeyPatch, fake: FakeSolver) -> None:
     """The fake solver everywhere the harness looks a solver up, and a pinned code version (as
     ``tests/repro/test_results.py::_use_fake``)."""
-    from repro import evaluate, execute, plan
+    from repro import evaluate, execute, observe_job, plan
 
-    for mod in (R, plan, execute, evaluate):
+    for mod in (R, plan, observe_job, evaluate):
         monkeypatch.setattr(mod, "get_solver", lambda name: fake)
     for mod in (execute, evaluate):
         monkeypatch.setattr(mod, "code_version", lambda solver=None: "pinned")
@@ -118,7 +118,7 @@ def test_real_tension_field_zones_read_back(tmp_path):
 
 def test_fields_do_not_change_the_row(monkeypatch):
     """``solve_and_observe`` gives the same row and profiles whether or not it keeps the field."""
-    monkeypatch.setattr("repro.execute.get_solver", lambda name: MeshFake())
+    monkeypatch.setattr("repro.observe_job.get_solver", lambda name: MeshFake())
     job = Job("fem", Scene(), Resolution("ci", -1))
     fields: dict = {}
     row1, prof1 = solve_and_observe(job)
@@ -127,7 +127,7 @@ def test_fields_do_not_change_the_row(monkeypatch):
     assert all(np.array_equal(prof1[k], prof2[k]) for k in prof1)
     assert fields.keys() >= {"points", "triangles", "u_x", "sigma_xy"}
     # a solution without a mesh (the plain fake) keeps no field, and its row is the same
-    monkeypatch.setattr("repro.execute.get_solver", lambda name: FakeSolver())
+    monkeypatch.setattr("repro.observe_job.get_solver", lambda name: FakeSolver())
     fields = {}
     assert solve_and_observe(job, fields)[0] == row1 and fields == {}
     assert solution_fields(FakeSolver().solve(Scene(), Resolution("ci", -1))) == {}

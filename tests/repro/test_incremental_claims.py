@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from repro import cli
-from repro import execute
+from repro import observe_job
 from repro import run as R
 from repro.claims import CLAIMS, by_id
 from repro.results import Store
@@ -18,14 +18,14 @@ EXPR = "fem and plane_"
 
 def _interrupt_at(monkeypatch: pytest.MonkeyPatch, key: str) -> None:
     """Ctrl-C when the job whose observation key is ``key`` starts solving."""
-    solve = execute.solve_and_observe
+    solve = observe_job.solve_and_observe
 
     def solve_or_interrupt(job, fields=None, packed=None):  # type: ignore[no-untyped-def]
         if job.key("pinned") == key:
             raise KeyboardInterrupt
         return solve(job, fields, packed)
 
-    monkeypatch.setattr(execute, "solve_and_observe", solve_or_interrupt)
+    monkeypatch.setattr(observe_job, "solve_and_observe", solve_or_interrupt)
 
 
 def _plan(expr: str) -> tuple[list, dict, list]:
@@ -48,7 +48,7 @@ def test_an_interrupted_run_keeps_the_verdicts_of_the_finished_claims(tmp_path, 
     assert finished and finished != {c.id for c in claims}  # the test means something: some, not all
 
     full = R.run(EXPR, base=tmp_path / "full", quiet=True)
-    solve = execute.solve_and_observe
+    solve = observe_job.solve_and_observe
     _interrupt_at(monkeypatch, last)
     with pytest.raises(KeyboardInterrupt):
         R.run(EXPR, base=tmp_path / "cut", quiet=True)
@@ -60,7 +60,7 @@ def test_an_interrupted_run_keeps_the_verdicts_of_the_finished_claims(tmp_path, 
     pd.testing.assert_frame_equal(_rows(kept), want[want.claim.isin(finished)].reset_index(drop=True))
 
     # the rerun resumes: one solve, and the whole table as the uninterrupted run's, in the same order
-    monkeypatch.setattr(execute, "solve_and_observe", solve)
+    monkeypatch.setattr(observe_job, "solve_and_observe", solve)
     rerun = R.run(EXPR, base=tmp_path / "cut", quiet=True)
     pd.testing.assert_frame_equal(rerun, full)
     pd.testing.assert_frame_equal(Store(tmp_path / "cut" / "ci").claims(),

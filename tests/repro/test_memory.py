@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import pytest
 
-from repro import executors
+from repro import executors, observe_job
 from solvers.fem import fvk
 
 MB = 1 << 20
@@ -67,12 +67,12 @@ def test_newest_structure_kept_even_above_the_bound(cache):
 
 
 def test_freed_memory_released_after_each_long_solve(monkeypatch):
-    from repro import execute
 
     calls = []
     monkeypatch.setattr(executors, "release_freed_memory", lambda: calls.append(1))
     for wall in (0.2, 3.0):
-        monkeypatch.setattr(execute, "solve_and_observe", lambda job, f, p, w=wall: ({"wall_time": w}, {}))
+        monkeypatch.setattr(observe_job, "solve_and_observe",
+                            lambda job, f, p, w=wall: ({"wall_time": w}, {}))
         executors.solve_job(None)  # type: ignore[arg-type]
     assert calls == [1]  # only after the solve of ≥ 1 s
 

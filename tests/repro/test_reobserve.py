@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from repro import execute, versions
+from repro import execute, observe_job, versions
 from repro.archive import pack_solution, unpack_solution
 from repro.plan import Job
 from repro.results import Store
@@ -37,7 +37,7 @@ class CountingSolvers:
 
 def _run(store: Store, monkeypatch: pytest.MonkeyPatch, forbid: bool = False) -> CountingSolvers:
     counter = CountingSolvers(forbid)
-    monkeypatch.setattr(execute, "get_solver", counter)
+    monkeypatch.setattr(observe_job, "get_solver", counter)
     execute.run_jobs(store, JOBS, quiet=True)
     return counter
 
@@ -49,14 +49,14 @@ def test_editing_an_observable_reobserves_without_solving(tmp_path, monkeypatch)
 
     # "edit" the observables: a new version of their code, and a changed definition of one of them
     monkeypatch.setattr(versions, "observables_version", lambda: "edited")
-    plain = execute.observe
+    plain = observe_job.observe
 
     def edited(sol):  # type: ignore[no-untyped-def]
         obs, prof = plain(sol)
         obs["x_star_mid"] = 2.0 * obs["x_star_mid"]
         return obs, prof
 
-    monkeypatch.setattr(execute, "observe", edited)
+    monkeypatch.setattr(observe_job, "observe", edited)
     assert _run(store, monkeypatch, forbid=True).calls == 0
     after = store.observations().set_index("solve_key")
     assert len(after) == len(JOBS) and set(after.index) == set(before.index)

@@ -56,9 +56,9 @@ def test_atomic_write_keeps_old_file_on_failure(tmp_path, monkeypatch):
 
 
 def _use_fake(monkeypatch, fake):
-    from repro import evaluate, execute, plan
+    from repro import evaluate, execute, observe_job, plan
 
-    for mod in (R, plan, execute, evaluate):
+    for mod in (R, plan, observe_job, evaluate):
         monkeypatch.setattr(mod, "get_solver", lambda name: fake)
     # the version hashes the solver sources; pin it so that edits elsewhere cannot change it mid-test
     for mod in (execute, evaluate):
@@ -119,8 +119,8 @@ def test_kill_and_resume(tmp_path):
         from repro.results import Store
         from tests.repro.fakes import FakeSolver
         fake = FakeSolver(delay=0.3, marker_dir={str(markers)!r})
-        from repro import evaluate, execute, plan
-        for mod in (R, plan, execute, evaluate):
+        from repro import evaluate, execute, observe_job, plan
+        for mod in (R, plan, observe_job, evaluate):
             mod.get_solver = lambda name: fake
         for mod in (execute, evaluate):
             mod.code_version = lambda solver=None: "pinned"
@@ -142,9 +142,9 @@ def test_kill_and_resume(tmp_path):
     from repro import run as R2
 
     fake = FakeSolver()
-    from repro import evaluate, execute, plan
+    from repro import evaluate, execute, observe_job, plan
 
-    mods = (R2, plan, execute, evaluate)
+    mods = (R2, plan, execute, observe_job, evaluate)
     orig = [(m, m.__dict__.get("get_solver"), m.__dict__.get("code_version")) for m in mods]
     for m in mods:
         m.get_solver = lambda name: fake
