@@ -18,8 +18,10 @@ import os
 import subprocess
 import sys
 
+#: "default" is what a process had before ``solvers.NATIVE_THREADS`` (no limit); since then a process
+#: with no variable set gets OMP_THREAD_LIMIT=1, i.e. the "omp_limit1" row.
 VARIANTS = {
-    "default": {},
+    "default": {"OMP_THREAD_LIMIT": "64"},
     "blas1": {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"},
     "omp_limit1": {"OMP_THREAD_LIMIT": "1"},
     "blas1+omp_limit1": {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "OMP_THREAD_LIMIT": "1"},

@@ -11,7 +11,7 @@ claim).
   triangles, the finest with ± 2u, and the paper's value ± tolerance.
 
 The claim's number on a sweep point is the observable, or its ``combine`` with the ``reference`` state's
-row of the same scene and level (``repro.evaluate.COMBINES``; ``profile_deviation``: max_s |a(s) − b(s)|),
+row of the same scene and level (``repro.fit.COMBINES``; ``profile_deviation``: max_s |a(s) − b(s)|),
 as ``repro.evaluate`` computes it.
 """
 
@@ -25,8 +25,7 @@ import numpy as np
 import pandas as pd
 
 from repro.claims import Claim, by_id
-from repro.evaluate import COMBINES
-from repro.fit import FitRefused, fit_power_law, richardson
+from repro.fit import COMBINES, FitRefused, fit_power_law, richardson
 from repro.plan import LADDER, claim_scenes, reference_scenes, resolution_for
 from repro.results import Store
 from repro.scenes import SCENE_SETS

@@ -19,7 +19,7 @@ import numpy as np
 from repro import verdict as V
 from repro.branches import study_scenes
 from repro.claims import Claim
-from repro.fit import FitRefused, claim_number, ladder_error
+from repro.fit import COMBINES, FitRefused, claim_number, ladder_error
 from repro.plan import LADDER, Job, claim_scenes, ladder_text, reference_scenes, resolution_for
 from repro.results import UNDER_RESOLVED, Store, code_version
 from repro.scenes import SCENE_SETS
@@ -32,15 +32,6 @@ __all__ = ["ClaimResult", "COMBINES", "evaluate", "MissingObservation"]
 def _profile_deviation(a: np.ndarray, b: np.ndarray) -> float:
     """max over s of |a(s) − b(s)|: two profiles on the same s grid (same L̃)."""
     return float(np.max(np.abs(np.asarray(a, float) - np.asarray(b, float))))
-
-
-#: How the observable on the claim's scenes (a) relates to the reference state's (b).
-COMBINES: dict[str, Callable[[float, float], float]] = {
-    "ratio": lambda a, b: a / b,
-    "gain_fraction": lambda a, b: (b - a) / abs(b),
-    "difference": lambda a, b: a - b,
-    "abs_difference": lambda a, b: abs(a - b),
-}
 
 
 @dataclass

@@ -13,11 +13,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
 __all__ = ["FitRefused", "FitResult", "fit_power_law", "fit_constant", "richardson", "MIN_POINTS",
-           "MIN_DECADES", "FITS", "claim_number"]
+           "MIN_DECADES", "FITS", "COMBINES", "claim_number"]
 
 MIN_POINTS = 3
 MIN_DECADES = 0.5
@@ -165,3 +166,12 @@ FITS = {"value": _value, "greater": _least, "less": _most, "spread": _spread, "p
 def claim_number(fit: str, x: np.ndarray, y: np.ndarray, u: np.ndarray) -> tuple[float, float]:
     """The number a claim's ``fit`` makes of one ladder level's sweep, with its regression error."""
     return FITS[fit](np.asarray(x, dtype=float), np.asarray(y, dtype=float), np.asarray(u, dtype=float))
+
+
+#: How the observable on the claim's scenes (a) relates to the reference state's (b).
+COMBINES: dict[str, Callable[[float, float], float]] = {
+    "ratio": lambda a, b: a / b,
+    "gain_fraction": lambda a, b: (b - a) / abs(b),
+    "difference": lambda a, b: a - b,
+    "abs_difference": lambda a, b: abs(a - b),
+}

@@ -9,18 +9,20 @@ package's ``STATE_MODULES``.  The two solvers never import each other.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import os
 import time
 
-#: Thread counts of the native libraries under the sparse factorizations, one each unless the user
-#: set them (before CHOLMOD, its GNU OpenMP runtime and its OpenBLAS load: they read them at load).
+#: Thread limits of the native libraries under the sparse factorizations, set unless the user set them
+#: (before CHOLMOD and its GNU OpenMP runtime load: the runtime reads it at load).
 #: NOTE: measured (benchmarks/bench_omp_threads.py, RESULTS_wrinkled_fem.md §12): Debian's CHOLMOD starts
 #: a team of OpenMP threads at its first factorization even with OMP_NUM_THREADS=1 (only
 #: OMP_THREAD_LIMIT caps it), and on 2 cores they only spin: a fem wrinkled ci 0 solve took 194 s wall
-#: (339 s CPU) by default, 128 s (222 s) with OMP_THREAD_LIMIT=1, 123 s (123 s) with both set to 1; ci −1
-#: 12.7 → 7.0 s; dmesh wrinkled ci 0 8.4 → 6.6 s.  Same iterations and U (to the last digits).
-NATIVE_THREADS = {"OMP_THREAD_LIMIT": "1", "OPENBLAS_NUM_THREADS": "1"}
+#: (339 s CPU) by default, 128 s (222 s) with OMP_THREAD_LIMIT=1 — the same 411 steps and the same U to
+#: the last digit.  OpenBLAS's own threads are left alone: one thread (123 s) changes the summation order,
+#: and with it the last digits of every row (and a φ² of the tension field by 1.3e-6: a flat direction).
+NATIVE_THREADS = {"OMP_THREAD_LIMIT": "1"}
 for _name, _value in NATIVE_THREADS.items():
     os.environ.setdefault(_name, _value)
 
@@ -52,7 +54,8 @@ class StateDispatchSolver:
         t0 = time.perf_counter()
         sol = module.solve(scene, resolution)
         if not sol.meta.wall_time:
-            sol.meta.wall_time = time.perf_counter() - t0
+            meta = dataclasses.replace(sol.meta, wall_time=time.perf_counter() - t0)
+            sol = dataclasses.replace(sol, meta=meta)
         return sol
 
     def __repr__(self) -> str:

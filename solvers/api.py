@@ -294,9 +294,10 @@ class Resolution:
         return f"{self.tier}{self.level:+d}" if self.triangles is None else f"n{int(self.triangles)}"
 
 
-@dataclass
+@dataclass(frozen=True)
 class SolveMeta:
-    """What a solve did: convergence is reported, never assumed."""
+    """What a solve did: convergence is reported, never assumed.  Frozen, as ``Solution`` (a record; a
+    copy with one field changed is ``dataclasses.replace``); ``extra`` is the solver's own notes."""
 
     solver: str
     converged: bool
@@ -385,9 +386,10 @@ class Branch:
     n_negative: int
 
 
-@dataclass
+@dataclass(frozen=True)
 class Solution:
-    """A solver's answer to one scene at one resolution.
+    """A solver's answer to one scene at one resolution (frozen: the observables of every state read one
+    solution, and none may change it for the next).
 
     Fields are exposed by sampling on the reference (undeformed) configuration:
       * ``sample_stress(x, y)`` → array (3, n): σ_xx, σ_yy, σ_xy in units of Y (thickness-integrated).

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from repro.fit import COMBINES as COMBINE_FUNCTIONS
+from repro.fit import FITS as FIT_FUNCTIONS
 from repro.observables.registry import OBSERVABLE_NAMES, PROFILES
 from repro.scenes import SCENE_SETS
 from solvers import SOLVER_NAMES
@@ -14,8 +16,10 @@ from solvers.api import STATES, TIERS
 
 __all__ = ["Claim", "FITS", "COMBINES", "POINTS", "OBSERVABLES", "validate", "scenes_of"]
 
-FITS = ("value", "power_law", "spread", "greater", "less", "mesh_variation")
-COMBINES = ("", "ratio", "gain_fraction", "difference", "abs_difference", "profile_deviation")
+#: The fits and combines a claim may name: the implementations' (``repro.fit``), declared once there,
+#: plus the two that ``repro.evaluate`` computes itself (over the ladder; over stored profiles).
+FITS = (*FIT_FUNCTIONS, "mesh_variation")
+COMBINES = ("", *COMBINE_FUNCTIONS, "profile_deviation")
 POINTS = ("", "smallest", "largest")
 
 #: Names a claim may use: the observable registry (``repro.observables.registry``), generated there.

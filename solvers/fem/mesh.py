@@ -43,6 +43,7 @@ from solvers.api import Resolution
 from solvers.fem.plate import graded_nodes as power_graded_nodes
 
 __all__ = [
+    "graded_lines",
     "Grading",
     "DEFAULT_GRADING",
     "UNIFORM",
@@ -376,7 +377,13 @@ def plate_nodes(
     if mesh != "graded":
         raise ValueError(f"mesh must be 'graded' or 'uniform', got {mesh!r}")
     ny = max(2, 2 * round(math.sqrt(y_share * n_rect) / 2))
-    nx_half = max(2, round(n_rect / ny / 2))
+    return graded_lines(L, max(2, round(n_rect / ny / 2)), ny)
+
+
+def graded_lines(L: float, nx_half: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
+    """The graded tensor-mesh lines of ``plate_nodes`` with ``ny`` intervals across (power-graded,
+    ``GRADING_Y``) and ``nx_half`` per half length: a share ``BAND_SHARE`` of them in the bands of width
+    ``CLAMP_BAND`` at the clamps (graded, ``GRADING_X``), the rest uniform; mirror-symmetric."""
     y = power_graded_nodes(-0.5, 0.5, ny, grading=GRADING_Y)
     band = min(CLAMP_BAND, L / 2)
     n_band = max(1, round(BAND_SHARE * nx_half)) if band < L / 2 else nx_half

@@ -27,8 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from solvers.api import Scene
-from solvers.fem.mesh import BAND_SHARE, CLAMP_BAND, GRADING_X, GRADING_Y
-from solvers.fem.plate import graded_nodes as power_graded_nodes
+from solvers.fem.mesh import graded_lines
 
 __all__ = ["CM_PREFACTOR", "X_CELLS_PER_Y", "LadderLevel", "expected_wavelength", "plate_lines",
            "ladder_levels", "rows_per_period"]
@@ -75,16 +74,7 @@ def plate_lines(L: float, nx_half: int, ny: int) -> tuple[np.ndarray, np.ndarray
         raise ValueError(f"ny must be an even integer ≥ 2, got {ny!r}")
     if nx_half < 2:
         raise ValueError(f"nx_half must be ≥ 2, got {nx_half!r}")
-    y = power_graded_nodes(-0.5, 0.5, ny, grading=GRADING_Y)
-    band = min(CLAMP_BAND, L / 2)
-    n_band = max(1, round(BAND_SHARE * nx_half)) if band < L / 2 else nx_half
-    d_band = band * np.linspace(0.0, 1.0, n_band + 1) ** GRADING_X
-    d_mid = np.linspace(band, L / 2, nx_half - n_band + 1)[1:] if nx_half > n_band else np.empty(0)
-    d = np.concatenate([d_band, d_mid])
-    left = -L / 2 + d
-    x = np.concatenate([left, -left[-2::-1]])
-    x[len(d) - 1] = 0.0
-    return x, y
+    return graded_lines(L, nx_half, ny)
 
 
 def ladder_levels(scene: Scene, rows: tuple[float, ...], *, wavelength: float | None = None,

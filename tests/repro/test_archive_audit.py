@@ -6,6 +6,8 @@ archive built here by real cheap solves (planar, standard tier, level −4: 339 
 
 from __future__ import annotations
 
+import dataclasses
+
 import hashlib
 import json
 from pathlib import Path
@@ -54,8 +56,7 @@ def _perturb_energy(monkeypatch: pytest.MonkeyPatch, factor: float) -> None:
 
         def solve(self, scene, resolution):  # type: ignore[no-untyped-def]
             sol = self.inner.solve(scene, resolution)
-            sol.energy = sol.energy * factor
-            return sol
+            return dataclasses.replace(sol, energy=sol.energy * factor)
 
     monkeypatch.setattr(observe_job, "get_solver", Changed)
 

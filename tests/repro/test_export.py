@@ -3,6 +3,8 @@ read back with meshio (points, cells, point and cell data equal to the stored ar
 
 from __future__ import annotations
 
+import dataclasses
+
 import sys
 from pathlib import Path
 
@@ -28,11 +30,11 @@ class MeshFake(FakeSolver):
         sol = super().solve(scene, resolution)
         nx, ny = 6 + resolution.level + 2, 3
         x, y = np.meshgrid(np.linspace(0, scene.L / 2, nx + 1), np.linspace(0, 0.5, ny + 1), indexing="ij")
-        sol.points = np.column_stack([x.ravel(), y.ravel()])
         idx = np.arange((nx + 1) * (ny + 1)).reshape(nx + 1, ny + 1)
         a, b, c, d = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel(), idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
-        sol.triangles = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
-        return sol
+        return dataclasses.replace(sol, points=np.column_stack([x.ravel(), y.ravel()]),
+                                   triangles=np.concatenate([np.column_stack([a, b, c]),
+                                                             np.column_stack([a, c, d])]))
 
 
 def use_fake(monkeypatch: pytest.MonkeyPatch, fake: FakeSolver) -> None:

@@ -1,5 +1,5 @@
-"""The native libraries under the sparse factorizations run one thread unless the user asks for more
-(``solvers.NATIVE_THREADS``): CHOLMOD's OpenMP team only spun on 2 cores (benchmarks/bench_omp_threads.py)."""
+"""CHOLMOD's OpenMP runtime runs one thread unless the user asks for more (``solvers.NATIVE_THREADS``):
+its team only spun on 2 cores (benchmarks/bench_omp_threads.py)."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from solvers.fem.linalg import SPDSolver
 A = sp.random(400, 400, 0.02, format="csc", random_state=0)
 A = (A @ A.T + 10 * sp.identity(400)).tocsc()
 assert SPDSolver().factor(A) is not None
-print(len(os.listdir("/proc/self/task")), os.environ["OMP_THREAD_LIMIT"], os.environ["OPENBLAS_NUM_THREADS"])
+print(len(os.listdir("/proc/self/task")), os.environ["OMP_THREAD_LIMIT"])
 """
 
 
@@ -35,11 +35,12 @@ def _threads(env_extra: dict[str, str]) -> list[str]:
 
 @pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="counts threads in /proc")
 def test_a_factorization_starts_no_thread_team_by_default():
-    n, limit, blas = _threads({})
-    assert (int(n), limit, blas) == (1, "1", "1")
+    # OpenBLAS on one thread too, so that the count is CHOLMOD's OpenMP team alone (4 before the limit)
+    n, limit = _threads({"OPENBLAS_NUM_THREADS": "1"})
+    assert (int(n), limit) == (1, "1")
 
 
 @pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="counts threads in /proc")
-def test_the_users_thread_counts_are_kept():
-    _, limit, blas = _threads({"OMP_THREAD_LIMIT": "2", "OPENBLAS_NUM_THREADS": "2"})
-    assert (limit, blas) == ("2", "2")
+def test_the_users_thread_limit_is_kept():
+    _, limit = _threads({"OMP_THREAD_LIMIT": "2"})
+    assert limit == "2"

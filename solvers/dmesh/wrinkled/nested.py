@@ -14,6 +14,7 @@ Newton steps and numeric factorizations per parity, the wall time and whether it
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any
 
@@ -100,5 +101,4 @@ def solve_nested(scene: Scene, resolution: Resolution, *, mesh: tuple[np.ndarray
                                 "max_ratio": max_ratio, "expected_wavelength": expected_wavelength(scene.eps,
                                                                                                   scene.L),
                                 "wall": time.perf_counter() - t0}
-    sol.meta.wall_time = time.perf_counter() - t0
-    return sol
+    return dataclasses.replace(sol, meta=dataclasses.replace(sol.meta, wall_time=time.perf_counter() - t0))
