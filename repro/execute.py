@@ -35,7 +35,6 @@ __all__ = ["SCENE_COLUMNS", "UNDER_RESOLVED", "ZONE_SLACK", "ZONE_WRINKLED", "ZO
            "run_jobs"]
 
 
-
 def results_dir(tier: str, base: Path | str = "results") -> Path:
     return Path(base) / tier
 

@@ -26,7 +26,6 @@ __all__ = ["SCENE_COLUMNS", "UNDER_RESOLVED", "job_error_row", "solution_fields"
            "observe_solution"]
 
 
-
 def _job_columns(job: Job) -> dict[str, Any]:
     """The columns every row of ``job`` starts with: solver, tier, level, triangle budget, the scene."""
     row: dict[str, Any] = {"solver": job.solver, "tier": job.resolution.tier, "level": job.resolution.level,

@@ -18,12 +18,11 @@ from repro.branches import default_jobs, start_jobs, uses_branch_study, wrinkled
 from repro.claims import CLAIMS, Claim, select
 from repro.evaluate import ClaimResult, evaluate
 from repro.execute import results_dir, run_jobs, solve_and_observe, versions
+from repro.executors import Executor, LocalExecutor
 from repro.plan import LADDER, SMALL_STRAIN_FACTOR, Job, claim_scenes, jobs_for, resolution_for
 from repro.results import ResultsError, Store
 from repro.states import claim_state
 from solvers import SOLVER_NAMES, get_solver
-
-from repro.executors import Executor, LocalExecutor
 
 __all__ = ["LADDER", "Job", "ClaimResult", "jobs_for", "solve_and_observe", "run_jobs", "evaluate",
            "apply_agreement", "evaluate_claim", "run", "select", "results_dir", "versions", "claim_scenes",

@@ -6,9 +6,9 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import scipy.sparse as sp
 
 from solvers.api import budget_clock
+from tests.solvers.double_well import double_well
 
 
 def test_budget_clock_ignores_time_the_thread_does_not_run():
@@ -26,26 +26,10 @@ def test_budget_clock_counts_work():
     assert budget_clock() - c0 >= 0.05 and x > 0
 
 
-def _double_well():
-    """U = (q0² − 1)² + q1², a start on the ridge q0 = 0: a few Newton and negative-curvature steps."""
-    def U(q):
-        return float((q[0] ** 2 - 1.0) ** 2 + q[1] ** 2)
-
-    def g(q):
-        return np.array([4.0 * q[0] * (q[0] ** 2 - 1.0), 2.0 * q[1]])
-
-    def H(q):
-        K = sp.csr_matrix(np.diag([12.0 * q[0] ** 2 - 4.0, 2.0]))
-        Kp = sp.csr_matrix(np.diag([max(12.0 * q[0] ** 2 - 4.0, 0.0), 2.0]))
-        return K, Kp
-
-    return U, g, H
-
-
 def _minimize(time_limit: float):
     from solvers.dmesh.tension_field.minimize import nc_newton_minimize
 
-    U, g, H = _double_well()
+    U, g, H = double_well()
     return nc_newton_minimize(U, g, H, np.zeros(2), np.ones(2), force_scale=1.0, nc_tol=1e-8, nc_length=0.1,
                               rtol=1e-10, time_limit=time_limit)
 

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import scipy.sparse as sp
 
 from solvers.api import Resolution, Scene
 from solvers.dmesh.mesh import mirror_quarter, mirror_quarter_sources
@@ -29,6 +28,7 @@ from solvers.dmesh.tension_field import (
 )
 from solvers.dmesh.tension_field.hessian import negative_stress_part, tension_field_hessian
 from solvers.dmesh.tension_field.minimize import nc_newton_minimize
+from tests.solvers.double_well import double_well
 
 NU = 0.4
 FOLDING = Resolution("ci", -1)  # ≈ 2.7k triangles, h ≈ 0.08: fine enough for the planar saddle to be unstable
@@ -74,18 +74,7 @@ def test_element_hessians_match_stretching_hessian_and_modification_is_psd() -> 
 # ---------------------------------------------------------------- minimizer on a known answer
 def test_minimizer_leaves_a_saddle_by_negative_curvature_on_a_double_well() -> None:
     """U = (x² − 1)² + y² from the saddle (0, 0): ∇U = 0 there, the minima are (±1, 0), U = 0."""
-
-    def U(q):
-        return float((q[0] ** 2 - 1.0) ** 2 + q[1] ** 2)
-
-    def g(q):
-        return np.array([4.0 * q[0] * (q[0] ** 2 - 1.0), 2.0 * q[1]])
-
-    def H(q):
-        K = sp.csr_matrix(np.diag([12.0 * q[0] ** 2 - 4.0, 2.0]))
-        Kp = sp.csr_matrix(np.diag([max(12.0 * q[0] ** 2 - 4.0, 0.0), 2.0]))
-        return K, Kp
-
+    U, g, H = double_well()
     res = nc_newton_minimize(U, g, H, np.zeros(2), np.ones(2), force_scale=1.0, nc_tol=1e-8,
                              nc_length=0.1, rtol=1e-10)
     assert res.converged, res.message
