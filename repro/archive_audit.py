@@ -211,7 +211,6 @@ def audit(folder: Path | str, resolve: bool = True, quiet: bool = True,
     """Checksums and provenance of every archived table of ``folder``, the pending claims, and (with
     ``resolve``) the re-solve of the cheapest archived row per solver of each of ``states`` (default: the
     wrinkled state, ``cheapest_rows``)."""
-
     folder = Path(folder)
     rep = AuditReport(folder)
     if not folder.is_dir():
@@ -240,7 +239,6 @@ def cheapest_rows(folder: Path | str, state: str = "wrinkled",
     """Per solver, the archived row of ``state`` (default start, converged) that took the least wall
     time: the one the audit solves again; among the rows of the ``current`` code version (solver →
     version) where the solver has any, so that a stale row is picked only when every row is stale."""
-
     obs = Store(folder).observations(latest=False)  # every version's rows: the current one preferred
     if obs.empty or "state" not in obs:
         return {}
@@ -256,7 +254,6 @@ def cheapest_rows(folder: Path | str, state: str = "wrinkled",
 
 def _job_of(row: Mapping[str, Any]) -> Any:
     """The job that computed an observation row (its solver, scene columns, tier and level)."""
-
     ints = {"n_modes", "seed"}
     strs = {"state", "loading", "clamp", "start"}
     kw = {k: (int(row[k]) if k in ints else str(row[k]) if k in strs else float(row[k]))
@@ -275,8 +272,6 @@ def resolve_and_compare(row: Mapping[str, Any], quiet: bool = True) -> ResolveRe
     status, and each observable of ``TOLERANCES`` stored finite, to its relative tolerance.  A row whose
     code version is not the current one is not solved (status "stale": the archive is out of date, not
     wrong); one whose key is not its job's is irreproducible (a row edited or moved)."""
-
-
     solver, key = str(row["solver"]), str(row["key"])
     current = execute.code_version(solver)
     stored_version = str(row.get("code_version"))

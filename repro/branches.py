@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 from typing import Iterable
 
-
 from repro.claims import Claim
 from repro.plan import Job, claim_scenes
 from repro.results import Store

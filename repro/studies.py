@@ -276,7 +276,6 @@ def _study_rows(obs: pd.DataFrame, tier: str, solver: str, eps: float) -> tuple[
 def branch_rows(obs: pd.DataFrame, tier: str, solvers: tuple[str, ...] | list[str]) -> pd.DataFrame:
     """Every start of the branch study (``repro.branches``) that is stored: per solver and ε, its energy,
     λ, wrinkle count, certificate and 2λ/h, the lowest energy first."""
-
     if obs.empty or not {"state", "start", "U", "level"} <= set(obs.columns):
         return pd.DataFrame()  # no wrinkled rows stored (their U is the ranking)
     out = []
@@ -370,7 +369,6 @@ def branch_summary(obs: pd.DataFrame, tier: str, solvers: tuple[str, ...] | list
     lowest-energy minimum, their energy difference against the energy's discretization error, and the
     spread of λ among the minima closer than that to the lowest — the λ uncertainty a branch choice
     cannot resolve on this mesh (``BranchMinima``; the claims add it, ``repro.evaluate``)."""
-
     out = []
     for solver in solvers:
         for sc in study_scenes(tier):
