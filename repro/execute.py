@@ -21,7 +21,6 @@ import time
 from pathlib import Path
 from typing import Iterable
 
-
 from repro.executors import Executor, LocalExecutor
 from repro.observables import ZONE_SLACK, ZONE_TAUT, ZONE_WRINKLED
 from repro.observe_job import job_error_row, observe_solution, solution_fields, solve_and_observe

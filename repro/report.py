@@ -130,16 +130,17 @@ def figure_sets() -> tuple[list, str]:
     return sets, why
 
 
-def _figures(store: Store, out: Path) -> tuple[list[Figure], list[str]]:
-    """Draw every figure of the installed figure sets (``figure_sets``) that has its data; (drawn, one
-    line per failure).
+def _figures(store: Store, out: Path, loaded: tuple[list, str] | None = None
+             ) -> tuple[list[Figure], list[str]]:
+    """Draw every figure of the installed figure sets that has its data; (drawn, one line per failure).
+    ``loaded``: ``figure_sets()`` if the caller has it already.
 
     A figure that raises is reported in the report, not fatal: the report of a long run must still be
     written (the figures' smoke test, tests/repro/test_figures.py, is where a failure turns CI red)."""
     from repro.accelerators import figures_missing
 
     why = figures_missing()  # without matplotlib the section says why it is empty, data stored or not
-    sets, no_sets = figure_sets() if not why else ([], "")
+    sets, no_sets = loaded if loaded is not None else figure_sets()
     why = why or no_sets
     if why:
         print(why, file=sys.stderr)
@@ -165,9 +166,10 @@ def _figures(store: Store, out: Path) -> tuple[list[Figure], list[str]]:
     return figs, failed
 
 
-def _fit_plots(store: Store, out: Path) -> dict[str, Path]:
-    """The fit plot of every claim with a stored number (each figure set's ``fit_plot``), by claim id."""
-    sets, why = figure_sets()
+def _fit_plots(store: Store, out: Path, loaded: tuple[list, str] | None = None) -> dict[str, Path]:
+    """The fit plot of every claim with a stored number (each figure set's ``fit_plot``), by claim id;
+    ``loaded`` as for ``_figures``."""
+    sets, why = loaded if loaded is not None else figure_sets()
     if why:
         print(why.replace("figures skipped", "fit plots skipped"), file=sys.stderr)
     plots: dict[str, Path] = {}
@@ -265,8 +267,9 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     claims = store.claims()
     obs = store.observations()
     prov = provenance()
-    figs, failed_figs = _figures(store, out / "figures")
-    fits = _fit_plots(store, out / "figures")
+    loaded = figure_sets()  # once, for the figures and the fit plots
+    figs, failed_figs = _figures(store, out / "figures", loaded)
+    fits = _fit_plots(store, out / "figures", loaded)
     table = _claims_table(claims) if not claims.empty else pd.DataFrame()
     counts = claims.verdict.value_counts().to_dict() if not claims.empty else {}
     warnings = store.check_provenance(versions(SOLVER_NAMES))

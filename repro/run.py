@@ -31,7 +31,7 @@ __all__ = ["LADDER", "Job", "ClaimResult", "jobs_for", "solve_and_observe", "run
 
 
 def solve_branch_study(store: Store, tier: str = "ci", solvers: Iterable[str] = SOLVER_NAMES,
-                       n_workers: int = 1, quiet: bool = False, executor=None) -> None:
+                       n_workers: int = 1, quiet: bool = False, executor: Executor | None = None) -> None:
     """Solve the branch study (``repro.branches``; what is stored is reused); ``executor`` as for
     ``execute.run_jobs``."""
     solvers = wrinkled_solvers(solvers)
