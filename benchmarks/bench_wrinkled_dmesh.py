@@ -35,7 +35,7 @@ import scipy.sparse as sp
 from solvers.api import Resolution, Scene
 from solvers.dmesh import wrinkled as W
 from solvers.dmesh.mesh import mirror_quarter
-from solvers.dmesh.tension_field import build_tension_field_problem
+from solvers.dmesh.sheet_problem import build_tension_field_problem
 from solvers.dmesh.wrinkled import driver as wrinkled_driver
 from solvers.dmesh.wrinkled.starts import zeta_unknowns
 from solvers.dmesh.planar import planar_mesh
@@ -80,7 +80,7 @@ def _recording():
 
 
 def cmd_speed(args: argparse.Namespace) -> None:
-    from solvers.dmesh.tension_field.minimize import SPDFactor
+    from solvers.dmesh.spd_factor import SPDFactor
 
     sc = Scene.from_thickness(4e-5, state="wrinkled", T=0.01)
     n = 128_000
@@ -133,7 +133,8 @@ def cmd_steps(args: argparse.Namespace) -> None:
     of the Newton matrix, the full-space certificate (4 sectors)."""
     from solvers.dmesh.bending import bending_stencil
     from solvers.dmesh.planar import solve_planar
-    from solvers.dmesh.tension_field.minimize import SPDFactor, nc_newton_minimize
+    from solvers.dmesh.nc_newton import nc_newton_minimize
+    from solvers.dmesh.spd_factor import SPDFactor
 
     sc = Scene.from_thickness(4e-5, state="wrinkled", T=0.01)
     pq, tq = planar_mesh(sc.L, args.n_triangles, symmetric=True)

@@ -6,7 +6,7 @@ true of every map the dmesh states use: constraints with a rigid-grip column
 (:func:`solvers.dmesh.symmetry.expansion_matrix`) and the symmetry-sector bases
 (:func:`solvers.dmesh.symmetry.sector_bases`) and their products.  Then the reduced matrix is one
 ``np.bincount`` of the element entries (weights A_ka A_lb) into a pattern built once, like
-:class:`solvers.dmesh.tension_field.hessian.ReducedAssembler` (three-vertex elements), here for patches of any
+:class:`solvers.dmesh.stretching_hessian.ReducedAssembler` (three-vertex elements), here for patches of any
 size (the bending stencil's 6- to ~30-vertex patches).
 """
 

@@ -19,8 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from solvers.api import Resolution
+
 __all__ = [
     "TriangleLocator",
+    "coarser_level",
     "mirror_quarter",
     "mirror_quarter_sources",
     "rectangle_grid_counts",
@@ -298,3 +301,14 @@ class TriangleLocator:
         tv = self.triangles[t[ok]]
         out[:, ok] = np.einsum("nv,nvk->kn", b[ok], vals[tv])
         return out
+
+
+def coarser_level(resolution: Resolution, L: float, h_max: float) -> Resolution | None:
+    """The next coarser level of the same tier (a budget: ¼ of its triangles) if its nominal mesh size
+    is ≤ ``h_max``, else None."""
+    if resolution.triangles is not None:
+        n = int(resolution.triangles) // 4
+        c = Resolution.budget(n, resolution.tier) if n >= 8 else None
+    else:
+        c = Resolution(resolution.tier, resolution.level - 1) if resolution.level > -6 else None
+    return c if c is not None and c.h(L) <= h_max else None

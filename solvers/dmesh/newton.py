@@ -228,7 +228,7 @@ class NewtonState:
 @dataclass(frozen=True)
 class MinimizerResult:
     """Outcome of a minimizer (:func:`newton_minimize`, and the negative-curvature Newton method of
-    :func:`solvers.dmesh.tension_field.minimize.nc_newton_minimize`): final state plus an honest report.
+    :func:`solvers.dmesh.nc_newton.nc_newton_minimize`): final state plus an honest report.
 
     Attributes
     ----------

@@ -39,7 +39,7 @@ from solvers.dmesh.stretching import (
     stretching_energy,
     stretching_gradient,
 )
-from solvers.dmesh.tension_field.hessian import ReducedAssembler, element_hessians
+from solvers.dmesh.stretching_hessian import ReducedAssembler, element_hessians
 
 __all__ = ["SheetEnergy", "sheet_energy"]
 
@@ -109,7 +109,7 @@ class SheetEnergy:
 
     def hessians(self, q: np.ndarray) -> tuple[sp.csr_matrix, sp.csr_matrix, sp.csr_matrix]:
         """(K_s, K_s⁺, K_b): the exact stretching Hessian (Eq. H1 of
-        :mod:`solvers.dmesh.tension_field.hessian`), its tension-field (compression-clamped, PSD) part (H2),
+        :mod:`solvers.dmesh.stretching_hessian`), its tension-field (compression-clamped, PSD) part (H2),
         and the bending Hessian, all in the unknowns."""
         u = self.displacement(q)
         m = self.multiplicity

@@ -27,7 +27,7 @@ def test_budget_clock_counts_work():
 
 
 def _minimize(time_limit: float):
-    from solvers.dmesh.tension_field.minimize import nc_newton_minimize
+    from solvers.dmesh.nc_newton import nc_newton_minimize
 
     U, g, H = double_well()
     return nc_newton_minimize(U, g, H, np.zeros(2), np.ones(2), force_scale=1.0, nc_tol=1e-8, nc_length=0.1,
@@ -36,7 +36,7 @@ def _minimize(time_limit: float):
 
 def test_dmesh_minimizer_is_not_cut_short_by_wall_time(monkeypatch):
     """Wall time jumping 100 s per reading (a heavily loaded machine) does not stop the minimizer."""
-    import solvers.dmesh.tension_field.minimize as mod
+    import solvers.dmesh.nc_newton as mod
 
     clock = iter(np.arange(0.0, 1e6, 100.0))
     monkeypatch.setattr(mod.time, "perf_counter", lambda: float(next(clock)))
@@ -46,7 +46,7 @@ def test_dmesh_minimizer_is_not_cut_short_by_wall_time(monkeypatch):
 
 def test_dmesh_minimizer_stops_on_its_cpu_budget(monkeypatch):
     """The bound still binds: a CPU clock that advances 100 s per reading stops it at the first check."""
-    import solvers.dmesh.tension_field.minimize as mod
+    import solvers.dmesh.nc_newton as mod
 
     clock = iter(np.arange(0.0, 1e6, 100.0))
     monkeypatch.setattr(mod, "budget_clock", lambda: float(next(clock)))

@@ -25,7 +25,7 @@ and the fields fixed by both form the symmetric subspace S1(p_x, p_y).  A critic
 to S1 is a critical point of the full U (principle of symmetric criticality, Palais, Commun. Math. Phys.
 69, 1979: the gradient of an invariant function at a fixed point is itself fixed, hence lies in S1), so
 minimizing on the quarter [0, L̃/2] × [0, ½]
-(:func:`~solvers.dmesh.tension_field.problem.build_quarter_problem`: u_x = 0 on x = 0, u_y = 0 on y = 0, ζ = 0
+(:func:`~solvers.dmesh.sheet_problem.build_quarter_problem`: u_x = 0 on x = 0, u_y = 0 on y = 0, ζ = 0
 on a mirror line where its parity is odd; energy 4 E_s(quarter), which equals the full E_s identically on S1)
 and mirroring back (:func:`~solvers.dmesh.symmetry.expand_quarter`) is exact, not an approximation.  Measured
 (benchmarks/RESULTS_tension_field_dmesh.md): the full-sheet solves from random ζ₀ converge to p_x = p_y = +1
@@ -65,34 +65,24 @@ Reported fields
 
 Modules
 -------
-``problem`` (the constrained enthalpy on the full sheet or the symmetric quarter), ``hessian`` (the PSD
-tension-field Hessian K⁺, Eq. H2), ``minimize`` (the negative-curvature Newton method), ``continuation``
-(the perturbed planar start, mesh continuation), ``confinement`` (Φ² and Δ̃ measured from the facets),
-``driver`` (:func:`solve_tension_field`, the full-space check, the Solution).
+``continuation`` (the perturbed planar start, mesh continuation), ``confinement`` (Φ² and Δ̃ measured
+from the facets), ``driver`` (:func:`solve_tension_field`, the full-space check, the Solution).  The
+pieces the wrinkled state shares stand beside the states: :mod:`solvers.dmesh.sheet_problem` (the
+constrained enthalpy on the full sheet or the symmetric quarter), :mod:`solvers.dmesh.stretching_hessian`
+(the PSD tension-field Hessian K⁺, Eq. H2), :mod:`solvers.dmesh.nc_newton` (the negative-curvature
+Newton method) and :mod:`solvers.dmesh.spd_factor` (its sparse Cholesky factor).
 """
 
 from solvers.dmesh.symmetry import sector_bases
 from solvers.dmesh.tension_field.confinement import SLAB, confinement_density
 from solvers.dmesh.tension_field.continuation import FOLD_H, coarser_foldable
 from solvers.dmesh.tension_field.driver import full_space_check, solve, solve_tension_field
-from solvers.dmesh.tension_field.problem import (
-    Y_MODULUS,
-    TensionFieldProblem,
-    build_quarter_problem,
-    build_tension_field_problem,
-    expand_quarter,
-)
 
 __all__ = [
     "FOLD_H",
     "SLAB",
-    "Y_MODULUS",
-    "TensionFieldProblem",
-    "build_quarter_problem",
-    "build_tension_field_problem",
     "coarser_foldable",
     "confinement_density",
-    "expand_quarter",
     "full_space_check",
     "sector_bases",
     "solve",

@@ -11,11 +11,11 @@ from __future__ import annotations
 import numpy as np
 
 from solvers.api import Resolution, Scene, Solution
-from solvers.dmesh.mesh import TriangleLocator
+from solvers.dmesh.mesh import TriangleLocator, coarser_level
 from solvers.dmesh.planar import solve_planar
-from solvers.dmesh.tension_field.problem import TensionFieldProblem
+from solvers.dmesh.sheet_problem import TensionFieldProblem
 
-__all__ = ["FOLD_H", "coarser_level", "coarser_foldable", "planar_start", "prolong", "row_spacing"]
+__all__ = ["FOLD_H", "coarser_foldable", "planar_start", "prolong", "row_spacing"]
 
 #: Coarsest nominal mesh size (units of W) used as a continuation start.  Measured (T̃ = 0.01, L̃ = 8):
 #: ci −1 (h = 0.083) folds, ci −2 (h = 0.165) does not — there the planar state is a stable discrete
@@ -71,17 +71,6 @@ def prolong(problem: TensionFieldProblem, q: np.ndarray, coarse: Solution) -> np
     u[problem.right_clamp, 2] = 0.0
     u[problem.left_clamp, 2] = 0.0
     return problem.unknowns(u)
-
-
-def coarser_level(resolution: Resolution, L: float, h_max: float) -> Resolution | None:
-    """The next coarser level of the same tier (a budget: ¼ of its triangles) if its nominal mesh size
-    is ≤ ``h_max``, else None."""
-    if resolution.triangles is not None:
-        n = int(resolution.triangles) // 4
-        c = Resolution.budget(n, resolution.tier) if n >= 8 else None
-    else:
-        c = Resolution(resolution.tier, resolution.level - 1) if resolution.level > -6 else None
-    return c if c is not None and c.h(L) <= h_max else None
 
 
 def coarser_foldable(resolution: Resolution, L: float) -> Resolution | None:

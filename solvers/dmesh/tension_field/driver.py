@@ -19,8 +19,8 @@ from solvers.dmesh.stretching import second_piola_kirchhoff
 from solvers.dmesh.symmetry import expand_quarter, sector_bases
 from solvers.dmesh.tension_field.confinement import midline_measurements
 from solvers.dmesh.tension_field.continuation import coarser_foldable, planar_start, prolong
-from solvers.dmesh.tension_field.minimize import nc_newton_minimize, second_order_check
-from solvers.dmesh.tension_field.problem import (
+from solvers.dmesh.nc_newton import nc_newton_minimize, second_order_check
+from solvers.dmesh.sheet_problem import (
     Y_MODULUS,
     TensionFieldProblem,
     build_quarter_problem,

@@ -35,7 +35,7 @@ The planar state on the same mesh (:mod:`solvers.dmesh.planar`) plus ζ₀:
 
 A mode or sine seed is scaled along its own ray to the minimum of U (doubling from 10⁻³ h), then
 noise of 10⁻³ of that amplitude is added.  The minimizer is the negative-curvature Newton method of
-:mod:`solvers.dmesh.tension_field.minimize` with the exact Hessian K = K_s + K_b (``hessian="exact"``;
+:mod:`solvers.dmesh.nc_newton` with the exact Hessian K = K_s + K_b (``hessian="exact"``;
 μ-regularized where indefinite) and negative-curvature steps, so a saddle is never accepted by the gradient
 alone.
 

@@ -15,8 +15,8 @@ from solvers.dmesh.bending import bending_gradient
 from solvers.dmesh.eigen import inertia
 from solvers.dmesh.sheet_energy import sheet_energy
 from solvers.dmesh.symmetry import sector_bases
-from solvers.dmesh.tension_field import build_tension_field_problem
-from solvers.dmesh.tension_field.minimize import SPDFactor
+from solvers.dmesh.sheet_problem import build_tension_field_problem
+from solvers.dmesh.spd_factor import SPDFactor
 from solvers.dmesh.wrinkled.problem import HalfProblem, WrinkledProblem
 
 __all__ = ["count_negative", "certify", "certify_half", "negative_direction", "is_spd"]

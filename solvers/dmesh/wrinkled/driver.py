@@ -16,8 +16,8 @@ from solvers.dmesh.bending import bending_stencil
 from solvers.dmesh.mesh import TriangleLocator, mirror_quarter, vertex_average
 from solvers.dmesh.planar import planar_mesh, solve_planar
 from solvers.dmesh.stretching import reference_triangles, second_piola_kirchhoff
-from solvers.dmesh.tension_field import build_tension_field_problem
-from solvers.dmesh.tension_field.continuation import coarser_level as _coarser_level
+from solvers.dmesh.mesh import coarser_level as _coarser_level
+from solvers.dmesh.sheet_problem import build_tension_field_problem
 from solvers.dmesh.wrinkled.parity import ParityResult, solve_half, solve_parity
 from solvers.dmesh.wrinkled.problem import WrinkledProblem, build_wrinkled_problem
 

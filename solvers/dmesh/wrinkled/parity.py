@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from solvers.api import Resolution, Scene, budget_clock
-from solvers.dmesh.tension_field.minimize import nc_newton_minimize
+from solvers.dmesh.nc_newton import nc_newton_minimize
 from solvers.dmesh.wrinkled.certificate import certify, certify_half, negative_direction
 from solvers.dmesh.wrinkled.problem import HalfProblem, WrinkledProblem, build_half_problem
 from solvers.dmesh.wrinkled.starts import ray_minimum, seed_direction, zeta_unknowns

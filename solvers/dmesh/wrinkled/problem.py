@@ -18,7 +18,7 @@ from solvers.dmesh.bending import bending_stencil
 from solvers.dmesh.mesh import mirror_quarter, mirror_quarter_sources
 from solvers.dmesh.sheet_energy import SheetEnergy, sheet_energy
 from solvers.dmesh.symmetry import expansion_matrix, x_mirror_basis
-from solvers.dmesh.tension_field import (
+from solvers.dmesh.sheet_problem import (
     TensionFieldProblem,
     build_quarter_problem,
     build_tension_field_problem,

@@ -9,7 +9,7 @@ import numpy as np
 
 from solvers.api import Resolution, Scene, start_wavenumber
 from solvers.dmesh.buckling import buckling_spectrum
-from solvers.dmesh.tension_field.minimize import second_order_check
+from solvers.dmesh.nc_newton import second_order_check
 from solvers.dmesh.wrinkled.problem import WrinkledProblem
 
 __all__ = ["ray_minimum", "zeta_unknowns", "seed_direction"]

@@ -18,16 +18,10 @@ from solvers.api import Resolution, Scene
 from solvers.dmesh.mesh import mirror_quarter, mirror_quarter_sources
 from solvers.dmesh.planar import planar_mesh, solve_planar
 from solvers.dmesh.stretching import hessian_pattern, second_piola_kirchhoff
-from solvers.dmesh.tension_field import (
-    build_quarter_problem,
-    build_tension_field_problem,
-    confinement_density,
-    expand_quarter,
-    sector_bases,
-    solve_tension_field,
-)
-from solvers.dmesh.tension_field.hessian import negative_stress_part, tension_field_hessian
-from solvers.dmesh.tension_field.minimize import nc_newton_minimize
+from solvers.dmesh.sheet_problem import build_quarter_problem, build_tension_field_problem, expand_quarter
+from solvers.dmesh.tension_field import confinement_density, sector_bases, solve_tension_field
+from solvers.dmesh.stretching_hessian import negative_stress_part, tension_field_hessian
+from solvers.dmesh.nc_newton import nc_newton_minimize
 from tests.solvers.double_well import double_well
 
 NU = 0.4

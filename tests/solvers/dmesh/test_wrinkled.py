@@ -15,7 +15,7 @@ from solvers.dmesh.mesh import rectangle_mesh
 from solvers.dmesh.planar import planar_mesh
 from solvers.dmesh.sheet_energy import sheet_energy
 from solvers.dmesh.stretching import reference_triangles, stretching_energy
-from solvers.dmesh.tension_field.minimize import nc_newton_minimize
+from solvers.dmesh.nc_newton import nc_newton_minimize
 from solvers.dmesh.wrinkled import ROWS_NEEDED, build_wrinkled_problem, certify, solve_wrinkled
 
 PARITIES = pytest.mark.parametrize("parity", [(1, 1), (1, -1)], ids=["y-even", "y-odd"])

@@ -11,7 +11,7 @@ import scipy.sparse as sp
 
 from solvers.api import Resolution, Scene
 from solvers.dmesh.planar import planar_mesh
-from solvers.dmesh.tension_field.minimize import _DiagShift, nc_newton_minimize
+from solvers.dmesh.nc_newton import _DiagShift, nc_newton_minimize
 from solvers.dmesh.wrinkled import build_wrinkled_problem
 from solvers.dmesh.wrinkled.ladder import (cm_wavelength, expected_wavelength, lambda_ladder, level_mesh,
                                            seed_wavenumber)

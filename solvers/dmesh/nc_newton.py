@@ -5,7 +5,7 @@ g Sg with S_yy < 0) and nearly singular at the folded minimum (mesh-scale folds 
 cost).  Method (Nocedal & Wright, *Numerical Optimization*, §3.4 "Newton's method with Hessian
 modification" and §4.5/§6 negative-curvature directions; Moré & Sorensen, Math. Prog. Study 1984):
 
-* **Newton step** with the PSD tension-field Hessian K⁺ (:mod:`solvers.dmesh.tension_field.hessian`, Eq. H2)
+* **Newton step** with the PSD tension-field Hessian K⁺ (:mod:`solvers.dmesh.stretching_hessian`, Eq. H2)
 and a
   Levenberg–Marquardt regularization,
 
@@ -47,57 +47,9 @@ import scipy.sparse.linalg as spla
 
 from solvers.api import budget_clock
 from solvers.dmesh.newton import MinimizerResult, backtrack
+from solvers.dmesh.spd_factor import SPDFactor
 
-__all__ = ["SPDFactor", "lowest_eigenpair", "nc_newton_minimize", "second_order_check"]
-
-
-class SPDFactor:
-    """Sparse Cholesky of a symmetric positive definite matrix with a fixed pattern.
-
-    CHOLMOD (optional scikit-sparse) with its symbolic analysis reused; SuperLU (scipy) otherwise.
-    ``factor`` raises ``np.linalg.LinAlgError`` if the matrix is found not positive definite.
-    """
-
-    def __init__(self, strict: bool = False) -> None:
-        # NOTE: CHOLMOD's default ("auto") mode picks a simplicial LDLᵀ for sparse enough matrices, and an
-        # LDLᵀ of an indefinite matrix succeeds silently (scikit-sparse 0.4.16): ``strict`` forces the
-        # supernodal LLᵀ, which raises on a matrix that is not positive definite.  The default keeps the
-        # behaviour the tension-field state was measured with.
-        self.strict = strict
-        try:
-            from sksparse.cholmod import analyze  # optional dependency, imported where needed
-
-            self._analyze = analyze
-            self.name = "cholmod"
-        except Exception:  # pragma: no cover - depends on the environment
-            self._analyze = None
-            self.name = "superlu"
-        self._symbolic = None
-        self._key: tuple[int, int] | None = None
-
-    def factor(self, A: sp.spmatrix) -> Callable[[np.ndarray], np.ndarray]:
-        if sp.isspmatrix_csr(A) and A.has_sorted_indices:
-            A = A.T  # symmetric: the transpose of a sorted CSR is a sorted CSC of the same matrix, no copy
-        else:
-            A = sp.csc_matrix(A)
-            A.sort_indices()
-        if self._analyze is not None:
-            from sksparse.cholmod import CholmodNotPositiveDefiniteError
-
-            key = (A.shape[0], A.nnz)
-            if self._symbolic is None or self._key != key:
-                self._symbolic = self._analyze(A, mode="supernodal") if self.strict else self._analyze(A)
-                self._key = key
-            try:
-                f = self._symbolic.cholesky(A)
-            except CholmodNotPositiveDefiniteError as exc:
-                raise np.linalg.LinAlgError(str(exc)) from None
-            return f
-        lu = spla.splu(A, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                       options={"SymmetricMode": True})
-        if np.any(lu.U.diagonal() <= 0.0):
-            raise np.linalg.LinAlgError("matrix is not positive definite")
-        return lu.solve
+__all__ = ["lowest_eigenpair", "nc_newton_minimize", "second_order_check"]
 
 
 class _DiagShift:

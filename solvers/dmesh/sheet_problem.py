@@ -23,7 +23,7 @@ from solvers.dmesh.stretching import (
     stretching_gradient,
 )
 from solvers.dmesh.symmetry import expand_quarter
-from solvers.dmesh.tension_field.hessian import ReducedAssembler, element_hessians
+from solvers.dmesh.stretching_hessian import ReducedAssembler, element_hessians
 
 __all__ = ["Y_MODULUS", "TensionFieldProblem", "build_tension_field_problem", "build_quarter_problem",
            "expand_quarter"]
@@ -106,7 +106,7 @@ class TensionFieldProblem:
         return g
 
     def hessians(self, q: np.ndarray) -> tuple[sp.csr_matrix, sp.csr_matrix]:
-        """(K, K⁺) restricted to the unknowns (Eq. H1, H2 of :mod:`solvers.dmesh.tension_field.hessian`)."""
+        """(K, K⁺) restricted to the unknowns (Eq. H1, H2 of :mod:`solvers.dmesh.stretching_hessian`)."""
         Ke, Kpe = element_hessians(self.ref, self.displacement(q), Y_MODULUS, self.nu)
         if self.multiplicity != 1.0:
             Ke *= self.multiplicity

@@ -16,7 +16,7 @@ n_k n_kᵀ per triangle), the *tension-field Hessian*
 
 is positive semidefinite (a sum of PSD element matrices) and coincides with K where the stress is
 compression-free.  It is the modified Hessian of the negative-curvature Newton method in
-:mod:`solvers.dmesh.tension_field.minimize` (a "stress-clamped" analogue of the per-element eigenvalue
+:mod:`solvers.dmesh.nc_newton` (a "stress-clamped" analogue of the per-element eigenvalue
 projection of Teran, Sifakis, Irving & Fedkiw, SCA 2005, at the cost of one 2 × 2 eigen-decomposition per
 triangle).
 
