@@ -25,7 +25,7 @@ from solvers.api import Resolution, Scene
 from solvers.fem import wrinkled as W
 from solvers.fem.fvk import FvKProblem, state_parities
 from solvers.fem.linalg import SPDSolver
-from solvers.fem.wrinkled_starts import planar_state, relaxed_start, seed_zeta
+from solvers.fem.wrinkled.starts import planar_state, relaxed_start, seed_zeta
 
 
 def blas_libraries() -> list[str]:

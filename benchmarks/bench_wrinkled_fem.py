@@ -20,12 +20,12 @@ import numpy as np
 
 from solvers.api import Resolution, Scene
 from solvers.fem.wrinkled import solve_wrinkled
-from solvers.fem.wrinkled_field import wrinkle_count
+from solvers.fem.wrinkled.field import wrinkle_count
 
 
 def centre_observables(sol) -> tuple[float, float]:
     """(λ, A) of ζ(0, y): λ = |y⁺ − y⁻|, the zero crossings bracketing the crest nearest the centre
-    (``wrinkled_field.wrinkle_count``, the harness's rule for both parities), A = max |ζ(0, y)|."""
+    (``wrinkled.field.wrinkle_count``, the harness's rule for both parities), A = max |ζ(0, y)|."""
     y = np.linspace(-0.5, 0.5, 20001)
     z = sol.sample_displacement(np.zeros_like(y), y)[2]
     return wrinkle_count(y, z)[0], float(np.abs(z).max())

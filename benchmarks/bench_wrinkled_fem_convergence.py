@@ -18,7 +18,7 @@ import numpy as np
 
 from solvers.api import Resolution, Scene
 from solvers.fem import wrinkled as w
-from solvers.fem import wrinkled_field as wf
+from solvers.fem.wrinkled import field as wf
 
 
 def main() -> None:

@@ -8,7 +8,7 @@ import time
 
 from solvers.api import Resolution, Scene
 from solvers.fem import wrinkled as w
-from solvers.fem import wrinkled_field as wf
+from solvers.fem.wrinkled import field as wf
 
 sc = Scene(state="wrinkled", eps=6e-8, start="default")
 m = w.wrinkle_nodes(8, Resolution("ci", -1))
@@ -20,7 +20,7 @@ for cs in (odd, even):
     c, _ = w.certify_full_space(sc, *m, cs.raw, cs.result, "x")
     print(cs.label, c.n_negative, c.certified)
 t = time.time()
-e = w.escape_class(sc, m, odd, even)
+e = w.certificate.escape_class(sc, m, odd, even)
 print("escape", time.time() - t, e.result.message, e.result.iterations, e.energy)
 c, _ = w.certify_full_space(sc, *m, e.raw, e.result, "half")
 print(c)

@@ -1,4 +1,4 @@
-"""Nested iteration on a wavelength-sized ladder (``solvers.fem.wrinkled_nested``), fem wrinkled state.
+"""Nested iteration on a wavelength-sized ladder (``solvers.fem.wrinkled.nested``), fem wrinkled state.
 
 Per level: nx, ny, rows per period 2λ_exp/h, DOFs, Newton steps, numeric factorizations (tried / failed),
 wall time and time per step; then λ, A, U, the gain U_plane − U and the certificate of the result.
@@ -15,9 +15,9 @@ import time
 
 from solvers.api import Resolution, Scene
 from solvers.fem import wrinkled as wr
-from solvers.fem.wrinkled_ladder import expected_wavelength
-from solvers.fem import wrinkled_nested as wn
-from solvers.fem.wrinkled_nested import solve_nested
+from solvers.fem.wrinkled.ladder import expected_wavelength
+from solvers.fem.wrinkled import nested as wn
+from solvers.fem.wrinkled.nested import solve_nested
 
 from bench_wrinkled_fem import centre_observables
 
@@ -33,13 +33,13 @@ def main() -> None:
     ap.add_argument("--start", default="default")
     ap.add_argument("--fine-rtol", type=float, default=1e-9)
     ap.add_argument("--history", action="store_true", help="print the finest level's Newton history")
-    ap.add_argument("--budget", type=float, default=None, help="wrinkled.TIME_BUDGET (s) for this run")
-    ap.add_argument("--no-relax", action="store_true", help="wrinkled_nested.RELAX_PROLONGED = False")
+    ap.add_argument("--budget", type=float, default=None, help="wrinkled.driver.TIME_BUDGET (s) for this run")
+    ap.add_argument("--no-relax", action="store_true", help="wrinkled.nested.RELAX_PROLONGED = False")
     args = ap.parse_args()
     if args.no_relax:
         wn.RELAX_PROLONGED = False
     if args.budget is not None:
-        wr.TIME_BUDGET = args.budget
+        wr.driver.TIME_BUDGET = args.budget  # read where it is defined (nested reads driver.TIME_BUDGET)
     scene = Scene.from_thickness(args.tw, T=args.T, nu=0.4, state="wrinkled", L=args.L, start=args.start)
     print(f"scene: t/W = {args.tw}, eps = {scene.eps:.6e}, T = {scene.T}, L = {scene.L}, "
           f"lambda_exp = {expected_wavelength(scene):.5f}, rows = {args.rows}, xcells = {args.xcells}, "

@@ -5,7 +5,7 @@
     python benchmarks/probe_standard_tier.py memory SOLVER STATE LEVEL                  # ci tier, peak RSS
 
 ``direct``: the solver's default path on ``Resolution("standard", LEVEL)`` at ε = EPS_OVER_EPS_C · 1e-6
-(T̃ = 0.01, L̃ = 8, ν = 0.4).  ``nested``: fem's ``wrinkled_nested.solve_nested`` with λ-sized coarse levels
+(T̃ = 0.01, L̃ = 8, ν = 0.4).  ``nested``: fem's ``wrinkled.nested.solve_nested`` with λ-sized coarse levels
 of ROWS rows per period and, as its finest level, the tier's own mesh of LEVEL (TIME_BUDGET raised to
 5000 CPU s for the probe).  ``memory``: one solve of the default scene of STATE on ci LEVEL and the
 process's peak resident memory.  One JSON line each; CPU seconds are this thread's (run it alone).
@@ -34,10 +34,10 @@ def direct(f: float, level: int, solver: str = "fem") -> dict:
 
 def nested(f: float, level: int, rows: tuple[float, ...]) -> dict:
     from solvers.fem import wrinkled as W
-    from solvers.fem import wrinkled_ladder as LL
-    from solvers.fem import wrinkled_nested as N
+    from solvers.fem.wrinkled import ladder as LL
+    from solvers.fem.wrinkled import nested as N
 
-    W.TIME_BUDGET = 5000.0
+    W.driver.TIME_BUDGET = 5000.0  # read where it is defined (driver, and nested through it)
     sc = Scene(state="wrinkled", eps=f * 1e-6)
     res = Resolution("standard", level)
     x, y = W.wrinkle_nodes(sc.L, res)

@@ -19,7 +19,7 @@ from solvers.api import Resolution, Scene
 from solvers.fem import wrinkled as W
 from solvers.fem.fvk import FvKProblem, state_parities
 from solvers.fem.linalg import SPDSolver
-from solvers.fem.wrinkled_starts import planar_state
+from solvers.fem.wrinkled.starts import planar_state
 
 if __name__ == "__main__":
     scene = Scene.from_thickness(4e-5, T=0.01, nu=0.4, state='wrinkled', L=8.0)

@@ -16,8 +16,8 @@ that session; names or signatures may have moved since — check them against th
 import sys, time, os, math
 import numpy as np
 import solvers.fem.wrinkled as W
-import solvers.fem.wrinkled_starts as WS
-from solvers.fem.wrinkled_field import WrinkledField, wrinkle_count
+import solvers.fem.wrinkled.starts as WS
+from solvers.fem.wrinkled.field import WrinkledField, wrinkle_count
 from solvers.api import Resolution, Scene
 
 if __name__ == "__main__":
@@ -41,7 +41,7 @@ if __name__ == "__main__":
         cz = WS._project_zeta(problem, C)
         A0 = math.sqrt(problem.nu * problem.T) / (2*np.pi*K)
         return cz * A0 / WS._max_abs(problem, cz), f"envelope k={K}"
-    W.seed_zeta = seed_zeta
+    W.class_solve.seed_zeta = seed_zeta  # read where it is called
     lev = int(sys.argv[1]); py = int(sys.argv[2])
     scene = Scene.from_thickness(float(os.environ.get("TW", "4e-5")), T=0.01, nu=0.4, state='wrinkled', L=float(os.environ.get("LT", "8")), start="default")
     object.__setattr__(scene, "start", "envelope")

@@ -20,7 +20,7 @@ import solvers.fem.newton as N
 import solvers.fem.wrinkled as W
 from solvers.fem.linalg import SPDSolver
 from solvers.api import Resolution, Scene
-from solvers.fem.wrinkled_field import WrinkledField, wrinkle_count
+from solvers.fem.wrinkled.field import WrinkledField, wrinkle_count
 
 if __name__ == "__main__":
     COUNT = {"ok": 0, "fail": 0, "t": 0.0, "inner": 0, "inner_ok": 0}
@@ -104,7 +104,7 @@ if __name__ == "__main__":
                 mu = max(N.MU_FIRST, 10.0 * mu)
         return N.MinimizeResult(q, False, len(history), decrement, mu, message, U, history)
 
-    W.minimize = minimize
+    W.class_solve.minimize = W.certificate.minimize = minimize  # read where it is called
     lev = int(sys.argv[1]); py = int(sys.argv[2]); start = sys.argv[3] if len(sys.argv) > 3 else "default"
     L = float(os.environ.get("LT", "8")); tw = float(os.environ.get("TW", "4e-5"))
     scene = Scene.from_thickness(tw, T=0.01, nu=0.4, state='wrinkled', L=L, start=start)

@@ -92,7 +92,7 @@ if __name__ == "__main__":
         return N.MinimizeResult(q, False, len(history), decrement, mu, message, U, history)
 
     if os.environ.get("VARIANT", "new") == "new":
-        W.minimize = minimize
+        W.class_solve.minimize = W.certificate.minimize = minimize  # read where it is called
     lev = int(sys.argv[1])
     scene = Scene.from_thickness(4e-5, T=0.01, nu=0.4, state='wrinkled', L=8.0) if len(sys.argv) < 3 else \
         Scene(state="wrinkled", eps=float(sys.argv[2]) * 1e-6, T=0.01, nu=0.4, L=8.0)

@@ -15,7 +15,7 @@ that session; names or signatures may have moved since — check them against th
 import sys, time
 from solvers.api import Resolution, Scene
 from solvers.fem import wrinkled as W
-from solvers.fem.wrinkled_field import WrinkledField, wrinkle_count
+from solvers.fem.wrinkled.field import WrinkledField, wrinkle_count
 
 if __name__ == "__main__":
     lev = int(sys.argv[1]); py = int(sys.argv[2]); tw = float(sys.argv[3]); L = float(sys.argv[4])

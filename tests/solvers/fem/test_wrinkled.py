@@ -16,8 +16,8 @@ from solvers.fem.fvk import FvKProblem, state_parities
 from solvers.fem.linalg import SPDSolver
 from solvers.fem.newton import minimize
 from solvers.fem.plate import graded_nodes
-from solvers.fem.wrinkled_field import WrinkledField, wrinkle_count
-from solvers.fem.wrinkled_starts import _bump_raw, _project_zeta, planar_state, relaxed_start
+from solvers.fem.wrinkled.field import WrinkledField, wrinkle_count
+from solvers.fem.wrinkled.starts import _bump_raw, _project_zeta, planar_state, relaxed_start
 
 SPACES = {"full": None, "y-even": state_parities(1, 1), "y-odd": state_parities(1, -1),
           "half": state_parities(1, None)}

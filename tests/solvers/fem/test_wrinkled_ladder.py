@@ -14,10 +14,11 @@ from solvers.fem.fvk import FvKProblem, state_parities
 from solvers.fem.linalg import SPDSolver
 from solvers.fem.newton import lowest_eigenpair, minimize, negative_curvature_step
 from solvers.fem.plate import graded_nodes
-from solvers.fem.wrinkled_field import WrinkledField, prolong
-from solvers.fem.wrinkled_ladder import expected_wavelength, ladder_levels, plate_lines, rows_per_period
-from solvers.fem.wrinkled_nested import solve_nested
-from solvers.fem.wrinkled_starts import planar_state
+from solvers.fem.wrinkled.class_solve import in_plane_relaxation
+from solvers.fem.wrinkled.field import WrinkledField, prolong
+from solvers.fem.wrinkled.ladder import expected_wavelength, ladder_levels, plate_lines, rows_per_period
+from solvers.fem.wrinkled.nested import solve_nested
+from solvers.fem.wrinkled.starts import planar_state
 
 BENCH = Scene.from_thickness(4e-5, T=0.01, nu=0.4, state="wrinkled", L=8.0)
 
@@ -202,7 +203,7 @@ def test_in_plane_relaxation_of_a_prolonged_state_is_exact() -> None:
     q = planar_state(pc, SPDSolver())
     q[pc.slices["zeta"]] = 1e-3 * np.random.default_rng(3).standard_normal(q[pc.slices["zeta"]].size)
     q0 = pf.from_raw(prolong(pc.raw(q), coarse, fine))
-    q1 = wr.in_plane_relaxation(pf, SPDSolver())(q0)
+    q1 = in_plane_relaxation(pf, SPDSolver())(q0)
     su = slice(0, pf.slices["zeta"].start)
     g0, g1 = pf.gradient(q0)[su], pf.gradient(q1)[su]
     assert np.linalg.norm(g1) <= 1e-9 * np.linalg.norm(g0)
@@ -213,7 +214,7 @@ def test_in_plane_relaxation_of_a_prolonged_state_is_exact() -> None:
 def test_a_coarse_wavelength_far_from_expected_reseeds_with_it(monkeypatch) -> None:
     """With the tolerance at 0 every coarse λ is 'far': the coarse level is solved again from sine<k>,
     k = round(W/(2 λ_exp)) periods, and both starts' branches compete (the lowest certified one goes on)."""
-    import solvers.fem.wrinkled_nested as wn
+    import solvers.fem.wrinkled.nested as wn
 
     monkeypatch.setattr(wn, "RESEED_TOLERANCE", 0.0)
     scene = Scene.from_thickness(1e-4, T=0.01, nu=0.4, state="wrinkled", L=8.0)

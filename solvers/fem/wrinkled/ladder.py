@@ -10,12 +10,12 @@ the expected wavelength instead:
   and T = T̃ Y W: λ_exp = C_1 (ε L̃²)^{1/4}.  The prefactor ``CM_PREFACTOR`` is this solver's measured one
   (λ = 0.0518 at ε = 1.587e-8, L̃ = 8, T̃ = 0.01; the paper's C_1 is not given); λ is the paper's half
   period |y⁺ − y⁻|.
-* rows per period 2λ/h_y (the harness's convention, ``wrinkled.ROWS_NEEDED``): each level is given its
+* rows per period 2λ/h_y (the harness's convention, ``wrinkled.driver.ROWS_NEEDED``): each level is given its
   rows per period; the node count across the width follows, ny = 2 ⌈rows / (4 λ_exp)⌉ (even).
 * anisotropic: along x (slow variation, but the clamp boundary layer) the cell count per half length is
   ``nx_half = ⌈ny · X_CELLS_PER_Y⌉`` with the graded clamp bands of ``mesh.plate_nodes``.
 
-``ladder_levels`` builds the levels; the nested solve in ``wrinkled.solve_wrinkled(ladder=...)`` solves
+``ladder_levels`` builds the levels; the nested solve (``nested.solve_nested``) solves
 the symmetry classes on the coarsest, then carries the lowest branch level by level (``prolong``).
 """
 

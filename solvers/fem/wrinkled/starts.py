@@ -1,10 +1,11 @@
 """Starts of the wrinkled solve: the planar state, the threshold mode, seeded ζ₀, the relaxed start.
 
-See ``wrinkled`` (module docstring, "Starts"): ``seed_zeta`` builds ζ₀ of a start (``Scene.start``) in
-the symmetry class of an ``FvKProblem``, scaled to max|ζ₀| = A₀ = λ₀ √(ν T̃)/(2π) (the amplitude–
-wavelength slaving scale of Xin & Davidovitch, Part II, Sec. II.B, with Φ² ~ ν T̃); ``relaxed_start``
-relaxes the in-plane field for it and optimizes its amplitude along the seed (exact: U is a quadratic
-in c² there); ``threshold_mode`` is the threshold mode of the class about ``planar_state``.
+See :mod:`solvers.fem.wrinkled` (its docstring, "Starts"): ``seed_zeta`` builds ζ₀ of a start
+(``Scene.start``) in the symmetry class of an ``FvKProblem``, scaled to max|ζ₀| = A₀ = λ₀ √(ν T̃)/(2π)
+(the amplitude–wavelength slaving scale of Xin & Davidovitch, Part II, Sec. II.B, with Φ² ~ ν T̃);
+``relaxed_start`` relaxes the in-plane field for it and optimizes its amplitude along the seed (exact: U
+is a quadratic in c² there); ``threshold_mode`` is the threshold mode of the class about
+``planar_state``.
 """
 
 from __future__ import annotations

@@ -1,11 +1,11 @@
 """Nested iteration of the fem wrinkled state on a wavelength-sized ladder (issue 19).
 
 ``solve_nested``: the symmetry classes (ζ x-even, y-even / y-odd, and the half-space escape from a
-saddle below the minima) are solved on the coarsest level of ``wrinkled_ladder.ladder_levels`` — a
+saddle below the minima) are solved on the coarsest level of ``ladder.ladder_levels`` — a
 level that already has the rows per period a usable start needs — then the lowest branch (certified
-first) is carried to each finer level (``wrinkled_field.prolong``: Hermite interpolation, exact for fields
+first) is carried to each finer level (``field.prolong``: Hermite interpolation, exact for fields
 of the coarse space on a nested fine mesh) and its Newton there is a polish in that branch's own symmetry
-space.  On the finest level the state is certified in the full space as in ``wrinkled.solve_wrinkled``
+space.  On the finest level the state is certified in the full space as in ``driver.solve_wrinkled``
 (and escaped from, if it turned into a saddle there).  A coarse λ farther than ``RESEED_TOLERANCE`` from
 λ_exp is a reason to re-seed the coarse level with the expected wavelength (``sine<k>`` starts), not to
 continue.  The Solution records each level's rows per period, Newton steps, numeric factorizations
@@ -22,13 +22,14 @@ from solvers.api import NotSupported, Resolution, Scene, Solution, budget_clock
 from solvers.fem.fvk import FvKProblem
 from solvers.fem.linalg import SPDSolver
 from solvers.fem.newton import RTOL, minimize
-from solvers.fem import wrinkled as _wr
-from solvers.fem.wrinkled import (CERTIFICATE_RTOL, Y_PARITIES, ClassSolve, _scale, best_branch,
-                                  classify_branches, energy_scale, finish_wrinkled, in_plane_relaxation,
-                                  solve_class)
-from solvers.fem.wrinkled_field import WrinkledField, prolong, wrinkle_count
-from solvers.fem.wrinkled_ladder import LadderLevel, expected_wavelength, ladder_levels
-from solvers.fem.wrinkled_starts import planar_state
+from solvers.fem.wrinkled import driver as _driver
+from solvers.fem.wrinkled.certificate import CERTIFICATE_RTOL, classify_branches
+from solvers.fem.wrinkled.class_solve import (ClassSolve, _scale, energy_scale, in_plane_relaxation,
+                                              solve_class)
+from solvers.fem.wrinkled.driver import Y_PARITIES, best_branch, finish_wrinkled
+from solvers.fem.wrinkled.field import WrinkledField, prolong, wrinkle_count
+from solvers.fem.wrinkled.ladder import LadderLevel, expected_wavelength, ladder_levels
+from solvers.fem.wrinkled.starts import planar_state
 
 __all__ = ["LADDER_ROWS", "RESEED_TOLERANCE", "refine_branch", "solve_nested"]
 
@@ -89,7 +90,7 @@ def solve_nested(scene: Scene, resolution: Resolution, *, rows: tuple[float, ...
     if scene.clamp != "clamped":
         raise NotSupported("fem wrinkled: only clamped short edges (u_y = 0) are implemented")
     t0 = time.perf_counter()
-    deadline = budget_clock() + _wr.TIME_BUDGET  # CPU seconds of this thread (solvers.api.budget_clock)
+    deadline = budget_clock() + _driver.TIME_BUDGET  # CPU seconds of this thread (solvers.api.budget_clock)
     kw = {} if x_cells_per_y is None else {"x_cells_per_y": x_cells_per_y}
     levels = ladder_levels(scene, rows, **kw)
     lam_exp = expected_wavelength(scene)
