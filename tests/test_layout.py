@@ -1,5 +1,5 @@
 """Guards of the layout a newcomer reads (issue 21): the README's length and generated cost block, and the
-size of modules (one job each: ≤ 500 lines; the four that are over are listed and may not grow)."""
+size of modules (one job each: ≤ 500 lines; the two that are over are listed and may not grow)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,7 @@ from repro.costs import BEGIN, END
 ROOT = Path(__file__).resolve().parents[1]
 MAX_LINES = 500
 #: Modules over MAX_LINES today (2026-12-20), each at most its present length until it is split.
-OVER: dict[str, int] = {"repro/cli.py": 568, "solvers/fem/newton.py": 561, "solvers/fem/wrinkled.py": 547,
-                        "solvers/fem/fvk.py": 524}
+OVER: dict[str, int] = {"repro/cli.py": 568, "solvers/fem/newton.py": 561}
 
 
 def test_readme_is_short_and_has_the_generated_cost_block():

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import pytest
 
 from repro import executors, observe_job
-from solvers.fem import fvk
+from solvers.fem import fvk_assembly
 
 MB = 1 << 20
 
@@ -24,7 +24,7 @@ class _P:
 
 @pytest.fixture
 def cache(monkeypatch):
-    E = fvk.ElementAssembler
+    E = fvk_assembly.ElementAssembler
     monkeypatch.setattr(E, "_cache", {})
     monkeypatch.setattr(E, "structure_key", staticmethod(lambda p: p.key))
     monkeypatch.setattr(E, "__init__", lambda self, p: setattr(self, "_size", p.size))
