@@ -38,8 +38,10 @@ wall time are bounded; the result says honestly which criterion failed.
 
 from __future__ import annotations
 
+import dataclasses
 import time
-from typing import Callable
+from dataclasses import dataclass, field
+from typing import Any, Callable
 
 import numpy as np
 import scipy.sparse as sp
@@ -49,7 +51,59 @@ from solvers.api import budget_clock
 from solvers.dmesh.newton import MinimizerResult, backtrack
 from solvers.dmesh.spd_factor import SPDFactor
 
-__all__ = ["lowest_eigenpair", "nc_newton_minimize", "second_order_check"]
+__all__ = ["NCNewtonOptions", "lowest_eigenpair", "nc_newton_minimize", "second_order_check"]
+
+
+@dataclass(frozen=True)
+class NCNewtonOptions:
+    """The keyword options of :func:`nc_newton_minimize` (documented there), as one frozen record."""
+
+    force_scale: float
+    nc_tol: float
+    nc_length: float
+    rtol: float = 1e-8
+    max_iter: int = 300
+    time_limit: float = 120.0
+    mu0: float = 1e-3
+    mu_min: float = 1e-10
+    mu_max: float = 1e4
+    c1: float = 1e-4
+    max_backtracks: int = 40
+    seed: int = 0
+    stall_steps: int = 8
+    strict_spd: bool = False
+    shift_memory: bool = False
+    expand_indefinite: bool = False
+    trust_shift: bool = False
+    trust_floor: float = 1.0
+    seek: bool = False
+
+
+@dataclass
+class _Iterate:
+    """The minimizer's state between steps: the iterate, its U and ∇U, the shifts and the counters."""
+
+    q: np.ndarray
+    U: float
+    g: np.ndarray
+    mu: float
+    r_best: float
+    it_last_nc: int
+    it: int = 0
+    it_best: int = 0
+    #: shift of the inertia-correcting phase (None: tension-field Hessian K⁺) and its floor
+    tau: float | None = None
+    tau_floor: float = 0.0
+    #: shift_memory: the last factorization needed a larger shift, so keep it for the next step
+    hold: bool = False
+    #: growth factor of τ after a step the model did not predict (trust_shift)
+    nu_lm: float = 2.0
+    n_nc: int = 0
+    lam_min: float = float("nan")
+    X_prev: np.ndarray | None = None
+    history: list[dict] = field(default_factory=list)
+    timings: dict[str, float] = field(default_factory=lambda: {
+        "hessian": 0.0, "factor": 0.0, "energy_grad": 0.0, "eigen": 0.0, "n_factor": 0.0})
 
 
 class _DiagShift:
@@ -146,27 +200,13 @@ def nc_newton_minimize(
     q0: np.ndarray,
     mass: np.ndarray,
     *,
-    force_scale: float,
-    nc_tol: float,
-    nc_length: float,
-    rtol: float = 1e-8,
-    max_iter: int = 300,
-    time_limit: float = 120.0,
-    mu0: float = 1e-3,
-    mu_min: float = 1e-10,
-    mu_max: float = 1e4,
-    c1: float = 1e-4,
-    max_backtracks: int = 40,
-    seed: int = 0,
-    stall_steps: int = 8,
-    strict_spd: bool = False,
-    shift_memory: bool = False,
-    expand_indefinite: bool = False,
-    trust_shift: bool = False,
-    trust_floor: float = 1.0,
-    seek: bool = False,
+    options: NCNewtonOptions | None = None,
+    **keywords: Any,
 ) -> MinimizerResult:
     """Minimize U by modified Newton (M1) with negative-curvature steps; see the module docstring.
+
+    The options are an :class:`NCNewtonOptions` (``options``) or its fields as keywords (which replace
+    those of ``options`` when both are given).
 
     Parameters
     ----------
@@ -211,206 +251,234 @@ def nc_newton_minimize(
 
     ``timings["n_factor"]`` counts the numeric factorizations (failed ones included).
     """
+    o = dataclasses.replace(options, **keywords) if options is not None else NCNewtonOptions(**keywords)
     t0 = time.perf_counter()
     c0 = budget_clock()  # the time limit counts this thread's CPU time (solvers.api.budget_clock)
-    rng = np.random.default_rng(seed)
-    timings = {"hessian": 0.0, "factor": 0.0, "energy_grad": 0.0, "eigen": 0.0, "n_factor": 0.0}
-    hold = False  # shift_memory: the last factorization needed a larger shift, so keep it for the next step
-    nu_lm = 2.0  # growth factor of τ after a step the model did not predict (trust_shift)
+    rng = np.random.default_rng(o.seed)
     shifted = _DiagShift()
-    chol = SPDFactor(strict=strict_spd)
+    chol = SPDFactor(strict=o.strict_spd)
     q = np.array(q0, float)
     U = float(energy(q))
     g = np.asarray(gradient(q), float)
-    tol = rtol * force_scale
-    mu = mu0
-    history: list[dict] = []
-    n_nc = 0
-    lam_min = float("nan")
+    st = _Iterate(q=q, U=U, g=g, mu=o.mu0, r_best=float(np.linalg.norm(g)), it_last_nc=-o.stall_steps)
+    tol = o.rtol * o.force_scale
     converged = False
     message = "max_iter reached"
-    X_prev: np.ndarray | None = None
-    it = 0
-    r_best, it_best, it_last_nc = float(np.linalg.norm(g)), 0, -stall_steps
-    tau: float | None = None  # shift of the inertia-correcting phase (None: tension-field Hessian K⁺)
-    tau_floor = 0.0
-    tau_max = 1e3 * nc_tol
-    while it < max_iter:
-        if budget_clock() - c0 > time_limit:
-            message = f"time limit {time_limit:.0f} s (CPU) reached"
+    while st.it < o.max_iter:
+        if budget_clock() - c0 > o.time_limit:
+            message = f"time limit {o.time_limit:.0f} s (CPU) reached"
             break
         t = time.perf_counter()
-        K, Kp = hessians(q)
-        timings["hessian"] += time.perf_counter() - t
-        Dg = Kp.diagonal()
-        Dg = np.maximum(Dg, 1e-12 * float(np.mean(np.abs(Dg))))
-        t = time.perf_counter()
-        solve = None
-        indefinite = False
-        while solve is None and tau is not None:
-            try:  # inertia-correcting Newton on the exact Hessian: K + τM must be positive definite
-                timings["n_factor"] += 1
-                solve = chol.factor(shifted(K, tau * mass) if tau > 0.0 else K)
-            except np.linalg.LinAlgError:
-                indefinite = True
-                tau = 4.0 * tau if tau > 0.0 else 1e-3 * nc_tol
-                if tau > tau_max:
-                    tau = None
-        while solve is None:
-            try:
-                timings["n_factor"] += 1
-                solve = chol.factor(shifted(Kp, mu * Dg))
-            except np.linalg.LinAlgError:
-                indefinite = True
-                mu = min(10.0 * mu, mu_max)
-        # the inertia of this step decides the next shift: a factorization that failed keeps the shift
-        # that succeeded for the next step (no μ/4 or τ/4 probe that would fail again)
-        hold = shift_memory and indefinite
-        timings["factor"] += time.perf_counter() - t
-        gnorm = float(np.linalg.norm(g))
+        K, Kp = hessians(st.q)
+        st.timings["hessian"] += time.perf_counter() - t
+        solve, indefinite = _factor_newton_matrix(st, K, Kp, mass, chol, shifted, o)
+        gnorm = float(np.linalg.norm(st.g))
         # Stall: no halving of the residual over ``stall_steps`` Newton steps — the signature of a slow
         # escape along a direction of negative curvature that K⁺ has clamped away.
-        stalled = it - it_best >= stall_steps and it - it_last_nc >= stall_steps
+        stalled = st.it - st.it_best >= o.stall_steps and st.it - st.it_last_nc >= o.stall_steps
         take_nc = gnorm <= tol or stalled
-        if not take_nc:
-            p = -solve(g)
-            slope = float(g @ p)
-            t = time.perf_counter()
-            U0 = U
-            rho = float("nan")
-            if trust_shift and tau is not None:
-                # gain ratio of the full step against the quadratic model of the exact Hessian
-                U_full = float(energy(q + p))
-                pred = slope + 0.5 * float(p @ (K @ p))
-                rho = (U_full - U0) / pred if pred < 0.0 else -1.0
-            alpha, U_try, accepted = backtrack(energy, q, p, lambda a, Ut: Ut <= U0 + c1 * a * slope,
-                                               max_backtracks)
-            alpha_ls = alpha  # the Armijo step: what μ and τ adapt to
-            if seek and accepted and slope < 0.0:
-                # the minimum of the parabola through U(0), U'(0) = g·p and U(α) (Surface Evolver's
-                # hessian_seek seeks the minimum along the Newton direction; Nocedal & Wright §3.5)
-                curv = (U_try - U0 - alpha * slope) / alpha**2
-                if curv > 0.0:
-                    a_star = min(max(-slope / (2.0 * curv), 0.25 * alpha), 4.0 * alpha)
-                    if abs(a_star - alpha) > 0.1 * alpha:
-                        U_star = float(energy(q + a_star * p))
-                        if np.isfinite(U_star) and U_star < U_try:
-                            alpha, U_try = a_star, U_star
-            if expand_indefinite and indefinite and accepted and alpha == 1.0:
-                for _ in range(10):  # along negative curvature: longer while U keeps decreasing
-                    U_big = float(energy(q + 2.0 * alpha * p))
-                    if not U_big < U_try:
-                        break
-                    alpha, U_try = 2.0 * alpha, U_big
-            timings["energy_grad"] += time.perf_counter() - t
-            if accepted and slope < 0.0:
-                q = q + alpha * p
-                U = U_try
-                g = np.asarray(gradient(q), float)
-                mode = "newton" if tau is None else "shifted_newton"
-                if tau is None:
-                    if alpha_ls >= 1.0:
-                        mu = mu if hold else max(mu / 4.0, mu_min)
-                    else:
-                        mu = min(mu * 4.0, mu_max)
-                elif trust_shift:
-                    # Levenberg–Marquardt update of τ from the gain ratio ρ of the full step (Nielsen 1999,
-                    # Madsen, Nielsen & Tingleff, "Methods for non-linear least squares problems" §3.2):
-                    # τ ← τ·max(⅓, 1 − (2ρ − 1)³) if ρ > 0, else τ ← τ·ν, ν ← 2ν.  A full Newton step that
-                    # the quadratic model predicts badly (the soft pattern modes) raises τ instead of being
-                    # halved by the line search step after step.
-                    t_ref = max(tau, trust_floor * nc_tol)
-                    if rho > 0.0:
-                        tau = t_ref * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
-                        nu_lm = 2.0
-                    else:
-                        tau = t_ref * nu_lm
-                        nu_lm *= 2.0
-                    if tau < 1e-6 * nc_tol:
-                        tau = 0.0
-                    if tau > tau_max:
-                        tau = None
-                elif shift_memory:
-                    # no floor: τ follows the current inertia down to 0 (plain Newton on K, which a
-                    # successful strict Cholesky proves positive definite) — the floor 2|λ_min| of an
-                    # earlier state kept the soft (pattern-phase) modes damped for ~100 steps at
-                    # t/W = 4e-5 (benchmarks/RESULTS_wrinkled_dmesh.md §6)
-                    if alpha_ls >= 1.0:
-                        tau = tau if hold else 0.25 * tau
-                    else:
-                        tau = max(4.0 * tau, 1e-3 * nc_tol)
-                    if tau < 1e-6 * nc_tol:
-                        tau = 0.0
-                    if tau > tau_max:
-                        tau = None
-                else:
-                    tau = max(0.5 * tau, tau_floor) if alpha_ls >= 1.0 else 4.0 * tau
-                    if tau > tau_max:
-                        tau = None
-                it += 1
-                r_now = float(np.linalg.norm(g))
-                if r_now <= 0.5 * r_best:
-                    r_best, it_best = r_now, it
-                history.append({"kind": mode, "energy": U, "residual": float(np.linalg.norm(g)) / force_scale,
-                                "alpha": alpha, "mu": mu, "indefinite": indefinite, "tau": tau, "rho": rho})
-                continue
-            # Newton could not decrease U (round-off level or a flat direction): look for negative curvature.
-            take_nc = True
-        # ---- second-order check / negative-curvature step
-        t = time.perf_counter()
-        lam, d, info = lowest_eigenpair(K, mass, solve, rng, X0=X_prev)
-        timings["eigen"] += time.perf_counter() - t
-        X_prev = d
-        lam_min = lam
-        it_last_nc = it
-        if lam >= -nc_tol:
-            if stalled and gnorm > tol:
-                # A slow drift along curvature too weak for a negative-curvature step (|λ| < κ), or a
-                # genuinely slow approach: switch to inertia-correcting Newton on the exact Hessian,
-                # (K + τM) p = −g with τ just above −λ_min, which amplifies a weakly unstable mode by
-                # ≈ τ/(τ − |λ|) per step instead of 1 + |λ|/c⁺.
-                tau_floor = 2.0 * max(-lam, 0.0) + 1e-3 * nc_tol
-                tau = tau_floor
-                continue
-            if gnorm <= tol:
-                converged = True
-                message = "converged (gradient criterion and λ_min ≥ −κ)"
-            else:
-                message = (f"line search failed at step {it + 1} with no negative curvature "
-                           f"(λ_min = {lam:.3e})")
+        if not take_nc and _newton_step(st, energy, gradient, K, solve, indefinite, o):
+            continue
+        # Newton could not decrease U (round-off level or a flat direction), or the gradient criterion is
+        # met, or the residual stalled: look for negative curvature.
+        outcome = _curvature_step(st, energy, gradient, K, mass, solve, rng, o, stalled=stalled, gnorm=gnorm,
+                                  tol=tol)
+        if outcome is not None:
+            converged, message = outcome
             break
-        gd = float(g @ d)
-        if gd > 0.0:
-            d = -d
-            gd = -gd
-        alpha = nc_length / float(np.max(np.abs(d)))
-        t = time.perf_counter()
-        U0 = U
-        # curvilinear sufficient decrease along the negative-curvature direction
-        alpha, U_try, accepted = backtrack(
-            energy, q, d, lambda a, Ut: Ut <= U0 + c1 * (a * gd + 0.5 * a * a * lam), max_backtracks, alpha)
-        if accepted:  # expand while the decrease keeps improving (the flat saddle is far from the folds)
-            for _ in range(20):
-                U_big = float(energy(q + 2.0 * alpha * d))
-                if not U_big < U_try:
-                    break
-                alpha, U_try = 2.0 * alpha, U_big
-        timings["energy_grad"] += time.perf_counter() - t
-        if not accepted:
-            message = f"negative-curvature step failed at step {it + 1} (λ_min = {lam:.3e})"
-            break
-        q = q + alpha * d
-        U = U_try
-        g = np.asarray(gradient(q), float)
-        n_nc += 1
-        it += 1
-        r_best, it_best = float(np.linalg.norm(g)), it
-        tau = None  # back to the tension-field Hessian after a large move
-        history.append({"kind": "negative_curvature", "energy": U,
-                        "residual": float(np.linalg.norm(g)) / force_scale,
-                        "alpha": alpha, "lambda": lam, "eig_residual": info["residual"]})
-    timings["total"] = time.perf_counter() - t0
+    st.timings["total"] = time.perf_counter() - t0
     return MinimizerResult(
-        q=q, energy=U, converged=converged, iterations=it, residual=float(np.linalg.norm(g)) / force_scale,
-        message=message, history=tuple(history), timings=timings, lambda_min=lam_min, n_nc_steps=n_nc,
+        q=st.q, energy=st.U, converged=converged, iterations=st.it,
+        residual=float(np.linalg.norm(st.g)) / o.force_scale, message=message, history=tuple(st.history),
+        timings=st.timings, lambda_min=st.lam_min, n_nc_steps=st.n_nc,
     )
+
+
+def _factor_newton_matrix(st: _Iterate, K: sp.spmatrix, Kp: sp.spmatrix, mass: np.ndarray, chol: SPDFactor,
+                          shifted: _DiagShift, o: NCNewtonOptions
+                          ) -> tuple[Callable[[np.ndarray], np.ndarray], bool]:
+    """The factor of this step's Newton matrix — K + τM in the inertia-correcting phase, else (M1) — and
+    whether a factorization failed (the matrix was indefinite at a smaller shift); grows τ or μ."""
+    Dg = Kp.diagonal()
+    Dg = np.maximum(Dg, 1e-12 * float(np.mean(np.abs(Dg))))
+    t = time.perf_counter()
+    tau_max = 1e3 * o.nc_tol
+    solve = None
+    indefinite = False
+    while solve is None and st.tau is not None:
+        try:  # inertia-correcting Newton on the exact Hessian: K + τM must be positive definite
+            st.timings["n_factor"] += 1
+            solve = chol.factor(shifted(K, st.tau * mass) if st.tau > 0.0 else K)
+        except np.linalg.LinAlgError:
+            indefinite = True
+            st.tau = 4.0 * st.tau if st.tau > 0.0 else 1e-3 * o.nc_tol
+            if st.tau > tau_max:
+                st.tau = None
+    while solve is None:
+        try:
+            st.timings["n_factor"] += 1
+            solve = chol.factor(shifted(Kp, st.mu * Dg))
+        except np.linalg.LinAlgError:
+            indefinite = True
+            st.mu = min(10.0 * st.mu, o.mu_max)
+    # the inertia of this step decides the next shift: a factorization that failed keeps the shift
+    # that succeeded for the next step (no μ/4 or τ/4 probe that would fail again)
+    st.hold = o.shift_memory and indefinite
+    st.timings["factor"] += time.perf_counter() - t
+    return solve, indefinite
+
+
+def _newton_step(st: _Iterate, energy: Callable[[np.ndarray], float],
+                 gradient: Callable[[np.ndarray], np.ndarray], K: sp.spmatrix,
+                 solve: Callable[[np.ndarray], np.ndarray], indefinite: bool, o: NCNewtonOptions) -> bool:
+    """One Newton step p = −(factored matrix)⁻¹ g with the Armijo line search (and ``seek``,
+    ``expand_indefinite``); True when it was taken (U decreased), False when Newton cannot decrease U."""
+    q = st.q
+    p = -solve(st.g)
+    slope = float(st.g @ p)
+    t = time.perf_counter()
+    U0 = st.U
+    rho = float("nan")
+    if o.trust_shift and st.tau is not None:
+        # gain ratio of the full step against the quadratic model of the exact Hessian
+        U_full = float(energy(q + p))
+        pred = slope + 0.5 * float(p @ (K @ p))
+        rho = (U_full - U0) / pred if pred < 0.0 else -1.0
+    alpha, U_try, accepted = backtrack(energy, q, p, lambda a, Ut: Ut <= U0 + o.c1 * a * slope,
+                                       o.max_backtracks)
+    alpha_ls = alpha  # the Armijo step: what μ and τ adapt to
+    if o.seek and accepted and slope < 0.0:
+        # the minimum of the parabola through U(0), U'(0) = g·p and U(α) (Surface Evolver's
+        # hessian_seek seeks the minimum along the Newton direction; Nocedal & Wright §3.5)
+        curv = (U_try - U0 - alpha * slope) / alpha**2
+        if curv > 0.0:
+            a_star = min(max(-slope / (2.0 * curv), 0.25 * alpha), 4.0 * alpha)
+            if abs(a_star - alpha) > 0.1 * alpha:
+                U_star = float(energy(q + a_star * p))
+                if np.isfinite(U_star) and U_star < U_try:
+                    alpha, U_try = a_star, U_star
+    if o.expand_indefinite and indefinite and accepted and alpha == 1.0:
+        for _ in range(10):  # along negative curvature: longer while U keeps decreasing
+            U_big = float(energy(q + 2.0 * alpha * p))
+            if not U_big < U_try:
+                break
+            alpha, U_try = 2.0 * alpha, U_big
+    st.timings["energy_grad"] += time.perf_counter() - t
+    if not (accepted and slope < 0.0):
+        return False
+    st.q = q + alpha * p
+    st.U = U_try
+    st.g = np.asarray(gradient(st.q), float)
+    mode = "newton" if st.tau is None else "shifted_newton"
+    _adapt_shift(st, alpha_ls, rho, o)
+    st.it += 1
+    r_now = float(np.linalg.norm(st.g))
+    if r_now <= 0.5 * st.r_best:
+        st.r_best, st.it_best = r_now, st.it
+    st.history.append({"kind": mode, "energy": st.U, "residual": float(np.linalg.norm(st.g)) / o.force_scale,
+                       "alpha": alpha, "mu": st.mu, "indefinite": indefinite, "tau": st.tau, "rho": rho})
+    return True
+
+
+def _adapt_shift(st: _Iterate, alpha_ls: float, rho: float, o: NCNewtonOptions) -> None:
+    """The shift of the next step after a taken Newton step of Armijo step ``alpha_ls`` (gain ratio
+    ``rho``): μ of (M1), or τ of the inertia-correcting phase (None: back to K⁺)."""
+    tau_max = 1e3 * o.nc_tol
+    if st.tau is None:
+        if alpha_ls >= 1.0:
+            st.mu = st.mu if st.hold else max(st.mu / 4.0, o.mu_min)
+        else:
+            st.mu = min(st.mu * 4.0, o.mu_max)
+    elif o.trust_shift:
+        # Levenberg–Marquardt update of τ from the gain ratio ρ of the full step (Nielsen 1999,
+        # Madsen, Nielsen & Tingleff, "Methods for non-linear least squares problems" §3.2):
+        # τ ← τ·max(⅓, 1 − (2ρ − 1)³) if ρ > 0, else τ ← τ·ν, ν ← 2ν.  A full Newton step that
+        # the quadratic model predicts badly (the soft pattern modes) raises τ instead of being
+        # halved by the line search step after step.
+        t_ref = max(st.tau, o.trust_floor * o.nc_tol)
+        if rho > 0.0:
+            st.tau = t_ref * max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+            st.nu_lm = 2.0
+        else:
+            st.tau = t_ref * st.nu_lm
+            st.nu_lm *= 2.0
+        if st.tau < 1e-6 * o.nc_tol:
+            st.tau = 0.0
+        if st.tau > tau_max:
+            st.tau = None
+    elif o.shift_memory:
+        # no floor: τ follows the current inertia down to 0 (plain Newton on K, which a
+        # successful strict Cholesky proves positive definite) — the floor 2|λ_min| of an
+        # earlier state kept the soft (pattern-phase) modes damped for ~100 steps at
+        # t/W = 4e-5 (benchmarks/RESULTS_wrinkled_dmesh.md §6)
+        if alpha_ls >= 1.0:
+            st.tau = st.tau if st.hold else 0.25 * st.tau
+        else:
+            st.tau = max(4.0 * st.tau, 1e-3 * o.nc_tol)
+        if st.tau < 1e-6 * o.nc_tol:
+            st.tau = 0.0
+        if st.tau > tau_max:
+            st.tau = None
+    else:
+        st.tau = max(0.5 * st.tau, st.tau_floor) if alpha_ls >= 1.0 else 4.0 * st.tau
+        if st.tau > tau_max:
+            st.tau = None
+
+
+def _curvature_step(st: _Iterate, energy: Callable[[np.ndarray], float],
+                    gradient: Callable[[np.ndarray], np.ndarray], K: sp.spmatrix, mass: np.ndarray,
+                    solve: Callable[[np.ndarray], np.ndarray], rng: np.random.Generator,
+                    o: NCNewtonOptions, *, stalled: bool, gnorm: float, tol: float
+                    ) -> tuple[bool, str] | None:
+    """The second-order check and, where λ_min < −κ, the negative-curvature step (or, after a stall with
+    no such curvature, the switch to inertia-correcting Newton).  None: go on; else (converged, message)."""
+    t = time.perf_counter()
+    lam, d, info = lowest_eigenpair(K, mass, solve, rng, X0=st.X_prev)
+    st.timings["eigen"] += time.perf_counter() - t
+    st.X_prev = d
+    st.lam_min = lam
+    st.it_last_nc = st.it
+    if lam >= -o.nc_tol:
+        if stalled and gnorm > tol:
+            # A slow drift along curvature too weak for a negative-curvature step (|λ| < κ), or a
+            # genuinely slow approach: switch to inertia-correcting Newton on the exact Hessian,
+            # (K + τM) p = −g with τ just above −λ_min, which amplifies a weakly unstable mode by
+            # ≈ τ/(τ − |λ|) per step instead of 1 + |λ|/c⁺.
+            st.tau_floor = 2.0 * max(-lam, 0.0) + 1e-3 * o.nc_tol
+            st.tau = st.tau_floor
+            return None
+        if gnorm <= tol:
+            return True, "converged (gradient criterion and λ_min ≥ −κ)"
+        return False, (f"line search failed at step {st.it + 1} with no negative curvature "
+                       f"(λ_min = {lam:.3e})")
+    q = st.q
+    gd = float(st.g @ d)
+    if gd > 0.0:
+        d = -d
+        gd = -gd
+    alpha = o.nc_length / float(np.max(np.abs(d)))
+    t = time.perf_counter()
+    U0 = st.U
+    # curvilinear sufficient decrease along the negative-curvature direction
+    alpha, U_try, accepted = backtrack(
+        energy, q, d, lambda a, Ut: Ut <= U0 + o.c1 * (a * gd + 0.5 * a * a * lam), o.max_backtracks, alpha)
+    if accepted:  # expand while the decrease keeps improving (the flat saddle is far from the folds)
+        for _ in range(20):
+            U_big = float(energy(q + 2.0 * alpha * d))
+            if not U_big < U_try:
+                break
+            alpha, U_try = 2.0 * alpha, U_big
+    st.timings["energy_grad"] += time.perf_counter() - t
+    if not accepted:
+        return False, f"negative-curvature step failed at step {st.it + 1} (λ_min = {lam:.3e})"
+    st.q = q + alpha * d
+    st.U = U_try
+    st.g = np.asarray(gradient(st.q), float)
+    st.n_nc += 1
+    st.it += 1
+    st.r_best, st.it_best = float(np.linalg.norm(st.g)), st.it
+    st.tau = None  # back to the tension-field Hessian after a large move
+    st.history.append({"kind": "negative_curvature", "energy": st.U,
+                       "residual": float(np.linalg.norm(st.g)) / o.force_scale,
+                       "alpha": alpha, "lambda": lam, "eig_residual": info["residual"]})
+    return None
