@@ -6,7 +6,8 @@ See :mod:`solvers.dmesh.tension_field` for the model, the symmetry reduction and
 from __future__ import annotations
 
 import time
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Callable
 
 import numpy as np
 import scipy.sparse as sp
@@ -118,65 +119,122 @@ def solve_tension_field(
         raise ValueError(f"symmetry must be 'quarter' or 'none', got {symmetry!r}")
     if start not in ("continuation", "random"):
         raise ValueError(f"start must be 'continuation' or 'random', got {start!r}")
-    coarse: Solution | None = None
-    coarse_res = coarser_foldable(resolution, scene.L) if start == "continuation" else None
-    if coarse_res is not None:
-        coarse = solve_tension_field(scene, coarse_res, symmetry=symmetry, zeta_parity=zeta_parity,
-                                     start="continuation", amplitude=amplitude, rtol=rtol, nc_rtol=nc_rtol,
-                                     max_iter=max_iter, time_limit=time_limit)
-        if not (coarse.meta.converged and coarse.meta.extra["folded"]):
-            coarse = None
+    coarse = _coarse_start(scene, resolution, symmetry=symmetry, zeta_parity=zeta_parity, start=start,
+                           amplitude=amplitude, rtol=rtol, nc_rtol=nc_rtol, max_iter=max_iter,
+                           time_limit=time_limit)
     t_coarse = budget_clock() - c_start
-    n_budget = resolution.n_triangles(scene.L)
     h = resolution.h(scene.L)
     kappa = nc_rtol * scene.T / h**2
-    opts = {"force_scale": 2.0 * scene.T, "nc_tol": kappa, "nc_length": 0.05 * h * np.sqrt(scene.T),
-            "rtol": rtol, "seed": scene.seed}
-
-    def minimize(problem: TensionFieldProblem, q0: np.ndarray, iterations: int, seconds: float
-                 ) -> MinimizerResult:
-        return nc_newton_minimize(problem.enthalpy, problem.gradient, problem.hessians, q0, problem.mass,
-                                  max_iter=iterations, time_limit=seconds, **opts)
-
-    def first_phase(problem: TensionFieldProblem, mesh_solved: tuple[np.ndarray, np.ndarray], symmetric: bool
-                    ) -> tuple[MinimizerResult, float, Solution]:
-        """start (perturbed planar state) → prolong (the coarse solve, if any) → minimize."""
-        q0, U_plane, planar = planar_start(problem, scene, resolution, mesh_solved, amplitude,
-                                           symmetric=symmetric)
-        if coarse is not None:
-            q0 = prolong(problem, q0, coarse)
-        return minimize(problem, q0, max_iter, max(time_limit - t_coarse, 1.0)), U_plane, planar
-
-    check: dict | None = None
+    minimizer = _Minimizer(
+        scene, resolution, coarse, amplitude, max_iter, max(time_limit - t_coarse, 1.0),
+        {"force_scale": 2.0 * scene.T, "nc_tol": kappa, "nc_length": 0.05 * h * np.sqrt(scene.T),
+         "rtol": rtol, "seed": scene.seed})
+    n_budget = resolution.n_triangles(scene.L)
     if symmetry == "quarter":
         pq, tq = mesh if mesh is not None else planar_mesh(scene.L, n_budget, symmetric=True)
-        pts, tri = mirror_quarter(pq, tq)
-        src, fx, fy = mirror_quarter_sources(pq)
-        reduced = build_quarter_problem(pq, tq, scene, zeta_parity)
-        problem = build_tension_field_problem(pts, tri, scene)
-        res, U_plane, planar = first_phase(reduced, (pq, tq), symmetric=True)
-        phases = [res]
-        q = problem.unknowns(expand_quarter(reduced.displacement(res.q), src, fx, fy, zeta_parity))
-        sectors = sector_bases(problem, src, fx, fy, zeta_parity) if sector_check else None
-        check = full_space_check(problem, q, kappa, scene.seed, sectors=sectors)
-        converged = bool(res.converged and check["stable"] and check["residual"] <= rtol)
-        if res.converged and not check["stable"]:
-            # NOTE: a symmetric critical point that is unstable to a non-symmetric mode: the symmetric
-            # answer is not a local minimum of the full problem, so continue there (honest, slow).
-            left = time_limit - (budget_clock() - c_start)
-            res2 = minimize(problem, q, max(max_iter - res.iterations, 1), max(left, 1.0))
-            phases.append(res2)
-            q = res2.q
-            converged = bool(res2.converged)
-        n_dofs_solved = reduced.n_unknowns
+        solved = _solve_quarter(scene, minimizer, pq, tq, zeta_parity, kappa, rtol, sector_check,
+                                max_iter, lambda: time_limit - (budget_clock() - c_start))
     else:
         pts, tri = mesh if mesh is not None else planar_mesh(scene.L, n_budget, symmetric=False)
         problem = build_tension_field_problem(pts, tri, scene)
-        res, U_plane, planar = first_phase(problem, (pts, tri), symmetric=False)
-        phases = [res]
-        q = res.q
-        converged = bool(res.converged)
-        n_dofs_solved = problem.n_unknowns
+        res, U_plane, planar = minimizer.first_phase(problem, (pts, tri), symmetric=False)
+        solved = _Solved(problem, res.q, U_plane, planar, [res], None, bool(res.converged),
+                         problem.n_unknowns)
+    report = _report(scene, solved, symmetry=symmetry, zeta_parity=zeta_parity, coarse=coarse,
+                     t_coarse=t_coarse, n_budget=n_budget, rtol=rtol, nc_rtol=nc_rtol, h=h,
+                     amplitude=amplitude)
+    return _solution(scene, resolution, solved.problem, solved.q, solved.U_plane, report, amplitude, h,
+                     t_start)
+
+
+def _coarse_start(scene: Scene, resolution: Resolution, *, symmetry: str, zeta_parity: tuple[int, int],
+                  start: str, amplitude: float, rtol: float, nc_rtol: float, max_iter: int, time_limit: float
+                  ) -> Solution | None:
+    """The converged, folded solve of the next coarser foldable level (``start="continuation"``), the
+    start of this level; None where there is none (then the start is the perturbed planar state)."""
+    coarse_res = coarser_foldable(resolution, scene.L) if start == "continuation" else None
+    if coarse_res is None:
+        return None
+    coarse = solve_tension_field(scene, coarse_res, symmetry=symmetry, zeta_parity=zeta_parity,
+                                 start="continuation", amplitude=amplitude, rtol=rtol, nc_rtol=nc_rtol,
+                                 max_iter=max_iter, time_limit=time_limit)
+    return coarse if coarse.meta.converged and coarse.meta.extra["folded"] else None
+
+
+@dataclass(frozen=True)
+class _Minimizer:
+    """The minimization of one level: its start (perturbed planar state, or the coarse solve prolonged)
+    and the negative-curvature Newton method with the level's options."""
+
+    scene: Scene
+    resolution: Resolution
+    coarse: Solution | None
+    amplitude: float
+    max_iter: int
+    first_seconds: float
+    opts: dict[str, Any]
+
+    def minimize(self, problem: TensionFieldProblem, q0: np.ndarray, iterations: int, seconds: float
+                 ) -> MinimizerResult:
+        return nc_newton_minimize(problem.enthalpy, problem.gradient, problem.hessians, q0, problem.mass,
+                                  max_iter=iterations, time_limit=seconds, **self.opts)
+
+    def first_phase(self, problem: TensionFieldProblem, mesh_solved: tuple[np.ndarray, np.ndarray],
+                    symmetric: bool) -> tuple[MinimizerResult, float, Solution]:
+        """start (perturbed planar state) → prolong (the coarse solve, if any) → minimize."""
+        q0, U_plane, planar = planar_start(problem, self.scene, self.resolution, mesh_solved, self.amplitude,
+                                           symmetric=symmetric)
+        if self.coarse is not None:
+            q0 = prolong(problem, q0, self.coarse)
+        return self.minimize(problem, q0, self.max_iter, self.first_seconds), U_plane, planar
+
+
+@dataclass
+class _Solved:
+    """The minimization's outcome on the full sheet: problem, state, planar reference, the phases (the
+    symmetric solve, and the full-sheet continuation if it was needed), the full-space check."""
+
+    problem: TensionFieldProblem
+    q: np.ndarray
+    U_plane: float
+    planar: Solution
+    phases: list[MinimizerResult]
+    check: dict | None
+    converged: bool
+    n_dofs_solved: int
+
+
+def _solve_quarter(scene: Scene, minimizer: _Minimizer, pq: np.ndarray, tq: np.ndarray,
+                   zeta_parity: tuple[int, int], kappa: float, rtol: float, sector_check: bool, max_iter: int,
+                   seconds_left: Callable[[], float]) -> _Solved:
+    """Minimize on the mirror-symmetric quarter, expand, check the full space; continue on the full sheet
+    where the symmetric state is unstable there."""
+    pts, tri = mirror_quarter(pq, tq)
+    src, fx, fy = mirror_quarter_sources(pq)
+    reduced = build_quarter_problem(pq, tq, scene, zeta_parity)
+    problem = build_tension_field_problem(pts, tri, scene)
+    res, U_plane, planar = minimizer.first_phase(reduced, (pq, tq), symmetric=True)
+    phases = [res]
+    q = problem.unknowns(expand_quarter(reduced.displacement(res.q), src, fx, fy, zeta_parity))
+    sectors = sector_bases(problem, src, fx, fy, zeta_parity) if sector_check else None
+    check = full_space_check(problem, q, kappa, scene.seed, sectors=sectors)
+    converged = bool(res.converged and check["stable"] and check["residual"] <= rtol)
+    if res.converged and not check["stable"]:
+        # NOTE: a symmetric critical point that is unstable to a non-symmetric mode: the symmetric
+        # answer is not a local minimum of the full problem, so continue there (honest, slow).
+        left = seconds_left()
+        res2 = minimizer.minimize(problem, q, max(max_iter - res.iterations, 1), max(left, 1.0))
+        phases.append(res2)
+        q = res2.q
+        converged = bool(res2.converged)
+    return _Solved(problem, q, U_plane, planar, phases, check, converged, reduced.n_unknowns)
+
+
+def _report(scene: Scene, solved: _Solved, *, symmetry: str, zeta_parity: tuple[int, int],
+            coarse: Solution | None, t_coarse: float, n_budget: int, rtol: float, nc_rtol: float, h: float,
+            amplitude: float) -> dict[str, Any]:
+    """converged, iterations, message and ``meta.extra`` of the minimization (for :func:`_solution`)."""
+    phases, check, problem = solved.phases, solved.check, solved.problem
     last = phases[-1]
     history = [hh for ph in phases for hh in ph.history]
     timings: dict[str, float] = {}
@@ -189,7 +247,7 @@ def solve_tension_field(
         "domain": "full",
         "symmetry": symmetry,
         "zeta_parity": tuple(zeta_parity) if symmetry == "quarter" else None,
-        "n_dofs_solved": int(n_dofs_solved),
+        "n_dofs_solved": int(solved.n_dofs_solved),
         # λ_min over all full-sheet unknowns at the expanded symmetric state (quarter mode), and whether
         # the full-sheet continuation was needed because it was < −κ
         "full_space_check": check,
@@ -210,15 +268,14 @@ def solve_tension_field(
         "energy_history": [hh["energy"] for hh in history],
         "step_kinds": [hh["kind"] for hh in history],
         "timings": timings,
-        "U_plane": U_plane,
-        "planar_converged": bool(planar.meta.converged),
+        "U_plane": solved.U_plane,
+        "planar_converged": bool(solved.planar.meta.converged),
         "perturbation_amplitude": amplitude,
     }
     message = (last.message if check is None or len(phases) > 1 or check["stable"]
                else last.message + f"; full-space check: λ_min = {check['lambda_min']:.3e} < −κ")
-    report = {"converged": converged, "iterations": int(sum(ph.iterations for ph in phases)),
-              "message": message, "extra": extra}
-    return _solution(scene, resolution, problem, q, U_plane, report, amplitude, h, t_start)
+    return {"converged": solved.converged, "iterations": int(sum(ph.iterations for ph in phases)),
+            "message": message, "extra": extra}
 
 
 def _solution(scene: Scene, resolution: Resolution, problem: TensionFieldProblem, q: np.ndarray,
