@@ -130,11 +130,9 @@ def solve_tension_field(
         continued = method == "continuation"
         regularization = CONTINUATION_REGULARIZATION if continued else SEMISMOOTH_REGULARIZATION
     t0 = time.perf_counter()
-    seq_iterations = 0
     sheet_grid = tension_field_grid(scene.L, resolution, grading=grading)
     grid = tension_field_grid(scene.L, resolution, grading=grading, quarter=True) if quarter else sheet_grid
-    sheet, mesh = sheet_grid.mesh, grid.mesh
-    mult = 4.0 if quarter else 1.0  # the quarter holds a quarter of the energy
+    mesh = grid.mesh
     if time_budget is None:
         time_budget = default_time_budget(int(mesh.t.shape[1]))
     c0 = budget_clock()  # the budget counts this thread's CPU seconds (solvers.api.budget_clock)
@@ -145,13 +143,39 @@ def solve_tension_field(
     u_plane = hooke.full(q_plane)
     reaction = hooke.internal_force(u_plane)[info["clamp_dofs"]]
     force_scale = float(np.linalg.norm(reaction))
+    options = dict(rtol=rtol, max_iterations=max_iterations, regularization=regularization, grading=grading,
+                   time_budget=time_budget, method=method, etas=etas, quarter=quarter)
+    q0, seq_iterations = _initial_guess(scene, resolution, problem, info, q_plane, initial, deadline, options)
+    stages: list[dict[str, Any]] = []
+    if method == "continuation":
+        cres = continuation(problem, q0, force_scale=force_scale, strain_scale=scene.T, rtol=rtol, etas=etas,
+                            regularization=regularization, deadline=deadline)
+        stages = cres.stages
+        res: SemismoothResult = cres
+    else:
+        res = semismooth_newton(problem, q0, force_scale=force_scale, rtol=rtol,
+                                max_iterations=max_iterations, regularization=regularization,
+                                deadline=deadline)
+    extra = {"stages": stages, "initial": initial, "sequence_iterations": seq_iterations, **options}
+    return _solution(scene, resolution, problem, info, hooke, q_plane, u_plane, res, grid, sheet_grid.mesh,
+                     extra, t0)
+
+
+def _initial_guess(scene: Scene, resolution: Resolution, problem: RelaxedProblem, info: dict[str, Any],
+                   q_plane: np.ndarray, initial: str, deadline: float, options: dict[str, Any]
+                   ) -> tuple[np.ndarray, int]:
+    """The start q0 (``initial``: the planar state, zero, or the next coarser level's solution
+    interpolated), plus the seeded contraction where ``scene.seed ≠ 0``; and the coarser levels' Newton
+    iterations."""
+    seq_iterations = 0
     if initial == "sequenced" and resolution.n_triangles(scene.L) > SEQUENCE_BASE_TRIANGLES \
             and resolution.level > -6:
         coarse = solve_tension_field(scene.replace(seed=0), Resolution(resolution.tier, resolution.level - 1),
-                                     rtol=rtol, max_iterations=max_iterations,
-                                     regularization=regularization, initial="sequenced", grading=grading,
-                                     time_budget=time_budget, _deadline=deadline, method=method,
-                                     etas=etas, quarter=quarter)
+                                     rtol=options["rtol"], max_iterations=options["max_iterations"],
+                                     regularization=options["regularization"], initial="sequenced",
+                                     grading=options["grading"], time_budget=options["time_budget"],
+                                     _deadline=deadline, method=options["method"], etas=options["etas"],
+                                     quarter=options["quarter"])
         seq_iterations = coarse.meta.iterations + coarse.meta.extra.get("sequence_iterations", 0)
         xd, yd = problem.basis.doflocs
         uc = coarse.sample_displacement(xd, yd)
@@ -167,16 +191,17 @@ def solve_tension_field(
         raise ValueError(f"initial must be 'planar', 'sequenced' or 'zero', got {initial!r}")
     if scene.seed != 0:
         q0 = q0 + random_contraction(scene, problem, info)
-    stages: list[dict[str, Any]] = []
-    if method == "continuation":
-        cres = continuation(problem, q0, force_scale=force_scale, strain_scale=scene.T, rtol=rtol, etas=etas,
-                            regularization=regularization, deadline=deadline)
-        stages = cres.stages
-        res: SemismoothResult = cres
-    else:
-        res = semismooth_newton(problem, q0, force_scale=force_scale, rtol=rtol,
-                                max_iterations=max_iterations, regularization=regularization,
-                                deadline=deadline)
+    return q0, seq_iterations
+
+
+def _solution(scene: Scene, resolution: Resolution, problem: RelaxedProblem, info: dict[str, Any],
+              hooke: RelaxedProblem, q_plane: np.ndarray, u_plane: np.ndarray, res: SemismoothResult,
+              grid: GradedRectangle, sheet: Any, options: dict[str, Any], t0: float) -> Solution:
+    """The Solution of the final iterate ``res.q``: samplers, U and U_plane, the clamp reaction, the
+    diagnostics (``diagnostics``) and the SolveMeta."""
+    quarter, method, etas = options["quarter"], options["method"], options["etas"]
+    mesh = grid.mesh
+    mult = 4.0 if quarter else 1.0  # the quarter holds a quarter of the energy
     u = problem.full(res.q)
     ev: PointEvaluator | MirroredEvaluator = PointEvaluator(problem.basis, StructuredLocator(grid))
     if quarter:
@@ -211,19 +236,19 @@ def solve_tension_field(
             "residual_definition": "||P^T grad U||_2 / ||clamp reactions of the planar solution||_2, "
                                    "U the exact relaxed enthalpy",
             "method": method,
-            "stages": stages,
+            "stages": options["stages"],
             "etas": tuple(etas) if method == "continuation" else (),
-            "rtol": rtol,
-            "regularization": regularization,
-            "time_budget_s": time_budget,
+            "rtol": options["rtol"],
+            "regularization": options["regularization"],
+            "time_budget_s": options["time_budget"],
             "residual_history": res.residual_history,
             "enthalpy_history": res.enthalpy_history,
             "step_history": res.step_history,
             "n_triangles": int(sheet.t.shape[1]),
             "n_triangles_solved": int(mesh.t.shape[1]),
             "quarter": quarter,
-            "initial": initial,
-            "sequence_iterations": seq_iterations,
+            "initial": options["initial"],
+            "sequence_iterations": options["sequence_iterations"],
             "zone_codes": dict(relaxed.REGIME_NAMES),
         },
     )
