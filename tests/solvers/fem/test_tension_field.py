@@ -20,7 +20,7 @@ from skfem import Basis, ElementTriP2, ElementVector, FacetBasis, LinearForm, Me
 
 from solvers.api import Resolution, Scene
 from solvers.fem import relaxed
-from solvers.fem import tension_field as tf
+from solvers.fem.tension_field import driver as tf
 from solvers.fem.mesh import TENSION_FIELD_GRADING
 from solvers.fem.newton import ETA_SCHEDULE, SEMISMOOTH_RTOL, SemismoothResult, semismooth_newton
 from solvers.fem.relaxed_problem import RelaxedProblem, hooke_solution
