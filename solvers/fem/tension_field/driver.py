@@ -1,57 +1,6 @@
-"""Tension-field (ε = 0) state of the FEM solver: minimize the relaxed membrane energy.
+"""The fem tension-field state's solve (:func:`solve_tension_field`): mesh, start, Newton, the Solution.
 
-Model (Xin & Davidovitch, Part II, Sec. II.B–C and Sec. IV; App. A).  A sheet with stretching modulus
-Y and no bending rigidity: the enthalpy (Eq. 1–2) over in-plane displacements u = (u_x, u_y),
-
-    U_TFT[u] = ∫ w_relaxed(sym ∇u) dx dy − Work,        Work = 2 T W u_x(L/2)   (load control),
-
-with the Pipkin-relaxed plane-stress density of ``solvers.fem.relaxed`` (compression is wasted into
-free wrinkles; σ_TFT is compression-free, Eq. 8).  For displacement control u_x(±L̃/2) = ±T̃L̃/2 and
-U = E.  Clamps: u_y = 0 ("clamped") or free ("sliding", a verification scene); long edges free.
-
-Where each piece lives: the mesh (P2 vector elements on a structured triangulation graded towards the
-clamps and the free edges, symmetric under x → −x and y → −y) is ``tension_field_grid``: the one mesher
-``mesh.ribbon_mesh`` with ``mesh.TENSION_FIELD_GRADING`` and the blocked triangle numbering; the
-discrete problem (quadrature of order 4, regime per quadrature point) ``relaxed_problem``; clamps,
-mirror conditions and the rigid grip (one reduced unknown a, u_x = ±a on the two clamps) ``ribbon``;
-the point locator and samplers ``sampling``; the diagnostics ``tension_field_diagnostics``.
-
-Solver (default, ``continuation`` in ``newton.py``): the exact relaxed density is C¹ but not C², and on
-the ribbon the planar bulk is marginal (e₂ ≈ −ν e₁), so quadrature points near the free edges sit on
-the taut/wrinkled boundary; semismooth Newton on it stalls at residuals ~1e-5 on meshes ≳ 3000
-triangles.  Instead, Newton minimizes the smoothed enthalpy U_h (``relaxed.smoothed_energy``, the C^∞
-softplus square of width h = η T̃ in place of (·)₊²) for η = 1e-1, 1e-2, …, 1e-6, each stage warm
-started from the previous one; U_h is convex with a Lipschitz Hessian, so each stage converges
-quadratically in a few iterations.  Convergence is then judged on the *exact* relaxed enthalpy (a few
-semismooth steps on it follow if needed): ‖Pᵀ∇U‖₂ ≤ rtol · ‖R‖₂ with rtol = 1e-10, R being the nodal
-reaction forces on the clamps of the Hookean (planar) solution on the same mesh (a force scale ≈ T̃ on
-that mesh).  The returned displacement, energy, stress (``sample_stress``: the exact relaxed stress)
-and scalars are those of the exact density at the final iterate.  The Newton matrix is regularized by
-δ·D_Hooke at the wrinkled/slack quadrature points, δ = 1e-12 for the continuation (NOTE: δ = 1e-6
-stalls it: the soft mode of the wrinkled zone has curvature ~1e-6·Hooke) and δ = 1e-6 for
-``method="newton"`` (plain semismooth Newton on the exact density, the earlier method, kept for
-comparison).
-
-Symmetry: the mesh, the clamps and the load are invariant under x → −x and y → −y, and the relaxed
-problem is convex, so the mirror-symmetrized average of any minimizer is a minimizer (the stress field
-is the same, the displacement one of the equally good ones).  By default (``quarter=True``) the solve is
-on the quadrant [0, L̃/2] × [0, ½] of the same mesh with u_x = 0 on x = 0 and u_y = 0 on y = 0, a quarter
-of the work, and the fields are mirrored back (u_x odd in x, u_y odd in y); ``quarter=False`` solves the
-full sheet (the two agree to rounding: ``test_quarter_equals_full_sheet``), at ≈ 4× the cost.
-
-Cost bound: every solve stops after ``default_time_budget(n_triangles)`` CPU seconds of the solving
-thread (``solvers.api.budget_clock``; 10 ms per solved triangle, clipped to [10, 120] s) and then returns
-converged = False with the reason in ``meta.message``; measured runs on the shared 2-core machine are in
-benchmarks/RESULTS_tension_field_fem.md (ci 0: ≈ 4 s on the quadrant, converged).
-NOTE: the bound was on wall seconds until 2026-12-20; at load ≈ 20 the ci 0 solves then ran out of it
-(NOT CONVERGED after 11–26 iterations, where they converge in 4–8 s alone) and 8 ci verdicts changed.
-CPU time advances only while the thread runs, so the load no longer changes the rows.
-
-The initial guess is the planar (Hookean) solution, computed on the same mesh (it also gives the
-planar reference values U_plane, x*_plane reported in ``diagnostics``), or, with mesh sequencing, the
-solution on the next coarser mesh; ``scene.seed ≠ 0`` adds a seeded random smooth transverse
-contraction to it, to probe non-uniqueness of the displacement.  Scalars and profiles
-(``Solution.diagnostics``, ``profiles``): see ``tension_field_diagnostics``.
+The model, the solver and its cost bound are described in :mod:`solvers.fem.tension_field`.
 """
 
 from __future__ import annotations
@@ -77,7 +26,7 @@ from solvers.fem.newton import (
 from solvers.fem.relaxed_problem import RelaxedProblem, hooke_solution
 from solvers.fem.ribbon import relaxed_ribbon_problem
 from solvers.fem.sampling import MirroredEvaluator, PointEvaluator, StructuredLocator
-from solvers.fem.tension_field_diagnostics import tension_field_diagnostics
+from solvers.fem.tension_field.diagnostics import tension_field_diagnostics
 
 __all__ = ["default_time_budget", "tension_field_grid", "solve", "solve_tension_field"]
 
@@ -181,11 +130,9 @@ def solve_tension_field(
         continued = method == "continuation"
         regularization = CONTINUATION_REGULARIZATION if continued else SEMISMOOTH_REGULARIZATION
     t0 = time.perf_counter()
-    seq_iterations = 0
     sheet_grid = tension_field_grid(scene.L, resolution, grading=grading)
     grid = tension_field_grid(scene.L, resolution, grading=grading, quarter=True) if quarter else sheet_grid
-    sheet, mesh = sheet_grid.mesh, grid.mesh
-    mult = 4.0 if quarter else 1.0  # the quarter holds a quarter of the energy
+    mesh = grid.mesh
     if time_budget is None:
         time_budget = default_time_budget(int(mesh.t.shape[1]))
     c0 = budget_clock()  # the budget counts this thread's CPU seconds (solvers.api.budget_clock)
@@ -196,13 +143,39 @@ def solve_tension_field(
     u_plane = hooke.full(q_plane)
     reaction = hooke.internal_force(u_plane)[info["clamp_dofs"]]
     force_scale = float(np.linalg.norm(reaction))
+    options = dict(rtol=rtol, max_iterations=max_iterations, regularization=regularization, grading=grading,
+                   time_budget=time_budget, method=method, etas=etas, quarter=quarter)
+    q0, seq_iterations = _initial_guess(scene, resolution, problem, info, q_plane, initial, deadline, options)
+    stages: list[dict[str, Any]] = []
+    if method == "continuation":
+        cres = continuation(problem, q0, force_scale=force_scale, strain_scale=scene.T, rtol=rtol, etas=etas,
+                            regularization=regularization, deadline=deadline)
+        stages = cres.stages
+        res: SemismoothResult = cres
+    else:
+        res = semismooth_newton(problem, q0, force_scale=force_scale, rtol=rtol,
+                                max_iterations=max_iterations, regularization=regularization,
+                                deadline=deadline)
+    extra = {"stages": stages, "initial": initial, "sequence_iterations": seq_iterations, **options}
+    return _solution(scene, resolution, problem, info, hooke, q_plane, u_plane, res, grid, sheet_grid.mesh,
+                     extra, t0)
+
+
+def _initial_guess(scene: Scene, resolution: Resolution, problem: RelaxedProblem, info: dict[str, Any],
+                   q_plane: np.ndarray, initial: str, deadline: float, options: dict[str, Any]
+                   ) -> tuple[np.ndarray, int]:
+    """The start q0 (``initial``: the planar state, zero, or the next coarser level's solution
+    interpolated), plus the seeded contraction where ``scene.seed ≠ 0``; and the coarser levels' Newton
+    iterations."""
+    seq_iterations = 0
     if initial == "sequenced" and resolution.n_triangles(scene.L) > SEQUENCE_BASE_TRIANGLES \
             and resolution.level > -6:
         coarse = solve_tension_field(scene.replace(seed=0), Resolution(resolution.tier, resolution.level - 1),
-                                     rtol=rtol, max_iterations=max_iterations,
-                                     regularization=regularization, initial="sequenced", grading=grading,
-                                     time_budget=time_budget, _deadline=deadline, method=method,
-                                     etas=etas, quarter=quarter)
+                                     rtol=options["rtol"], max_iterations=options["max_iterations"],
+                                     regularization=options["regularization"], initial="sequenced",
+                                     grading=options["grading"], time_budget=options["time_budget"],
+                                     _deadline=deadline, method=options["method"], etas=options["etas"],
+                                     quarter=options["quarter"])
         seq_iterations = coarse.meta.iterations + coarse.meta.extra.get("sequence_iterations", 0)
         xd, yd = problem.basis.doflocs
         uc = coarse.sample_displacement(xd, yd)
@@ -218,16 +191,17 @@ def solve_tension_field(
         raise ValueError(f"initial must be 'planar', 'sequenced' or 'zero', got {initial!r}")
     if scene.seed != 0:
         q0 = q0 + random_contraction(scene, problem, info)
-    stages: list[dict[str, Any]] = []
-    if method == "continuation":
-        cres = continuation(problem, q0, force_scale=force_scale, strain_scale=scene.T, rtol=rtol, etas=etas,
-                            regularization=regularization, deadline=deadline)
-        stages = cres.stages
-        res: SemismoothResult = cres
-    else:
-        res = semismooth_newton(problem, q0, force_scale=force_scale, rtol=rtol,
-                                max_iterations=max_iterations, regularization=regularization,
-                                deadline=deadline)
+    return q0, seq_iterations
+
+
+def _solution(scene: Scene, resolution: Resolution, problem: RelaxedProblem, info: dict[str, Any],
+              hooke: RelaxedProblem, q_plane: np.ndarray, u_plane: np.ndarray, res: SemismoothResult,
+              grid: GradedRectangle, sheet: Any, options: dict[str, Any], t0: float) -> Solution:
+    """The Solution of the final iterate ``res.q``: samplers, U and U_plane, the clamp reaction, the
+    diagnostics (``diagnostics``) and the SolveMeta."""
+    quarter, method, etas = options["quarter"], options["method"], options["etas"]
+    mesh = grid.mesh
+    mult = 4.0 if quarter else 1.0  # the quarter holds a quarter of the energy
     u = problem.full(res.q)
     ev: PointEvaluator | MirroredEvaluator = PointEvaluator(problem.basis, StructuredLocator(grid))
     if quarter:
@@ -262,19 +236,19 @@ def solve_tension_field(
             "residual_definition": "||P^T grad U||_2 / ||clamp reactions of the planar solution||_2, "
                                    "U the exact relaxed enthalpy",
             "method": method,
-            "stages": stages,
+            "stages": options["stages"],
             "etas": tuple(etas) if method == "continuation" else (),
-            "rtol": rtol,
-            "regularization": regularization,
-            "time_budget_s": time_budget,
+            "rtol": options["rtol"],
+            "regularization": options["regularization"],
+            "time_budget_s": options["time_budget"],
             "residual_history": res.residual_history,
             "enthalpy_history": res.enthalpy_history,
             "step_history": res.step_history,
             "n_triangles": int(sheet.t.shape[1]),
             "n_triangles_solved": int(mesh.t.shape[1]),
             "quarter": quarter,
-            "initial": initial,
-            "sequence_iterations": seq_iterations,
+            "initial": options["initial"],
+            "sequence_iterations": options["sequence_iterations"],
             "zone_codes": dict(relaxed.REGIME_NAMES),
         },
     )
