@@ -3,7 +3,7 @@ fem's wrinkled class solves: iterations, factorizations (tried / failed), conver
 
     python benchmarks/wrinkled_fem_ldl.py [CASES] [METHODS]
 
-CASES: comma-separated ``eps:level:L`` (ci tier), default the seven scenes of
+CASES: comma-separated ``eps:level:L[:tier]`` (tier ci unless given), default the seven scenes of
 ``wrinkled_fem_factorization_counts.py``; METHODS: comma-separated of ``shifted``, ``ldl``, ``ldl+nc``
 (default all three).  One JSON line per (case, y-class, method).  Counts are load-independent; CPU
 seconds (this process, all threads) only mean something on an idle machine.
@@ -18,6 +18,7 @@ import time
 from solvers.api import Resolution, Scene
 from solvers.fem import newton, newton_ldl
 from solvers.fem import wrinkled as W
+from solvers.fem.wrinkled import class_solve
 
 CASES = "1e-7:-1:8,2e-7:-1:8,4e-7:-1:8,2e-7:-1:16,1.5873e-8:-1:8,1e-7:0:8,2e-7:0:8"
 METHODS = {
@@ -31,12 +32,12 @@ def main() -> None:
     cases = sys.argv[1] if len(sys.argv) > 1 else CASES
     methods = (sys.argv[2] if len(sys.argv) > 2 else ",".join(METHODS)).split(",")
     for case in cases.split(","):
-        eps, lev, L = (float(v) for v in case.split(":"))
-        scene = Scene(state="wrinkled", eps=eps, T=0.01, nu=0.4, L=L)
-        mesh = W.wrinkle_nodes(scene.L, Resolution("ci", int(lev)))
+        eps, lev, L, *tier = case.split(":")
+        scene = Scene(state="wrinkled", eps=float(eps), T=0.01, nu=0.4, L=float(L))
+        mesh = W.wrinkle_nodes(scene.L, Resolution(tier[0] if tier else "ci", int(lev)))
         for py in (1, -1):
             for name in methods:
-                W.minimize = METHODS[name]
+                class_solve.minimize = METHODS[name]  # the module that calls it
                 c0, w0 = time.process_time(), time.perf_counter()
                 cs = W.solve_class(scene, [mesh], py)
                 r = cs.result
