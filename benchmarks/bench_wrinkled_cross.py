@@ -27,11 +27,12 @@ import argparse
 
 import pandas as pd
 
-from repro.execute import run_jobs, versions
+from repro.execute import run_jobs
 from repro.plan import SMALL_STRAIN_FACTOR, Job
 from repro.report import _md_table
 from repro.results import Store
 from repro.studies import as_small_strain_twin, wrinkled_cross_check
+from repro.versions import code_versions
 from solvers.api import Resolution, Scene
 
 
@@ -61,7 +62,7 @@ def main() -> None:
         rows at T̃ (the twin's restated)."""
         jobs = [Job(s, sc.replace(T=sc.T * twin.get(s, 1.0)), Resolution("ci", lv))
                 for s, scs in by_solver.items() for lv in levels[s] for sc in scs]
-        run_jobs(store, sorted(jobs, key=lambda j: j.resolution.level), 1, False, versions(list(levels)))
+        run_jobs(store, sorted(jobs, key=lambda j: j.resolution.level), 1, False, code_versions(list(levels)))
         obs = store.observations()
         obs = obs[abs(obs.L - args.L) < 1e-12]
         parts = [obs[(obs.solver == s) & (abs(obs["T"] - T) < 1e-12 * T)] for s in levels if s not in twin]

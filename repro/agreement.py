@@ -17,7 +17,7 @@ from repro import verdict as V
 from repro.evaluate import ClaimResult
 from repro.plan import SMALL_STRAIN_FACTOR
 
-__all__ = ["apply_agreement", "small_strain_limit", "AGREE", "DISAGREE", "NOT_APPLICABLE", "NOT_CHECKABLE"]
+__all__ = ["with_agreement", "small_strain_limit", "AGREE", "DISAGREE", "NOT_APPLICABLE", "NOT_CHECKABLE"]
 
 AGREE, DISAGREE, NOT_APPLICABLE, NOT_CHECKABLE = "agree", "disagree", "n/a", "not checkable"
 
@@ -34,19 +34,34 @@ def small_strain_limit(at_T: ClaimResult, at_fT: ClaimResult, f: float = SMALL_S
                    uncertainty=V.combine(at_fT.uncertainty, g * at_T.uncertainty, g * at_fT.uncertainty))
 
 
-def apply_agreement(results: list[ClaimResult], twins: dict[str, ClaimResult] | None = None,
-                    per_solver_fit: bool = False) -> None:
-    """Set ``agreement``/``agreement_text`` of each result of one claim, and turn a PASS/FAIL into
-    INCONCLUSIVE where the solver disagrees with another.  ``per_solver_fit``: the claim is a property
-    of each solver's own meshes (mesh variation), so no comparison is made."""
+def with_agreement(results: list[ClaimResult], twins: dict[str, ClaimResult] | None = None,
+                   per_solver_fit: bool = False) -> list[ClaimResult]:
+    """The results of one claim, in their order, with ``agreement``/``agreement_text`` set, and a
+    PASS/FAIL turned INCONCLUSIVE where the solver disagrees with another (new records: ``ClaimResult``
+    is frozen).  ``per_solver_fit``: the claim is a property of each solver's own meshes (mesh
+    variation), so no comparison is made."""
     twins = twins or {}
     ran = [r for r in results if r.verdict in (V.PASS, V.FAIL, V.INCONCLUSIVE) and math.isfinite(r.value)]
     if len(ran) < 2 or per_solver_fit:
         why = ("n/a (mesh variation is per solver)" if per_solver_fit and len(ran) >= 2
                else "n/a (one solver)" if ran else "n/a")
-        for r in results:
-            r.agreement, r.agreement_text = NOT_APPLICABLE, why
-        return
+        return [replace(r, agreement=NOT_APPLICABLE, agreement_text=why) for r in results]
+    texts, status = _compare_pairs(ran, twins)
+    out = []
+    for r in results:
+        if id(r) in status:
+            out.append(_checked(r, status[id(r)], "; ".join(texts[id(r)]), twins.get(r.solver)))
+        elif not r.agreement:
+            out.append(replace(r, agreement=NOT_APPLICABLE, agreement_text="n/a"))
+        else:
+            out.append(r)
+    return out
+
+
+def _compare_pairs(ran: list[ClaimResult], twins: dict[str, ClaimResult]
+                   ) -> tuple[dict[int, list[str]], dict[int, str]]:
+    """Every pair of the results that have a number, compared (each through its twin where it has a
+    finite one): per result (by ``id``), the comparisons' texts and its agreement status."""
     texts: dict[int, list[str]] = {id(r): [] for r in ran}
     status: dict[int, str] = {id(r): AGREE for r in ran}
     for a, b in itertools.combinations(ran, 2):
@@ -62,27 +77,29 @@ def apply_agreement(results: list[ClaimResult], twins: dict[str, ClaimResult] | 
                     status[id(r)] = NOT_CHECKABLE
             continue
         ok = V.agree(ca.value, ca.uncertainty, cb.value, cb.uncertainty)
-
-        def label(r: ClaimResult, c: ClaimResult) -> str:
-            return f"{r.solver}{' (T̃ → 0 twin)' if c is not r else ''}"
-
         text = (f"{'agree' if ok else 'DISAGREE'}: "
-                f"|{label(a, ca)} {ca.value:.4g} − {label(b, cb)} {cb.value:.4g}| "
+                f"|{_label(a, ca)} {ca.value:.4g} − {_label(b, cb)} {cb.value:.4g}| "
                 f"{'≤' if ok else '>'} 2·√(u₁²+u₂²) = {2 * V.combine(ca.uncertainty, cb.uncertainty):.2g}")
         for r in (a, b):
             texts[id(r)].append(text)
             if not ok:
                 status[id(r)] = DISAGREE
-    for r in ran:
-        twin = twins.get(r.solver)
-        if twin is not None and math.isfinite(twin.value):
-            r.evidence += (f"; geometric-nonlinearity departure at the claim's T̃: "
-                           f"{r.value - twin.value:+.3g} "
-                           f"(T̃ → 0 twin {twin.value:.6g} ± {twin.uncertainty:.2g})")
-        r.agreement, r.agreement_text = status[id(r)], "; ".join(texts[id(r)])
-        if r.agreement == DISAGREE and r.verdict in (V.PASS, V.FAIL):
-            r.reason = f"solvers disagree (would be {r.verdict}: {r.reason})"
-            r.verdict = V.INCONCLUSIVE
-    for r in results:
-        if not r.agreement:
-            r.agreement, r.agreement_text = NOT_APPLICABLE, "n/a"
+    return texts, status
+
+
+def _label(r: ClaimResult, compared: ClaimResult) -> str:
+    return f"{r.solver}{' (T̃ → 0 twin)' if compared is not r else ''}"
+
+
+def _checked(r: ClaimResult, agreement: str, text: str, twin: ClaimResult | None) -> ClaimResult:
+    """``r`` with its agreement, the geometric-nonlinearity departure from its twin in the evidence,
+    and a PASS/FAIL turned INCONCLUSIVE if it disagrees."""
+    evidence, verdict, reason = r.evidence, r.verdict, r.reason
+    if twin is not None and math.isfinite(twin.value):
+        evidence += (f"; geometric-nonlinearity departure at the claim's T̃: "
+                     f"{r.value - twin.value:+.3g} "
+                     f"(T̃ → 0 twin {twin.value:.6g} ± {twin.uncertainty:.2g})")
+    if agreement == DISAGREE and verdict in (V.PASS, V.FAIL):
+        verdict, reason = V.INCONCLUSIVE, f"solvers disagree (would be {r.verdict}: {r.reason})"
+    return replace(r, agreement=agreement, agreement_text=text, evidence=evidence, verdict=verdict,
+                   reason=reason)

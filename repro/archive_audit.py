@@ -34,9 +34,9 @@ from typing import Any, Mapping
 from repro import execute
 from repro.archive import atomic_write_bytes
 from repro.claims import select
-from repro.execute import versions
 from repro.plan import Job
 from repro.results import SCENE_COLUMNS, UNDER_RESOLVED, ResultsError, Store
+from repro.versions import code_versions
 from solvers.api import Resolution, Scene
 
 __all__ = ["MANIFEST", "COMMAND", "TOLERANCES", "MAX_MB", "ResolveResult", "AuditReport", "write_manifest",
@@ -222,14 +222,14 @@ def audit(folder: Path | str, resolve: bool = True, quiet: bool = True,
     except ResultsError as exc:  # a table that fails its own checksum, another tier's rows, a bad manifest
         rep.failures.append(str(exc))
         return rep
-    rep.stale = store.check_provenance(versions())
+    rep.stale = store.check_provenance(code_versions())
     claims = store.claims()
     have = set(zip(claims.claim, claims.solver)) if not claims.empty else set()
     rep.pending = [k for k in expected_claim_rows() if k not in have]
     rep.size = sum(f.stat().st_size for f in _archived_files(folder))
     if resolve and not rep.failures:
         for state in states:
-            for row in cheapest_rows(folder, state, versions()).values():
+            for row in cheapest_rows(folder, state, code_versions()).values():
                 rep.resolved.append(resolve_and_compare(row, quiet=quiet))
     return rep
 
@@ -273,7 +273,7 @@ def resolve_and_compare(row: Mapping[str, Any], quiet: bool = True) -> ResolveRe
     code version is not the current one is not solved (status "stale": the archive is out of date, not
     wrong); one whose key is not its job's is irreproducible (a row edited or moved)."""
     solver, key = str(row["solver"]), str(row["key"])
-    current = execute.code_version(solver)
+    current = code_versions([solver])[solver]
     stored_version = str(row.get("code_version"))
     if stored_version != current:
         return ResolveResult(key, solver, "stale", f"computed by code version {stored_version}, the current "

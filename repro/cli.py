@@ -379,13 +379,14 @@ def _branches(args: argparse.Namespace, solvers: tuple[str, ...]) -> None:
 
 def _report(args: argparse.Namespace) -> None:
     from repro.report import build_report
-    from repro.results import ResultsFolderError, code_version
+    from repro.results import ResultsFolderError
+    from repro.versions import code_versions
 
     store = _open_store(args, write=False)
     if store.claims().empty and store.observations().empty:
         raise ResultsFolderError(f"nothing stored in {store.root}: "
                                  f"run `python -m repro run --tier {args.tier}` first")
-    for w in store.check_provenance({s: code_version(s) for s in SOLVER_NAMES}):
+    for w in store.check_provenance(code_versions(SOLVER_NAMES)):
         print(f"warning: {w}", file=sys.stderr)
     out = Path(args.out or Path("report") / args.tier)
     md, html_path = build_report(store, out, args.tier)

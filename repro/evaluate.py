@@ -11,17 +11,18 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
-from typing import Callable
+from dataclasses import asdict, dataclass, replace
+from typing import Callable, NamedTuple
 
 import numpy as np
 
 from repro import verdict as V
+from repro import versions
 from repro.branches import study_scenes
 from repro.claims import Claim
 from repro.fit import COMBINES, FitRefused, claim_number, ladder_error
 from repro.plan import LADDER, Job, claim_scenes, ladder_text, reference_scenes, resolution_for
-from repro.results import UNDER_RESOLVED, Store, code_version
+from repro.results import UNDER_RESOLVED, Store
 from repro.scenes import SCENE_SETS
 from repro.studies import branch_minima
 from solvers import get_solver
@@ -34,14 +35,16 @@ def _profile_deviation(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(np.asarray(a, float) - np.asarray(b, float))))
 
 
-@dataclass
+@dataclass(frozen=True)
 class ClaimResult:
-    """The verdict of one claim for one solver, with its evidence.
+    """The verdict of one claim for one solver, with its evidence (frozen: a later step, such as the
+    cross-solver check, returns a new record, ``dataclasses.replace``).
 
     ``solver_verdict`` is this solver's own verdict against the paper; ``verdict`` is the same after
     the cross-solver check (a PASS/FAIL becomes INCONCLUSIVE when the solvers disagree).  A refuted
     claim's test reads ``solver_verdict``, every other claim's test reads ``verdict``
-    (``repro.verdict.RULES``).
+    (``repro.verdict.RULES``).  ``missing``: the verdict is INCONCLUSIVE because a stored observation
+    it needs is not there (not solved yet); the runner reads it, and it is not a column of claims.csv.
     """
 
     claim: str
@@ -61,18 +64,18 @@ class ClaimResult:
     tolerance: float = math.nan
     wall_time: float = 0.0
     converged: bool = False
-    levels: list[int] = field(default_factory=list)
-    level_values: list[float] = field(default_factory=list)
+    levels: tuple[int, ...] = ()
+    level_values: tuple[float, ...] = ()
     evidence: str = ""
     agreement: str = ""
     agreement_text: str = ""
+    missing: bool = False
 
     def record(self) -> dict:
         """One row of claims.csv: lists as JSON (numbers at full precision), the rest as they are."""
-        from dataclasses import asdict
-
         row = asdict(self)
-        row["levels"] = json.dumps(self.levels)
+        del row["missing"]
+        row["levels"] = json.dumps(list(self.levels))
         row["level_values"] = json.dumps([float(v) for v in self.level_values])
         return row
 
@@ -89,112 +92,172 @@ def _obs(r: dict, name: str) -> float:
 def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None = None,
              scale_T: float = 1.0) -> ClaimResult:
     """Verdict of claim ``c`` for ``solver`` from the stored observations of ``tier``
-    (``scale_T`` ≠ 1: of its small-strain twin, every T̃ multiplied by ``scale_T``)."""
-    version = version or code_version(solver)
+    (``scale_T`` ≠ 1: of its small-strain twin, every T̃ multiplied by ``scale_T``).
+
+    The steps: can the solver run the claim at all (``_skip_reason``); are its rows stored
+    (``_Rows.every_level``) and can they support a verdict (``_status_problem``); the claim's number on
+    each ladder level and its errors (``_ladder_number``); the verdict and its caveats (``_judge``); the
+    evidence (``_evidence``).  Each step returns its part; the record is built from them."""
+    version = version or versions.code_version(solver)
     res = ClaimResult(c.id, solver, V.SKIPPED, "", tier=tier, code_version=version, paper_value=c.paper_value,
                       tolerance=c.tolerance)
+    skip = _skip_reason(c, solver)
+    if skip:
+        return _done(replace(res, reason=skip))
+    res = replace(res, levels=tuple(resolution_for(solver, c, tier, lv).level for lv in LADDER))
+    rows = _Rows(c, solver, store, tier, version, scale_T)
+    try:
+        used = rows.every_level()
+    except MissingObservation as exc:
+        return _done(replace(res, verdict=V.INCONCLUSIVE, reason=str(exc), missing=True))
+    finest = resolution_for(solver, c, tier, LADDER[-1]).level
+    coarse_unresolved = sorted({int(r["level"]) for r in used
+                                if r.get("status") == UNDER_RESOLVED and int(r["level"]) != finest})
+    problem = _status_problem([r for r in used
+                               if not (r.get("status") == UNDER_RESOLVED and int(r["level"]) != finest)])
+    res = replace(res, wall_time=float(sum(float(r.get("wall_time", 0.0)) for r in used)),
+                  converged=problem is None)
+    if problem:
+        return _done(replace(res, verdict=V.INCONCLUSIVE, reason=problem))
+
+    kind = {"greater": "greater", "less": "less"}.get(c.fit, "target")
+    if c.fit == "mesh_variation":
+        return _done(_mesh_variation(c, solver, tier, res, kind, lambda lv: rows.main(lv)[0]))
+
+    branches = _BranchTerms(c, solver, tier, store, rows.main_scenes, scale_T)
+    try:
+        n = _ladder_number(c, rows, branches, c.observable, bool(coarse_unresolved))
+    except (FitRefused, KeyError) as exc:
+        return _done(replace(res, verdict=V.INCONCLUSIVE, reason=f"fit refused: {exc}"))
+    verdict, reason = _judge(c, tier, kind, n, branches)
+    return _done(replace(res, verdict=verdict, reason=reason, value=n.value, u_fit=n.u_fit, u_disc=n.u_disc,
+                         observed_order=n.order, order_measured=n.order_measured,
+                         uncertainty=n.uncertainty, level_values=n.values,
+                         evidence=_evidence(c, solver, tier, kind, n, coarse_unresolved, rows, branches)))
+
+
+def _skip_reason(c: Claim, solver: str) -> str:
+    """Why ``solver`` cannot run claim ``c`` here (the claim is then SKIPPED), or "" if it can."""
     if solver not in c.solvers:
-        res.reason = "claim not defined for this solver"
-        return _done(res)
+        return "claim not defined for this solver"
     if get_solver(solver).unavailable:
-        res.reason = f"solver not available here: {get_solver(solver).unavailable}"
-        return _done(res)
+        return f"solver not available here: {get_solver(solver).unavailable}"
     missing = [s for s in c.needs if s not in get_solver(solver).states]
     if missing:
-        res.reason = f"not runnable yet: needs {', '.join(missing)}"
-        return _done(res)
-    res.levels = [resolution_for(solver, c, tier, lv).level for lv in LADDER]
-    used: dict[str, dict] = {}
-    main_scenes = claim_scenes(c, tier, scale_T)
-    ref_scenes = reference_scenes(c, tier, scale_T)
+        return f"not runnable yet: needs {', '.join(missing)}"
+    return ""
 
-    def rows(scenes: tuple, level: int) -> list[dict]:
+
+class _Rows:
+    """The stored rows a claim reads for one solver: its scenes (``main``) and reference scenes
+    (``ref``) on a ladder level, looked up under ``version``; a row not stored raises
+    ``MissingObservation``."""
+
+    def __init__(self, c: Claim, solver: str, store: Store, tier: str, version: str, scale_T: float) -> None:
+        self.c, self.solver, self.store, self.tier, self.version = c, solver, store, tier, version
+        self.main_scenes = claim_scenes(c, tier, scale_T)
+        self.ref_scenes = reference_scenes(c, tier, scale_T)
+
+    def of(self, scenes: tuple, level: int) -> list[dict]:
         out = []
         for sc in scenes:
-            job = Job(solver, sc, resolution_for(solver, c, tier, level))
-            r = store.get(job.key(version))
+            job = Job(self.solver, sc, resolution_for(self.solver, self.c, self.tier, level))
+            r = self.store.get(job.key(self.version))
             if r is None:
                 raise MissingObservation(f"no stored observation for {sc.state} L={sc.L:g} T={sc.T:g} "
                                          f"eps={sc.eps:.3g} at level {job.resolution.level:+d}")
             out.append(r)
-            used[r["key"]] = r
         return out
 
-    try:
-        for level in LADDER:
-            rows(main_scenes, level)
-            rows(ref_scenes, level)
-    except MissingObservation as exc:
-        res.verdict, res.reason = V.INCONCLUSIVE, str(exc)
-        return _done(res)
-    res.wall_time = float(sum(float(r.get("wall_time", 0.0)) for r in used.values()))
-    finest = resolution_for(solver, c, tier, LADDER[-1]).level
-    coarse_unresolved = sorted({int(r["level"]) for r in used.values()
-                                if r.get("status") == UNDER_RESOLVED and int(r["level"]) != finest})
-    problem = _status_problem([r for r in used.values()
-                               if not (r.get("status") == UNDER_RESOLVED and int(r["level"]) != finest)])
-    res.converged = problem is None
-    if problem:
-        res.verdict, res.reason = V.INCONCLUSIVE, problem
-        return _done(res)
+    def main(self, level: int) -> list[dict]:
+        return self.of(self.main_scenes, level)
 
-    kind = {"greater": "greater", "less": "less"}.get(c.fit, "target")
-    if c.fit == "mesh_variation":
-        return _done(_mesh_variation(c, solver, tier, res, kind, lambda lv: rows(main_scenes, lv)[0]))
+    def ref(self, level: int) -> list[dict]:
+        return self.of(self.ref_scenes, level)
 
-    branches = _BranchTerms(c, solver, tier, store, main_scenes, scale_T)
+    def every_level(self) -> list[dict]:
+        """Every row the claim reads, each once, in the order first read (level by level, the main
+        scenes before the reference ones)."""
+        used = {r["key"]: r for level in LADDER for r in self.main(level) + self.ref(level)}
+        return list(used.values())
 
-    def at_level(observable: str, level: int) -> tuple[float, float]:
-        main = rows(main_scenes, level)
-        ys = np.array([_obs(r, observable) for r in main])
-        u = np.array([_obs(r, observable + "_stderr") for r in main])
-        spread = branches.spread(observable)
-        if c.combine == "profile_deviation":
-            ref = rows(ref_scenes, level)
-            ys = np.array([_profile_deviation(store.profiles(a["key"])[observable],
-                                              store.profiles(b["key"])[observable])
-                           for a, b in _pairs(main, ref)])
-        elif c.combine:
-            ref = rows(ref_scenes, level)
-            ref_name = c.reference_observable or observable
-            f = COMBINES[c.combine]
-            ys = np.array([f(_obs(a, observable), _obs(b, ref_name)) for a, b in _pairs(main, ref)])
-            # the branch spread of the observable, carried through the combine
-            spread = np.array([abs(f(_obs(a, observable) + ds, _obs(b, ref_name)) - y) if ds else 0.0
-                               for (a, b), ds, y in zip(_pairs(main, ref), spread, ys)])
-        if c.combine != "profile_deviation":
-            u = np.hypot(np.where(np.isfinite(u), u, 0.0), spread)
-        xs = (np.array([_obs(r, c.x or SCENE_SETS[c.scenes].parameter) for r in main])
-              if c.fit == "power_law" else ys)
-        return claim_number(c.fit, xs, ys, u)
 
-    def number(observable: str) -> tuple[float, float, float, float, list[float]]:
-        vals, ufit = [], 0.0
-        for lv in LADDER:
-            v, ufit = at_level(observable, lv)
-            vals.append(v)
-        udisc, order, _ = ladder_error(vals, bool(coarse_unresolved))
-        return vals[-1], ufit, udisc, order, vals
+class _Number(NamedTuple):
+    """A claim's number: the finest level's value, its regression error (``u_fit``, the finest level's
+    fit), the discretization error over the ladder (``u_disc``) with its observed order, and the value
+    on each level, coarse to fine."""
 
-    try:
-        value, ufit, udisc, order, vals = number(c.observable)
-    except (FitRefused, KeyError) as exc:
-        res.verdict, res.reason = V.INCONCLUSIVE, f"fit refused: {exc}"
-        return _done(res)
-    res.value, res.u_fit, res.u_disc, res.observed_order = value, ufit, udisc, order
-    res.order_measured = math.isfinite(order)
-    res.uncertainty = V.combine(ufit, udisc)
-    res.level_values = vals
-    d = V.decide(kind, value, res.uncertainty, c.paper_value, c.tolerance)
-    res.verdict, res.reason = d.verdict, d.reason
+    value: float
+    u_fit: float
+    u_disc: float
+    order: float
+    values: tuple[float, ...]
+
+    @property
+    def uncertainty(self) -> float:
+        return V.combine(self.u_fit, self.u_disc)
+
+    @property
+    def order_measured(self) -> bool:
+        return math.isfinite(self.order)
+
+
+def _level_number(c: Claim, rows: _Rows, branches: _BranchTerms, observable: str,
+                  level: int) -> tuple[float, float]:
+    """The claim's fit of ``observable`` over its sweep on one ladder level (after the ``combine`` with
+    the reference state), with its regression error; each point's error includes the branch spread."""
+    main = rows.main(level)
+    ys = np.array([_obs(r, observable) for r in main])
+    u = np.array([_obs(r, observable + "_stderr") for r in main])
+    spread = branches.spread(observable)
+    if c.combine == "profile_deviation":
+        ref = rows.ref(level)
+        ys = np.array([_profile_deviation(rows.store.profiles(a["key"])[observable],
+                                          rows.store.profiles(b["key"])[observable])
+                       for a, b in _pairs(main, ref)])
+    elif c.combine:
+        ref = rows.ref(level)
+        ref_name = c.reference_observable or observable
+        f = COMBINES[c.combine]
+        ys = np.array([f(_obs(a, observable), _obs(b, ref_name)) for a, b in _pairs(main, ref)])
+        # the branch spread of the observable, carried through the combine
+        spread = np.array([abs(f(_obs(a, observable) + ds, _obs(b, ref_name)) - y) if ds else 0.0
+                           for (a, b), ds, y in zip(_pairs(main, ref), spread, ys)])
+    if c.combine != "profile_deviation":
+        u = np.hypot(np.where(np.isfinite(u), u, 0.0), spread)
+    xs = (np.array([_obs(r, c.x or SCENE_SETS[c.scenes].parameter) for r in main])
+          if c.fit == "power_law" else ys)
+    return claim_number(c.fit, xs, ys, u)
+
+
+def _ladder_number(c: Claim, rows: _Rows, branches: _BranchTerms, observable: str,
+                   coarse_unresolved: bool) -> _Number:
+    """``_level_number`` on every ladder level, and the ladder's discretization error
+    (``repro.fit.ladder_error``)."""
+    fits = [_level_number(c, rows, branches, observable, lv) for lv in LADDER]
+    vals = [v for v, _ in fits]
+    udisc, order, _ = ladder_error(vals, coarse_unresolved)
+    return _Number(vals[-1], fits[-1][1], udisc, order, tuple(vals))
+
+
+def _judge(c: Claim, tier: str, kind: str, n: _Number, branches: _BranchTerms) -> tuple[str, str]:
+    """(verdict, reason) of the claim's number against the paper (``repro.verdict.decide``); a PASS or
+    FAIL is only indicative — INCONCLUSIVE — where the tier's scenes lie outside the claim's domain or
+    the default path is on a higher branch."""
+    d = V.decide(kind, n.value, n.uncertainty, c.paper_value, c.tolerance)
     outside = dict(SCENE_SETS[c.scenes].outside_domain).get(tier)
-    caveats = [outside] if outside else []
-    caveats += branches.higher_branch
-    if caveats and res.verdict in (V.PASS, V.FAIL):
-        res.verdict = V.INCONCLUSIVE
-        res.reason = f"indicative only, would be {d.verdict} ({d.reason}): {'; '.join(caveats)}"
-    shown = ", ".join(f"{v:.6g}" for v in vals)
-    order_text = (f"observed order {order:.2f}" if res.order_measured
+    caveats = ([outside] if outside else []) + branches.higher_branch
+    if caveats and d.verdict in (V.PASS, V.FAIL):
+        return V.INCONCLUSIVE, f"indicative only, would be {d.verdict} ({d.reason}): {'; '.join(caveats)}"
+    return d.verdict, d.reason
+
+
+def _evidence(c: Claim, solver: str, tier: str, kind: str, n: _Number, coarse_unresolved: list[int],
+              rows: _Rows, branches: _BranchTerms) -> str:
+    """The evidence line: the ladder's values and observed order, each companion observable judged by
+    the same rule, and the branch study's spread."""
+    shown = ", ".join(f"{v:.6g}" for v in n.values)
+    order_text = (f"observed order {n.order:.2f}" if n.order_measured
                   else "observed order not measurable (GCI without an order)")
     if coarse_unresolved:
         order_text += (f"; levels {', '.join(f'{lv:+d}' for lv in coarse_unresolved)} do not resolve λ "
@@ -202,14 +265,13 @@ def evaluate(c: Claim, solver: str, store: Store, tier: str, version: str | None
     ev = [f"ladder (levels {ladder_text(solver, c, tier)}): {shown}; {order_text}"]
     for comp in c.companions:
         try:
-            v, uf, ud, _, _ = number(comp)
-            dc = V.decide(kind, v, V.combine(uf, ud), c.paper_value, c.tolerance)
-            ev.append(f"{comp} = {v:.6g} ± {V.combine(uf, ud):.2g} ({dc.verdict} against the same rule)")
+            m = _ladder_number(c, rows, branches, comp, bool(coarse_unresolved))
+            dc = V.decide(kind, m.value, m.uncertainty, c.paper_value, c.tolerance)
+            ev.append(f"{comp} = {m.value:.6g} ± {m.uncertainty:.2g} ({dc.verdict} against the same rule)")
         except (FitRefused, KeyError, ValueError) as exc:
             ev.append(f"{comp}: not available ({exc})")
     ev += branches.evidence(c.observable)
-    res.evidence = "; ".join(ev)
-    return _done(res)
+    return "; ".join(ev)
 
 
 class _BranchTerms:
@@ -276,20 +338,19 @@ def _status_problem(used: list[dict]) -> str | None:
 
 def _mesh_variation(c: Claim, solver: str, tier: str, res: ClaimResult, kind: str,
                     row_at: Callable[[int], dict]) -> ClaimResult:
-    """The largest relative change of ``c.observables`` between the ladder's meshes (App. A)."""
+    """``res`` judged by the largest relative change of ``c.observables`` between the ladder's meshes
+    (App. A)."""
     worst, parts = 0.0, []
     for name in c.observables:
         vals = [float(row_at(lv).get(name, math.nan)) for lv in LADDER]
         rel = max(abs(v - vals[-1]) / abs(vals[-1]) for v in vals[:-1])
         parts.append(f"{name}: " + ", ".join(f"{v:.6g}" for v in vals) + f" (max rel. change {rel:.2g})")
         worst = max(worst, rel) if math.isfinite(rel) else math.inf
-    res.value, res.u_fit, res.u_disc, res.uncertainty = worst, 0.0, 0.0, 0.0
     d = V.decide(kind, worst, 0.0, c.paper_value, c.tolerance)
-    res.verdict, res.reason = d.verdict, d.reason
-    res.evidence = f"levels {ladder_text(solver, c, tier)}: " + "; ".join(parts)
-    return res
+    return replace(res, value=worst, u_fit=0.0, u_disc=0.0, uncertainty=0.0, verdict=d.verdict,
+                   reason=d.reason, evidence=f"levels {ladder_text(solver, c, tier)}: " + "; ".join(parts))
 
 
 def _done(res: ClaimResult) -> ClaimResult:
-    res.solver_verdict = res.verdict
-    return res
+    """The record with this solver's own verdict (``solver_verdict``) set: before the cross-solver check."""
+    return replace(res, solver_verdict=res.verdict)

@@ -19,29 +19,21 @@ from __future__ import annotations
 import sys
 import time
 from pathlib import Path
-from typing import Iterable
 
 from repro.executors import Executor, LocalExecutor
 from repro.observables import ZONE_SLACK, ZONE_TAUT, ZONE_WRINKLED
 from repro.observe_job import job_error_row, observe_solution, solution_fields, solve_and_observe
 from repro.plan import Job
 from repro.results import SCENE_COLUMNS, UNDER_RESOLVED, Store
-from repro.versions import code_version, solver_version
-from solvers import SOLVER_NAMES
+from repro import versions
 
 __all__ = ["SCENE_COLUMNS", "UNDER_RESOLVED", "ZONE_SLACK", "ZONE_WRINKLED", "ZONE_TAUT", "results_dir",
-           "versions", "solve_and_observe", "observe_solution", "solution_fields", "job_error_row",
+           "solve_and_observe", "observe_solution", "solution_fields", "job_error_row",
            "run_jobs"]
 
 
 def results_dir(tier: str, base: Path | str = "results") -> Path:
     return Path(base) / tier
-
-
-def versions(solvers: Iterable[str] = SOLVER_NAMES) -> dict[str, str]:
-    """Code version per solver, computed once per run so that rows and lookups use the same one
-    (``repro.versions.code_versions``, through this module's ``code_version``, which tests pin)."""
-    return {s: code_version(s) for s in solvers}
 
 
 class _Progress:
@@ -73,8 +65,9 @@ def run_jobs(store: Store, jobs: list[Job], n_workers: int = 1, quiet: bool = Fa
     ``DaskExecutor``).  Whichever it is, rows, profiles, fields and solutions are stored here, by this
     process.
     """
-    version = version or versions({j.solver for j in jobs})
-    solved_by = {s: solver_version(s) for s in {j.solver for j in jobs}}
+    # NOTE: through the module, so that a test pinning ``repro.versions`` pins what is read here
+    version = version or versions.code_versions({j.solver for j in jobs})
+    solved_by = {s: versions.solver_version(s) for s in {j.solver for j in jobs}}
     executor = executor if executor is not None else LocalExecutor(n_workers)
     progress = _Progress(len(jobs), quiet)
     todo = []

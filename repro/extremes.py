@@ -256,11 +256,12 @@ def run_extremes(tier: str = "ci", solvers: tuple[str, ...] = SOLVER_NAMES, time
     replaces a better stored one of the same code version (``keep_stored``: the stored row is kept, and
     returned, its detail saying what this run saw).
     """
-    from repro.results import EXTREME_KEYS, code_version
+    from repro.results import EXTREME_KEYS
+    from repro.versions import code_versions
 
     check_timeout(timeout)
     pairs = select_extremes(solvers, only)
-    version = {s: code_version(s) for s in dict.fromkeys(s for _, s in pairs)}
+    version = code_versions(dict.fromkeys(s for _, s in pairs))
     rows = []
     for i, (ex, s) in enumerate(pairs, 1):
         row = {**run_extreme(ex, s, tier, timeout), "tier": tier, "code_version": version[s]}

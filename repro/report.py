@@ -28,8 +28,8 @@ from repro.plan import LADDER
 from repro.report_archive import archive_section
 from repro.report_html import Figure, render
 from repro.archive import clean_temporaries
-from repro.results import ResultsCorrupt, Store, atomic_write_bytes, code_version
-from repro.versions import code_versions as versions
+from repro.results import ResultsCorrupt, Store, atomic_write_bytes
+from repro.versions import code_version, code_versions
 from repro.states import STATES, TENSION_FIELD, WRINKLED
 from repro.studies import (
     CONVERGED_REL,
@@ -272,9 +272,9 @@ def build_report(store: Store, out: Path | str, tier: str) -> tuple[Path, Path]:
     fits = _fit_plots(store, out / "figures", loaded)
     table = _claims_table(claims) if not claims.empty else pd.DataFrame()
     counts = claims.verdict.value_counts().to_dict() if not claims.empty else {}
-    warnings = store.check_provenance(versions(SOLVER_NAMES))
+    warnings = store.check_provenance(code_versions(SOLVER_NAMES))
     # the committed standard tier beside this tier's verdicts (repro.report_archive)
-    archive_md = (archive_section(store.root.parent / "standard", claims, versions(SOLVER_NAMES))
+    archive_md = (archive_section(store.root.parent / "standard", claims, code_versions(SOLVER_NAMES))
                   if tier != "standard" else "")
     md = [f"# ribbon-repro — reproduction report (tier `{tier}`)\n",
           "Xin & Davidovitch, *Stretching Hookean ribbons, Part II* — its claims, Part I's baselines and the "

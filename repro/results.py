@@ -57,9 +57,8 @@ from repro.archive import (FolderLock, ResultsCorrupt, ResultsError, arrays_prob
                            clean_temporaries, read_arrays, read_solution, read_table, tail_digest,
                            unlink_quietly, write_arrays, write_solution)
 from repro.archive import write_table as _write_table
-from repro.versions import code_version
 
-__all__ = ["ResultsError", "ResultsCorrupt", "TierMismatch", "ResultsFolderError", "Store", "code_version",
+__all__ = ["ResultsError", "ResultsCorrupt", "TierMismatch", "ResultsFolderError", "Store",
            "atomic_write_bytes", "row_key", "TIERS", "CLAIM_KEYS", "EXTREME_KEYS", "WORK_PRECISION_KEYS",
            "SCENE_COLUMNS", "UNDER_RESOLVED"]
 

@@ -7,25 +7,27 @@ verdicts (``evaluate``) → the cross-solver check (``agreement``).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 from typing import Callable, Iterable
 
 import pandas as pd
 
-from repro.agreement import apply_agreement, small_strain_limit
+from repro.agreement import NOT_APPLICABLE, small_strain_limit, with_agreement
 from repro.archive_audit import write_manifest
 from repro.branches import default_jobs, start_jobs, uses_branch_study, wrinkled_solvers
 from repro.claims import CLAIMS, Claim, select
 from repro.evaluate import ClaimResult, evaluate
-from repro.execute import results_dir, run_jobs, solve_and_observe, versions
+from repro.execute import results_dir, run_jobs, solve_and_observe
 from repro.executors import Executor, LocalExecutor
 from repro.plan import LADDER, SMALL_STRAIN_FACTOR, Job, claim_scenes, jobs_for, resolution_for
 from repro.results import ResultsError, Store
 from repro.states import claim_state
+from repro.versions import code_versions
 from solvers import SOLVER_NAMES, get_solver
 
 __all__ = ["LADDER", "Job", "ClaimResult", "jobs_for", "solve_and_observe", "run_jobs", "evaluate",
-           "apply_agreement", "evaluate_claim", "run", "select", "results_dir", "versions", "claim_scenes",
+           "with_agreement", "evaluate_claim", "run", "select", "results_dir", "claim_scenes",
            "resolution_for", "SMALL_STRAIN_FACTOR", "needs_twin", "late_twin", "twin_comparable",
            "planned_jobs", "ClaimReads", "solve_branch_study"]
 
@@ -35,7 +37,7 @@ def solve_branch_study(store: Store, tier: str = "ci", solvers: Iterable[str] = 
     """Solve the branch study (``repro.branches``; what is stored is reused); ``executor`` as for
     ``execute.run_jobs``."""
     solvers = wrinkled_solvers(solvers)
-    ver = versions(solvers)
+    ver = code_versions(solvers)
     defaults = default_jobs(tier, solvers)
     run_jobs(store, defaults, n_workers, quiet, ver, executor)
     run_jobs(store, start_jobs(store, defaults, ver), n_workers, quiet, ver, executor)
@@ -57,7 +59,7 @@ def late_twin(c: Claim, solver: str) -> bool:
 
 def twin_comparable(c: Claim, r: ClaimResult) -> bool:
     """Whether a twin of claim c can serve the cross-solver check of the result r: the check compares
-    finite values only (``agreement.apply_agreement``), so a wrinkled claim without one needs no twin."""
+    finite values only (``agreement.with_agreement``), so a wrinkled claim without one needs no twin."""
     return not late_twin(c, r.solver) or math.isfinite(r.value)
 
 
@@ -72,7 +74,7 @@ def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = S
     rows, the agreement is not checked, and the result says so.  ``executor`` runs the solves
     (``repro.executors``; default: local, ``n_workers`` processes).
     """
-    ver = version or versions()
+    ver = version or code_versions()
     wanted = [s for s in SOLVER_NAMES if s in set(solvers)]
     results, twins, absent = [], {}, []
     for s in SOLVER_NAMES:
@@ -82,7 +84,7 @@ def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = S
             if uses_branch_study(c, tier):
                 solve_branch_study(store, tier, [s], n_workers, quiet, executor)
         r = evaluate(c, s, store, tier, ver[s])
-        if s not in wanted and isinstance(r.reason, str) and r.reason.startswith("no stored observation"):
+        if s not in wanted and r.missing:
             absent.append(s)
             continue
         results.append(r)
@@ -91,14 +93,13 @@ def evaluate_claim(c: Claim, store: Store, tier: str, solvers: Iterable[str] = S
                 run_jobs(store, jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR), n_workers, quiet, ver,
                          executor)
             twin = evaluate(c, s, store, tier, ver[s], SMALL_STRAIN_FACTOR)
-            if not (isinstance(twin.reason, str) and twin.reason.startswith("no stored observation")):
+            if not twin.missing:
                 twins[s] = small_strain_limit(r, twin)
-    apply_agreement(results, twins, per_solver_fit=c.fit == "mesh_variation")
+    results = with_agreement(results, twins, per_solver_fit=c.fit == "mesh_variation")
     if absent:
-        for r in results:
-            if r.agreement == "n/a":
-                r.agreement_text = (f"agreement not checked: {', '.join(absent)} not selected and not stored "
-                                    f"(run without --solver / a solver -k to check it)")
+        note = (f"agreement not checked: {', '.join(absent)} not selected and not stored "
+                f"(run without --solver / a solver -k to check it)")
+        results = [replace(r, agreement_text=note) if r.agreement == NOT_APPLICABLE else r for r in results]
     return [r for r in results if r.solver in set(wanted)]
 
 
@@ -138,7 +139,7 @@ def _seal(store: Store) -> None:
 def _run(store: Store, expr: str | None, tier: str, solvers: tuple[str, ...], n_workers: int, quiet: bool,
          executor: Executor | None) -> pd.DataFrame:
     pairs = select(expr, CLAIMS, solvers)
-    ver = versions()
+    ver = code_versions()
     claims = list(dict.fromkeys(c for c, _ in pairs))
     wanted = {c.id: [s for c2, s in pairs if c2 is c] for c in claims}
     jobs = planned_jobs(claims, wanted, tier)

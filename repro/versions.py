@@ -16,6 +16,8 @@ import hashlib
 from pathlib import Path
 from typing import Iterable
 
+from solvers import SOLVER_NAMES
+
 __all__ = ["solver_version", "observables_version", "code_version", "code_versions"]
 
 _ROOT = Path(__file__).resolve().parent.parent
@@ -48,6 +50,9 @@ def code_version(solver: str | None = None) -> str:
     return hashlib.sha1(f"{solver_version(solver)}+{observables_version()}".encode()).hexdigest()[:10]
 
 
-def code_versions(solvers: Iterable[str]) -> dict[str, str]:
-    """``code_version`` per solver, computed once per run so that rows and lookups use the same one."""
+def code_versions(solvers: Iterable[str] = SOLVER_NAMES) -> dict[str, str]:
+    """``code_version`` per solver (every solver's by default), computed once per run so that rows and
+    lookups use the same one.  The one place that maps solvers to their versions: a test that pins the
+    versions patches ``repro.versions.code_version`` (or ``solver_version``/``observables_version``),
+    which this reads at call time."""
     return {s: code_version(s) for s in solvers}

@@ -23,13 +23,14 @@ from typing import Callable
 
 import pandas as pd
 
-from repro.execute import UNDER_RESOLVED, run_jobs, versions
+from repro.execute import UNDER_RESOLVED, run_jobs
 from repro.fit import ladder_error, richardson
 from repro.kexpr import matches
 from repro.plan import Job
 from repro.results import Store
 from repro.states import STATES, TENSION_FIELD, StateSpec, reference_scene
 from repro.studies import time_to, with_energy_over_tft
+from repro.versions import code_versions
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import Resolution
 
@@ -123,7 +124,7 @@ def work_precision(store: Store, tier: str = "ci", solvers: tuple[str, ...] = SO
     """The work–precision rows of the selected series (``only``: -k on ``<solver>-<state>``), each with
     its tier and the solver's code version; merge them into the store with ``Store.upsert``
     (keys ``repro.results.WORK_PRECISION_KEYS``)."""
-    version = versions(solvers)
+    version = code_versions(solvers)
     levels = levels or LEVELS
     rows = []
     chosen = series(solvers, only)

@@ -17,7 +17,7 @@ import pytest
 
 from repro import archive_audit as A
 from repro import cli
-from repro import execute, observe_job
+from repro import execute, observe_job, versions
 from repro.plan import Job
 from repro.results import Store
 from solvers import SOLVER_NAMES
@@ -65,8 +65,8 @@ def _perturb_energy(monkeypatch: pytest.MonkeyPatch, factor: float) -> None:
 def tiny(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     """The tiny archive, with the code versions of the test's start held for its duration (another
     edit of a solver's package while it runs must not make its rows stale)."""
-    held = {s: execute.code_version(s) for s in SOLVER_NAMES}
-    monkeypatch.setattr(execute, "code_version", lambda solver=None: held[solver])
+    held = {s: versions.code_version(s) for s in SOLVER_NAMES}
+    monkeypatch.setattr(versions, "code_version", lambda solver=None: held[solver])
     return _tiny_archive(tmp_path)
 
 
@@ -121,7 +121,7 @@ def test_a_solver_change_that_no_longer_reproduces_a_current_row_fails(tiny, mon
 
 def test_a_row_of_another_code_version_is_stale_not_failed(tiny, monkeypatch):
     _perturb_energy(monkeypatch, 2.0)  # would fail, were it solved
-    monkeypatch.setattr(execute, "code_version", lambda solver=None: "0123456789")
+    monkeypatch.setattr(versions, "code_version", lambda solver=None: "0123456789")
     rep = A.audit(tiny, states=("planar",))
     assert rep.ok and [r.status for r in rep.resolved] == ["stale", "stale"]
     assert rep.stale and all("not the current 0123456789" in s for s in rep.stale)

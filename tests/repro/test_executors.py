@@ -27,6 +27,7 @@ from repro.claims import by_id
 from repro.executors import DaskExecutor, ExecutorError, LocalExecutor, MissingExtra, make_executor
 from repro.plan import Job
 from repro.results import Store
+from repro.versions import code_versions
 from solvers.api import Resolution, Scene
 from tests.repro.test_export import MeshFake, use_fake
 
@@ -254,7 +255,7 @@ def test_killed_worker_loses_nothing_finished(tmp_path):
     job is resubmitted and finishes, every scene is solved to completion exactly once, and a rerun
     solves nothing."""
     jobs, markers, store, seen, ex = _kill_sweep(tmp_path)
-    version = execute.versions({"fem"})
+    version = code_versions({"fem"})
     with ex:
         R.run_jobs(store, jobs, quiet=True, version=version, executor=ex)
         assert "pid" in seen, "the slow job's worker was never killed"
@@ -284,7 +285,7 @@ def test_job_that_kills_every_worker_is_an_error_row(tmp_path):
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
         jobs, markers, store, seen, ex = _kill_sweep(tmp_path)
         with ex:
-            R.run_jobs(store, jobs, quiet=True, version=execute.versions({"fem"}), executor=ex)
+            R.run_jobs(store, jobs, quiet=True, version=code_versions({"fem"}), executor=ex)
     rows = _table(store)
     assert len(rows) == len(jobs)
     bad = rows[rows.status == "error"]

@@ -40,12 +40,11 @@ class MeshFake(FakeSolver):
 def use_fake(monkeypatch: pytest.MonkeyPatch, fake: FakeSolver) -> None:
     """The fake solver everywhere the harness looks a solver up, and a pinned code version (as
     ``tests/repro/test_results.py::_use_fake``)."""
-    from repro import evaluate, execute, observe_job, plan
+    from repro import evaluate, observe_job, plan, versions
 
     for mod in (R, plan, observe_job, evaluate):
         monkeypatch.setattr(mod, "get_solver", lambda name: fake)
-    for mod in (execute, evaluate):
-        monkeypatch.setattr(mod, "code_version", lambda solver=None: "pinned")
+    monkeypatch.setattr(versions, "code_version", lambda solver=None: "pinned")
 
 
 def _sweep(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Store:

@@ -20,7 +20,7 @@ import pandas as pd
 import pytest
 
 import paper_figures
-from repro.agreement import apply_agreement
+from repro.agreement import with_agreement
 from repro.claims import CLAIMS
 from repro.evaluate import evaluate
 from repro.execute import SCENE_COLUMNS
@@ -235,7 +235,7 @@ def build_fixture_store(
         recs = []
         for c in CLAIMS:
             res = [evaluate(c, s, store, TIER, version=VERSION) for s in c.solvers]
-            apply_agreement(res, per_solver_fit=c.fit == "mesh_variation")
+            res = with_agreement(res, per_solver_fit=c.fit == "mesh_variation")
             recs += [r.record() for r in res]
         store.write_claims(pd.DataFrame(recs))
         store.write_table(

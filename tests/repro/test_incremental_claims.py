@@ -81,14 +81,14 @@ def test_the_cli_exits_130_with_the_finished_claims_stored(tmp_path, monkeypatch
 def test_a_claim_reading_the_branch_study_or_a_late_twin_waits_for_it(tmp_path):
     """Nothing stored, nothing planned: the claim could be judged at once, but not before the branch
     study of its solver has run, nor (dmesh) before its late twins are planned."""
-    from repro.execute import versions
+    from repro.versions import code_versions
 
     c = by_id("wrinkle_wavelength_eps")
     assert R.uses_branch_study(c, "ci") and R.late_twin(c, "dmesh")
     for solvers, late in ((["fem"], False), (["dmesh"], True)):
         judged: list[str] = []
         store = Store(tmp_path / "-".join(solvers) / "ci")
-        judge = R._Judge([c], {c.id: solvers}, store, "ci", versions(), solvers,
+        judge = R._Judge([c], {c.id: solvers}, store, "ci", code_versions(), solvers,
                          lambda cl: judged.append(cl.id) or [])
         judge.expect([])
         assert not judged

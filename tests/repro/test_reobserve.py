@@ -72,9 +72,8 @@ def test_editing_a_solver_solves_again(tmp_path, monkeypatch):
     store = Store(tmp_path / "ci")
     _run(store, monkeypatch)
     real = versions.solver_version
-    monkeypatch.setattr(execute, "solver_version", lambda s: "edited" if s == "fem" else real(s))
-    monkeypatch.setattr(execute, "code_version",
-                        lambda s: "edited" if s == "fem" else versions.code_version(s))
+    # one place: ``code_version`` (the rows' keys) is derived from ``solver_version`` (the solutions')
+    monkeypatch.setattr(versions, "solver_version", lambda s=None: "edited" if s == "fem" else real(s))
     counter = _run(store, monkeypatch)
     assert counter.calls == sum(j.solver == "fem" for j in JOBS)  # dmesh's rows and solutions still hold
 

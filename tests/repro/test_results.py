@@ -56,13 +56,12 @@ def test_atomic_write_keeps_old_file_on_failure(tmp_path, monkeypatch):
 
 
 def _use_fake(monkeypatch, fake):
-    from repro import evaluate, execute, observe_job, plan
+    from repro import evaluate, observe_job, plan, versions
 
     for mod in (R, plan, observe_job, evaluate):
         monkeypatch.setattr(mod, "get_solver", lambda name: fake)
     # the version hashes the solver sources; pin it so that edits elsewhere cannot change it mid-test
-    for mod in (execute, evaluate):
-        monkeypatch.setattr(mod, "code_version", lambda solver=None: "pinned")
+    monkeypatch.setattr(versions, "code_version", lambda solver=None: "pinned")
 
 
 def test_failure_in_one_scene_is_isolated(tmp_path, monkeypatch):
@@ -119,11 +118,10 @@ def test_kill_and_resume(tmp_path):
         from repro.results import Store
         from tests.repro.fakes import FakeSolver
         fake = FakeSolver(delay=0.3, marker_dir={str(markers)!r})
-        from repro import evaluate, execute, observe_job, plan
+        from repro import evaluate, observe_job, plan, versions
         for mod in (R, plan, observe_job, evaluate):
             mod.get_solver = lambda name: fake
-        for mod in (execute, evaluate):
-            mod.code_version = lambda solver=None: "pinned"
+        versions.code_version = lambda solver=None: "pinned"
         R.run_jobs(Store({str(tmp_path / 'res' / 'ci')!r}),
                    R.jobs_for([by_id("plane_linear_in_load")], ["fem"], "ci"), quiet=True)
     """))
@@ -142,22 +140,21 @@ def test_kill_and_resume(tmp_path):
     from repro import run as R2
 
     fake = FakeSolver()
-    from repro import evaluate, execute, observe_job, plan
+    from repro import evaluate, observe_job, plan, versions
 
-    mods = (R2, plan, execute, observe_job, evaluate)
-    orig = [(m, m.__dict__.get("get_solver"), m.__dict__.get("code_version")) for m in mods]
+    mods = (R2, plan, observe_job, evaluate)
+    orig = [(m, m.__dict__.get("get_solver")) for m in mods]
+    orig_version = versions.code_version
     for m in mods:
         m.get_solver = lambda name: fake
-        if hasattr(m, "code_version"):
-            m.code_version = lambda solver=None: "pinned"
+    versions.code_version = lambda solver=None: "pinned"
     try:
         store = Store(tmp_path / "res" / "ci")
         R2.run_jobs(store, R2.jobs_for([by_id("plane_linear_in_load")], ["fem"], "ci"), quiet=True)
     finally:
-        for m, gs, cv in orig:
+        for m, gs in orig:
             m.get_solver = gs
-            if cv is not None:
-                m.code_version = cv
+        versions.code_version = orig_version
     assert fake.calls == 9 - solved_before
     assert len(store.observations()) == 9
 

@@ -211,7 +211,7 @@ def test_report_says_which_figure_is_missing_and_why(tmp_path):
 
 # -- 4. a worse outcome never replaces a better stored one --------------------------------------------
 def test_extremes_timeout_does_not_replace_a_stored_ok(tmp_path, monkeypatch):
-    import repro.results
+    import repro.versions
     from repro import extremes as E
 
     outcome = {"value": "ok"}
@@ -223,7 +223,7 @@ def test_extremes_timeout_does_not_replace_a_stored_ok(tmp_path, monkeypatch):
 
     monkeypatch.setattr(E, "run_extreme", fake)
     version = {"value": "v1"}
-    monkeypatch.setattr(repro.results, "code_version", lambda solver=None: version["value"])
+    monkeypatch.setattr(repro.versions, "code_version", lambda solver=None: version["value"])
     st = Store(tmp_path / "ci")
     E.run_extremes("ci", ("fem",), 60.0, "planar_nu_zero", store=st)
     outcome["value"] = "timeout"

@@ -9,11 +9,12 @@ from pathlib import Path
 
 import pytest
 
-from repro.execute import SCENE_COLUMNS, UNDER_RESOLVED, versions
+from repro.execute import SCENE_COLUMNS, UNDER_RESOLVED
 from repro.plan import Job
 from repro.results import Store
 from repro.states import STATES, reference_scene
 from repro.workprecision import series, time_to, work_precision
+from repro.versions import code_versions
 from solvers.api import Resolution
 
 TIER = "ci"
@@ -31,7 +32,7 @@ def _put(store: Store, version: dict[str, str], solver: str, scene, level: int, 
 
 @pytest.fixture()
 def store(tmp_path: Path) -> tuple[Store, dict[str, str]]:
-    return Store(tmp_path / TIER), versions(("fem", "dmesh"))
+    return Store(tmp_path / TIER), code_versions(("fem", "dmesh"))
 
 
 def test_wrinkled_is_a_series_of_both_solvers() -> None:
