@@ -26,11 +26,15 @@ BEGIN = "<!-- costs:begin -->"
 END = "<!-- costs:end -->"
 
 
+#: The part of a solve from a non-default start: ``<state>`` + this.
+BRANCH_PART = " (branch study)"
+
+
 def _part(obs: pd.DataFrame) -> pd.Series:
     """The row's state, or ``<state> (branch study)`` for a solve from a non-default start."""
     start = obs["start"].fillna("") if "start" in obs else pd.Series("", index=obs.index)
     is_branch = ~start.astype(str).isin(["", "default", "nan"])
-    return obs["state"].where(~is_branch, obs["state"] + " (branch study)")
+    return obs["state"].where(~is_branch, obs["state"] + BRANCH_PART)
 
 
 def cost_table(observations: pd.DataFrame, extremes: pd.DataFrame | None = None) -> pd.DataFrame:
@@ -75,8 +79,9 @@ def cost_markdown(table: pd.DataFrame, label: str = "") -> str:
     solvers = [s for s in dict.fromkeys(table["solver"]) if s != "all"]
     lines = ["| tier | state | " + " | ".join(solvers) + " | all |",
              "|---|---|" + "---|" * (len(solvers) + 1)]
-    order = {st: i for i, st in enumerate(STATES)}
-    table = table.assign(_o=[(order.get(part.split(" ")[0], len(order)), part == "whole job", part)
+    # the paper's order of the states, each part of a state (its branch study too) under it
+    order = {part: i for i, st in enumerate(STATES) for part in (st, st + BRANCH_PART)}
+    table = table.assign(_o=[(order.get(part, len(STATES)), part == "whole job", part)
                              for part in table.part])
     for (tier, part), g in table.sort_values(["tier", "_o"]).groupby(["tier", "part"], sort=False):
         by = {r.solver: r for r in g.itertuples(index=False)}

@@ -39,7 +39,8 @@ def _value(r: Mapping[str, Any]) -> str:
 def archive_rows(folder: Path | str, ci_claims: pd.DataFrame, current: Mapping[str, str]
                  ) -> tuple[pd.DataFrame, list[tuple[str, str]]]:
     """(archived claim rows with their ci verdict, provenance and status; the (claim, solver) pairs not
-    archived).  ``current``: solver → its current ``code_version``; a row of another version is stale."""
+    archived).  ``current``: solver → its current ``code_version``; a row of another version is stale
+    (column ``stale``, beside the ``status`` text shown)."""
     from repro.archive_audit import expected_claim_rows
 
     folder = Path(folder)
@@ -53,7 +54,7 @@ def archive_rows(folder: Path | str, ci_claims: pd.DataFrame, current: Mapping[s
         have.add((r["claim"], solver))
         now = current.get(solver)
         status = "current" if ver == now else f"STALE: the current code is {now}; rerun `{COMMAND}`"
-        rows.append({"claim": r["claim"], "solver": solver,
+        rows.append({"stale": ver != now, "claim": r["claim"], "solver": solver,
                      "ci verdict": ci.get((r["claim"], solver), "not run"),
                      "standard verdict": r["verdict"], "standard value": _value(r),
                      "computed by": f"code {ver}, {_date(manifest, solver, ver)}", "status": status})
@@ -87,10 +88,10 @@ def archive_section(folder: Path | str, ci_claims: pd.DataFrame, current: Mappin
         return head + f"\n**The archive cannot be read:** {exc}\n"
     if table.empty:
         return head + (f"\narchive empty: all {n_claims} claims pending; computed by `{COMMAND}`\n")
-    stale = int(table.status.str.startswith("STALE").sum())
+    stale = int(table.stale.sum())
     parts = [head, f"{len(table)} claim rows archived"
              + (f", **{stale} stale** (computed by another code version than the current one)" if stale else
-                ", every one by the current code") + ".\n", _md_table(table)]
+                ", every one by the current code") + ".\n", _md_table(table.drop(columns="stale"))]
     if pending:
         by_claim: dict[str, list[str]] = {}
         for c, s in pending:
