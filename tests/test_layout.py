@@ -1,5 +1,5 @@
 """Guards of the layout a newcomer reads (issue 21): the README's length and generated cost block, and the
-size of modules (one job each: ≤ 500 lines; the two that are over are listed and may not grow)."""
+size of modules (one job each: ≤ 500 lines; a module over it would be listed here and could not grow)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,9 @@ from repro.costs import BEGIN, END
 
 ROOT = Path(__file__).resolve().parents[1]
 MAX_LINES = 500
-#: Modules over MAX_LINES today (2026-12-20), each at most its present length until it is split.
-OVER: dict[str, int] = {"repro/cli.py": 568, "solvers/fem/newton.py": 561}
+#: Modules allowed over MAX_LINES, each at most its length then, until it is split: none since
+#: 2026-12-21 (repro/cli.py and solvers/fem/newton.py were split).
+OVER: dict[str, int] = {}
 
 
 def test_readme_is_short_and_has_the_generated_cost_block():

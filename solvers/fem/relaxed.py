@@ -27,7 +27,8 @@ of the largest eigenvalue).  On a regime boundary the one-sided Hessian of the r
 picks is returned: an element of the B-subdifferential (Clarke generalized Hessian), which is what a
 semismooth Newton method needs.  In the wrinkled regime D has no stiffness along n₂⊗n₂ and in the
 slack regime D = 0: the tangent is rank deficient there; a regularization, if any, is the caller's
-business (``solvers.fem.newton.semismooth_newton`` adds it to the Newton matrix only, never to the energy).
+business (``solvers.fem.semismooth.semismooth_newton`` adds it to the Newton matrix only, never to
+the energy).
 
 Smoothed density (a numerical device for continuation, not a physical model).  With
 a = (1+ν) e₁ and s = e₂ + ν e₁ the relaxed density is exactly
@@ -171,7 +172,7 @@ def tangent(gamma: np.ndarray, nu: float, Y: float = 1.0, blend: float = 0.0) ->
     θ = (1 + (e₂ + ν e₁)/(κ e₁))/2.  On the boundary itself this is an element of the Clarke
     generalized Hessian (the convex hull of the two one-sided Hessians); inside the band it is an
     approximation used only to stop semismooth Newton from chattering between the two regimes
-    (``solvers.fem.newton.semismooth_newton`` drives κ → 0 before declaring convergence).  κ = 0: exact.
+    (``solvers.fem.semismooth.semismooth_newton`` drives κ → 0 before declaring convergence).  κ = 0: exact.
     """
     e1, e2, c, s = principal_strains(gamma)
     reg = classify(gamma, nu)

@@ -76,7 +76,7 @@ def test_fem_tension_field_is_not_cut_short_by_wall_time(monkeypatch):
 
 def test_fem_newton_stops_on_its_cpu_budget(monkeypatch):
     """The bound still binds: a CPU clock past the deadline stops fem's tension-field Newton."""
-    import solvers.fem.newton as newton
+    import solvers.fem.semismooth as newton
     from solvers.api import Resolution, Scene
     from solvers.fem.tension_field import solve_tension_field
 

@@ -16,7 +16,7 @@ discrete problem (quadrature of order 4, regime per quadrature point) ``relaxed_
 mirror conditions and the rigid grip (one reduced unknown a, u_x = ±a on the two clamps) ``ribbon``;
 the point locator and samplers ``sampling``; the diagnostics ``diagnostics``; the solve ``driver``.
 
-Solver (default, ``continuation`` in ``newton.py``): the exact relaxed density is C¹ but not C², and on
+Solver (default, ``continuation`` in ``semismooth.py``): the exact relaxed density is C¹ but not C², and on
 the ribbon the planar bulk is marginal (e₂ ≈ −ν e₁), so quadrature points near the free edges sit on
 the taut/wrinkled boundary; semismooth Newton on it stalls at residuals ~1e-5 on meshes ≳ 3000
 triangles.  Instead, Newton minimizes the smoothed enthalpy U_h (``relaxed.smoothed_energy``, the C^∞

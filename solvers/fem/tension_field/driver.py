@@ -13,7 +13,7 @@ import numpy as np
 from solvers.api import Resolution, Scene, SolveMeta, Solution, budget_clock
 from solvers.fem import relaxed
 from solvers.fem.mesh import TENSION_FIELD_GRADING, DensityGrading, GradedRectangle, ribbon_mesh
-from solvers.fem.newton import (
+from solvers.fem.semismooth import (
     CONTINUATION_REGULARIZATION,
     ETA_SCHEDULE,
     SEMISMOOTH_MAX_ITERATIONS,

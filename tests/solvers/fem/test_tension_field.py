@@ -22,7 +22,7 @@ from solvers.api import Resolution, Scene
 from solvers.fem import relaxed
 from solvers.fem.tension_field import driver as tf
 from solvers.fem.mesh import TENSION_FIELD_GRADING
-from solvers.fem.newton import ETA_SCHEDULE, SEMISMOOTH_RTOL, SemismoothResult, semismooth_newton
+from solvers.fem.semismooth import ETA_SCHEDULE, SEMISMOOTH_RTOL, SemismoothResult, semismooth_newton
 from solvers.fem.relaxed_problem import RelaxedProblem, hooke_solution
 from solvers.fem.ribbon import relaxed_ribbon_problem
 from solvers.fem.sampling import MirroredEvaluator, PointEvaluator, StructuredLocator
