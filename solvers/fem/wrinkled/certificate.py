@@ -21,9 +21,9 @@ import scipy.sparse as sp
 from solvers.api import Branch, MinimumCertificate, Scene, saddle_below_minima
 from solvers.fem.eigen import inertia
 from solvers.fem.fvk import FvKProblem, state_parities
-from solvers.fem.linalg import SPDSolver, condition_estimate
+from solvers.fem.linalg import SPDSolver
 from solvers.fem.newton import MinimizeResult, minimize
-from solvers.fem.wrinkled.class_solve import ClassSolve, _scale, energy_scale
+from solvers.fem.wrinkled.class_solve import ClassSolve, _scale, condition_and_release, energy_scale
 from solvers.fem.wrinkled.field import WrinkledField, wrinkle_count
 from solvers.fem.wrinkled.starts import planar_state
 
@@ -109,9 +109,7 @@ def escape_class(
             dq *= 0.5
             q0, U0 = lower_side(dq)
     res = minimize(problem, q0, s, energy_scale=energy_scale(scene), deadline=deadline, solver=solver)
-    cond = math.nan
-    if res.factor is not None and res.scaled_hessian is not None:
-        cond = condition_estimate(res.scaled_hessian, res.factor)
+    cond, res = condition_and_release(res)
     return ClassSolve(parity_y=0, label=f"{saddle.label} → escaped along {how}, ζ y-free", problem=problem,
                       result=res, raw=problem.raw(res.q), energy=res.energy, planar_energy=U_plane,
                       eps_c=saddle.eps_c, condition=cond, wall_time=time.perf_counter() - t0,
@@ -153,9 +151,10 @@ def certify_full_space(scene: Scene, problem: FvKProblem, q: np.ndarray, reduced
     for k, parities in enumerate(sectors):
         sector = problem if k == 0 else dataclasses.replace(problem, parities=parities)
         dofs += sector.n
-        if k == 0 and reduced.factor is not None and reduced.converged:
-            dec = reduced.decrement  # δ at q and μ = 0: the factor at q exists, the sector is PD
+        if k == 0 and reduced.converged:
+            dec = reduced.decrement  # δ at q and μ = 0: the factor at q existed, the sector is PD
             continue
+        Hs = factor = None  # the previous sector's, released before this one's are built (issue 22)
         s = 1.0 / np.sqrt(sector.reference_diagonal())
         Hs = sp.diags(s) @ sector.hessian_at(state) @ sp.diags(s)
         factor = SPDSolver().factor(Hs)

@@ -8,6 +8,7 @@ branches"); the start is built by :mod:`solvers.fem.wrinkled.starts`, the Newton
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -88,6 +89,20 @@ def in_plane_relaxation(problem: FvKProblem, solver: SPDSolver) -> Callable[[np.
     return relax
 
 
+def condition_and_release(res: MinimizeResult) -> tuple[float, MinimizeResult]:
+    """(κ₁ of the scaled Hessian at the result, the result without its factor and matrix).
+
+    NOTE: measured (issue 22): a kept result's Cholesky factor and scaled Hessian are the largest arrays
+    of a wrinkled solve, and a ClassSolve keeps its result through the certificate and the escape; the
+    certificate needs only to know that the factor at q existed, which ``converged`` says (``minimize``
+    converges only at μ = 0 with a factor).  Releasing them cut the peak of fem ci 0 at L̃ = 16
+    (RESULTS_wrinkled_fem.md §13)."""
+    cond = math.nan
+    if res.factor is not None and res.scaled_hessian is not None:
+        cond = condition_estimate(res.scaled_hessian, res.factor)
+    return cond, dataclasses.replace(res, factor=None, scaled_hessian=None)
+
+
 def solve_class(
     scene: Scene,
     meshes: list[tuple[np.ndarray, np.ndarray]],
@@ -136,9 +151,7 @@ def solve_class(
             eps_c0 = eps_c
         if not res.converged and m < len(meshes) - 1 and "time budget" in res.message:
             break
-    cond = math.nan
-    if res.factor is not None and res.scaled_hessian is not None:
-        cond = condition_estimate(res.scaled_hessian, res.factor)
+    cond, res = condition_and_release(res)
     return ClassSolve(parity_y=parity_y, label=f"{label}, ζ y-{parity}", problem=problem, result=res,
                       raw=raw, energy=res.energy, planar_energy=U_plane, eps_c=eps_c0,
                       condition=cond, wall_time=time.perf_counter() - t0, info=info)

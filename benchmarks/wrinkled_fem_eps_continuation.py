@@ -1,0 +1,72 @@
+"""ε continuation for fem's wrinkled class solves: each ε of a decreasing sweep started from the previous
+ε's minimum on the same mesh, against the solver's own start (the threshold mode), counted in Newton
+steps and factorizations (tried / failed); the minimum reached (U, half-waves across) says whether the
+continuation stayed on the branch the own start finds.
+
+    python benchmarks/wrinkled_fem_eps_continuation.py LEVEL EPS1,EPS2,... [L]
+
+One JSON line per (ε, y-class, start).  Counts are load-independent.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+from solvers.api import Resolution, Scene
+from solvers.fem.fvk import FvKProblem, state_parities
+from solvers.fem.linalg import SPDSolver
+from solvers.fem.newton import minimize
+from solvers.fem.wrinkled import class_solve as C
+from solvers.fem.wrinkled import wrinkle_nodes
+from solvers.fem.wrinkled.field import WrinkledField, wrinkle_count
+
+
+def continued(scene: Scene, mesh, py: int, raw: dict) -> tuple:
+    """minimize from ``raw`` (another ε's minimum on this mesh), as solve_class does from its start."""
+    x, y = mesh
+    p = FvKProblem(x, y, nu=scene.nu, T=scene.T, B=scene.bending_modulus, loading=scene.loading,
+                   parities=state_parities(1, py))
+    solver = SPDSolver()
+    relax = C.in_plane_relaxation(p, solver) if C.IN_PLANE_RELAXATION else None
+    q0 = relax(p.from_raw(raw)) if relax else p.from_raw(raw)
+    res = minimize(p, q0, C._scale(p, "jacobi", None), energy_scale=C.energy_scale(scene), solver=solver,
+                   relax=relax)
+    return p, res
+
+
+def pattern(p: FvKProblem, res, mesh) -> tuple[float, int]:
+    """(λ, half-waves across) of ζ(0, y) (``wrinkled.field.wrinkle_count``)."""
+    lam, n = wrinkle_count(*WrinkledField(mesh[0], mesh[1], p.raw(res.q), 0.0).center_profile())
+    return float(lam), int(n)
+
+
+def main() -> None:
+    level, epss = int(sys.argv[1]), [float(e) for e in sys.argv[2].split(",")]
+    L = float(sys.argv[3]) if len(sys.argv) > 3 else 8.0
+    prev: dict[int, dict] = {}
+    for eps in epss:
+        scene = Scene(state="wrinkled", eps=eps, T=0.01, nu=0.4, L=L)
+        mesh = wrinkle_nodes(scene.L, Resolution("ci", level))
+        for py in (1, -1):
+            runs = [("own", None)] + ([("continued", prev[py])] if py in prev else [])
+            for start, raw in runs:
+                c0 = time.process_time()
+                if raw is None:
+                    cs = C.solve_class(scene, [mesh], py)
+                    p, res = cs.problem, cs.result
+                else:
+                    p, res = continued(scene, mesh, py, raw)
+                print(json.dumps({"eps": eps, "level": level, "py": py, "start": start, "its": res.iterations,
+                                  "fact": res.factorizations, "failed": res.failed_factorizations,
+                                  "converged": res.converged, "U": repr(res.energy),
+                                  "lambda_half_waves": pattern(p, res, mesh),
+                                  "cpu": round(time.process_time() - c0, 1)}), flush=True)
+                if start == "own":
+                    own_raw = p.raw(res.q)
+            prev[py] = own_raw  # continue from the own-start minimum (the branch the solver reports)
+
+
+if __name__ == "__main__":
+    main()
