@@ -249,3 +249,26 @@ def test_a_saddle_below_every_certified_minimum_is_escaped() -> None:
     assert wr.saddle_to_escape(U, [True, True, False], [cert(0), cert(1), cert(1)]) == 1  # unconverged: no
     assert wr.saddle_to_escape([-1.0, -1.0 - 1e-14], [True] * 2, [cert(0), cert(1)]) is None  # round-off
     assert wr.saddle_to_escape([-1.0, -0.5], [True] * 2, [cert(1), cert(1)]) == 0  # none certified
+
+
+def test_a_class_solve_keeps_its_condition_number_not_its_factor() -> None:
+    """issue 22: the result a ClassSolve keeps has no factor or matrix (the largest arrays of a solve),
+    its condition estimate was taken before they were released, and the certificate still reuses the
+    converged class sector (its decrement is the reduced one's) without factoring it again."""
+    cs = wr.solve_class(SCENE, MESH, 1)
+    assert cs.result.converged and cs.result.factor is None and cs.result.scaled_hessian is None
+    assert math.isfinite(cs.condition) and cs.condition > 1.0
+    calls = []
+    real = SPDSolver.factor
+
+    def counted(self, K):
+        calls.append(K.shape[0])
+        return real(self, K)
+
+    SPDSolver.factor = counted
+    try:
+        cert, info = wr.certify_full_space(SCENE, cs.problem, cs.result.q, cs.result, "test")
+    finally:
+        SPDSolver.factor = real
+    assert cert.certified and cert.gradient_norm == cs.result.decrement
+    assert len(calls) == info["mirror_sectors"] - 1  # every sector but the class's own
