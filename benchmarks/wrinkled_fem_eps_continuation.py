@@ -3,7 +3,9 @@
 steps and factorizations (tried / failed); the minimum reached (U, half-waves across) says whether the
 continuation stayed on the branch the own start finds.
 
-    python benchmarks/wrinkled_fem_eps_continuation.py LEVEL EPS1,EPS2,... [L]
+    python benchmarks/wrinkled_fem_eps_continuation.py [TIER:]LEVEL EPS1,EPS2,... [L]
+
+(TIER ci unless given, e.g. ``standard:-1``.)
 
 One JSON line per (ε, y-class, start).  Counts are load-independent.
 """
@@ -43,12 +45,14 @@ def pattern(p: FvKProblem, res, mesh) -> tuple[float, int]:
 
 
 def main() -> None:
-    level, epss = int(sys.argv[1]), [float(e) for e in sys.argv[2].split(",")]
+    tier, _, level_text = sys.argv[1].rpartition(":")
+    tier, level = tier or "ci", int(level_text)
+    epss = [float(e) for e in sys.argv[2].split(",")]
     L = float(sys.argv[3]) if len(sys.argv) > 3 else 8.0
     prev: dict[int, dict] = {}
     for eps in epss:
         scene = Scene(state="wrinkled", eps=eps, T=0.01, nu=0.4, L=L)
-        mesh = wrinkle_nodes(scene.L, Resolution("ci", level))
+        mesh = wrinkle_nodes(scene.L, Resolution(tier, level))
         for py in (1, -1):
             runs = [("own", None)] + ([("continued", prev[py])] if py in prev else [])
             for start, raw in runs:
@@ -58,7 +62,8 @@ def main() -> None:
                     p, res = cs.problem, cs.result
                 else:
                     p, res = continued(scene, mesh, py, raw)
-                print(json.dumps({"eps": eps, "level": level, "py": py, "start": start, "its": res.iterations,
+                print(json.dumps({"eps": eps, "tier": tier, "level": level, "py": py, "start": start,
+                                  "its": res.iterations,
                                   "fact": res.factorizations, "failed": res.failed_factorizations,
                                   "converged": res.converged, "U": repr(res.energy),
                                   "lambda_half_waves": pattern(p, res, mesh),

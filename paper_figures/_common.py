@@ -2,7 +2,7 @@
 save a matplotlib figure (imported lazily: matplotlib is the optional extra ``figures``).
 
 Error bars: the discretization error u_disc of a value on its finest converged level is the grid
-convergence index of its ladder (``repro.fit.richardson`` over the three finest stored levels; over two
+convergence index of its ladder (``repro.fit.ladder_error`` over the three finest stored levels; over two
 it is 1.25·|f_fine − f_prev|, no order assumed).  A scene stored on one level only has no error bar.
 """
 
@@ -15,8 +15,8 @@ from typing import Any, Iterable
 import numpy as np
 import pandas as pd
 
-from repro.fit import richardson
-from repro.results import Store, atomic_write_bytes
+from repro.fit import ladder_error
+from repro.results import UNDER_RESOLVED, Store, atomic_write_bytes
 from repro.scenes import EPS_C_PAPER as EPS_C
 from repro.scenes import SCENE_SETS
 from repro.states import reference_scene, spec
@@ -28,7 +28,7 @@ __all__ = [
     "scene_rows",
     "finest_rows",
     "default_rows",
-    "ladder_error",
+    "finest_level_error",
     "sweep_table",
     "pyplot",
     "save",
@@ -76,15 +76,18 @@ def default_rows(store: Store, state: str) -> pd.DataFrame:
     return finest_rows(scene_rows(store.observations(), default_scene(state, store.tier)))
 
 
-def ladder_error(rows: pd.DataFrame, name: str) -> float:
-    """u_disc of ``name`` on the finest level of ``rows`` (one solver, one scene): GCI of the three finest
-    stored levels, or 1.25·|Δ| of the two finest; NaN with a single level or a non-finite value."""
+def finest_level_error(rows: pd.DataFrame, name: str) -> float:
+    """u_disc of ``name`` on the finest level of ``rows`` (one solver, one scene), by the claims' rule
+    ``repro.fit.ladder_error`` over the three finest stored levels (GCI; only the two finest, 1.25·|Δ|,
+    when a coarser one is stored as under-resolved); NaN with a single level or a non-finite value."""
     if name not in rows:
         return math.nan
-    vals = [float(v) for v in rows.sort_values("level")[name].tail(3)]
+    top = rows.sort_values("level").tail(3)
+    vals = [float(v) for v in top[name]]
     if len(vals) < 2:
         return math.nan
-    err, _, _ = richardson(vals)
+    unresolved = "status" in top and bool((top["status"].iloc[:-1] == UNDER_RESOLVED).any())
+    err, _, _ = ladder_error(vals, unresolved)
     return err if math.isfinite(err) else math.nan
 
 
@@ -114,7 +117,7 @@ def sweep_table(store: Store, set_name: str, names: Iterable[str]) -> pd.DataFra
             }
             for n in names:
                 rec[n] = float(top[n]) if n in top and top[n] is not None else math.nan
-                rec[n + "_u"] = ladder_error(g, n)
+                rec[n + "_u"] = finest_level_error(g, n)
             out.append(rec)
     return pd.DataFrame(out)
 
@@ -182,7 +185,7 @@ def reference_values(
     for solver, g in rows.groupby("solver"):
         top = g.sort_values("level").iloc[-1]
         if name in top:
-            out[solver] = (float(top[name]), ladder_error(g, name), str(top.key))
+            out[solver] = (float(top[name]), finest_level_error(g, name), str(top.key))
     return out
 
 

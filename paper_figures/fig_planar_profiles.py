@@ -8,7 +8,7 @@ from pathlib import Path
 from repro.results import Store
 from repro.studies import DEFAULT_SCENE as _D
 
-from ._common import default_rows, ladder_error, pyplot, save, scene_rows, solver_style
+from ._common import default_rows, finest_level_error, pyplot, save, scene_rows, solver_style
 
 __all__ = ["main", "CAPTION", "CLAIMS"]
 
@@ -40,7 +40,7 @@ def main(results: Store, out: Path) -> Path | None:
             a.plot(p["s"], p["sigma_yy_avg"], "--", color=st["color"], label=f"{lab}, width average")
         g = allrows[allrows.solver == r.solver]
         for tag in ("mid", "avg"):
-            u = ladder_error(g, f"peak_compression_{tag}")
+            u = finest_level_error(g, f"peak_compression_{tag}")
             ax2.errorbar(
                 [r[f"x_max_{tag}"]],
                 [-r[f"peak_compression_{tag}"]],

@@ -12,7 +12,7 @@ from repro.results import Store
 from repro.scenes import EPS_C_PAPER, SCENE_SETS
 from repro.studies import DEFAULT_SCENE as _D
 
-from ._common import default_rows, errorbar, ladder_error, logscale, pyplot, save, scene_rows
+from ._common import default_rows, errorbar, finest_level_error, logscale, pyplot, save, scene_rows
 
 __all__ = ["main", "CAPTION", "CLAIMS"]
 
@@ -45,7 +45,8 @@ def main(results: Store, out: Path) -> Path | None:
                 continue
             for solver, g in rows.groupby("solver"):
                 top = g.sort_values("level").iloc[-1]
-                per_solver.setdefault(solver, []).append((sc.L, float(top.eps_c), ladder_error(g, "eps_c")))
+                u = finest_level_error(g, "eps_c")
+                per_solver.setdefault(solver, []).append((sc.L, float(top.eps_c), u))
         series += [(tag, s, np.array(v)) for s, v in per_solver.items()]
     modes = default_rows(results, "buckling")
     if not series and modes.empty:

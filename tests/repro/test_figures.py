@@ -413,3 +413,20 @@ def test_fixture_profiles_are_those_the_observables_store(state: str, tmp_path: 
 
     assert fs.main(store, tmp_path / "out") is not None
     assert fp.main(store, tmp_path / "out") is not None  # on ci the default ε is a point of the ε sweep
+
+
+def test_error_bars_follow_the_claims_ladder_rule() -> None:
+    """A figure's error bar is the claims' ``repro.fit.ladder_error``: the GCI of three resolved levels,
+    only the finest two (no order) when a coarser one is stored as under-resolved."""
+    import pandas as pd
+
+    from paper_figures._common import finest_level_error
+    from repro.fit import richardson
+
+    vals = [1.30, 1.10, 1.05]
+    rows = pd.DataFrame({"level": [-1, 0, 1], "lam": vals, "status": ["ok", "ok", "ok"]})
+    assert finest_level_error(rows, "lam") == pytest.approx(richardson(vals)[0])
+    rows["status"] = ["under-resolved", "ok", "ok"]
+    assert finest_level_error(rows, "lam") == pytest.approx(richardson(vals[1:])[0])
+    assert richardson(vals)[0] != pytest.approx(richardson(vals[1:])[0])
+    assert math.isnan(finest_level_error(rows.tail(1), "lam"))
