@@ -44,6 +44,7 @@ from typing import TYPE_CHECKING, Any, Callable, Iterator, Protocol
 from repro import observe_job
 from repro.observe_job import job_error_row
 from repro.versions import code_version
+from solvers import get_solver
 
 if TYPE_CHECKING:
     from repro.plan import Job
@@ -75,16 +76,26 @@ class Executor(Protocol):
     def close(self) -> None: ...
 
 
-def solve_job(job: Job) -> tuple[dict, dict, dict, bytes | None]:
+def solve_job(job: Job, release_caches: bool = False) -> tuple[dict, dict, dict, bytes | None]:
     """Solve one job where it runs (a worker): ``(row, profiles, fields, packed solution or None)``, as
-    ``solve_and_observe``."""
+    ``solve_and_observe``; ``release_caches``: then drop the solver's reuse caches
+    (``StateDispatchSolver.release_caches``: the job is the last of its solver and state in the batch)."""
     fields: dict = {}
     packed: list[bytes] = []
     # through the module, so that a test's monkeypatch of it is seen
     row, prof = observe_job.solve_and_observe(job, fields, packed)
-    if float(row.get("wall_time") or 0.0) >= 1.0:
+    if release_caches:
+        get_solver(job.solver).release_caches()
+    if float(row.get("wall_time") or 0.0) >= 1.0 or release_caches:
         release_freed_memory()
     return row, prof, fields, (packed[0] if packed else None)
+
+
+def last_of_kind(batch: list[Job], i: int) -> bool:
+    """Whether ``batch[i]`` is the last job of a run of one solver and state (the next one differs, or
+    there is none): where a serial executor releases the solver's caches (issue 22)."""
+    nxt = batch[i + 1] if i + 1 < len(batch) else None
+    return nxt is None or (nxt.solver, nxt.scene.state) != (batch[i].solver, batch[i].scene.state)
 
 
 def release_freed_memory() -> None:
@@ -159,8 +170,8 @@ class LocalExecutor:
                 for fut in as_completed(futures):
                     finish(futures[fut], *fut.result())
         else:
-            for job in batch:
-                finish(job, *solve_job(job))
+            for i, job in enumerate(batch):
+                finish(job, *solve_job(job, release_caches=last_of_kind(batch, i)))
 
     def close(self) -> None:
         """Nothing to release (a pool lives for one batch)."""

@@ -271,8 +271,9 @@ class _Notifying:
 def planned_jobs(claims: Iterable[Claim], wanted: dict[str, list[str]], tier: str) -> list[Job]:
     """The jobs of every (claim, wanted solver) pair and of their small-strain twins, without repeats:
     every job of a state other than the wrinkled one first, then the wrinkled ones, each group cheap
-    first (``plan.jobs_for``'s order).  So the claims of the planar, threshold and tension-field states,
-    judged as soon as their solves are in (``run``), do not wait for the wrinkled solves' finest level."""
+    first (by level), one solver and state after another within a level.  So the claims of the planar,
+    threshold and tension-field states, judged as soon as their solves are in (``run``), do not wait for
+    the wrinkled solves' finest level."""
     jobs: dict[Job, None] = {}
     for c in claims:
         for s in wanted[c.id]:
@@ -281,5 +282,7 @@ def planned_jobs(claims: Iterable[Claim], wanted: dict[str, list[str]], tier: st
             jobs.update(dict.fromkeys(jobs_for([c], [s], tier)))
             if needs_twin(c, s) and not late_twin(c, s):
                 jobs.update(dict.fromkeys(jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR)))
+    # NOTE: within a level, one solver's jobs of one state run together: a serial run drops a solver's
+    # reuse caches after the last job of such a run (``executors.last_of_kind``; issue 22)
     return sorted(jobs, key=lambda j: (j.scene.state == "wrinkled", j.resolution.level,
-                                       j.scene.state != "planar"))
+                                       j.scene.state != "planar", j.solver, j.scene.state))

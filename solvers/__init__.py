@@ -58,6 +58,13 @@ class StateDispatchSolver:
             sol = dataclasses.replace(sol, meta=meta)
         return sol
 
+    def release_caches(self) -> None:
+        """Drop what the solver keeps between solves for reuse (the package's ``release_caches()``, if it
+        has one): called by the harness after the last job of a run of one solver and state."""
+        hook = getattr(importlib.import_module(self._package), "release_caches", None)
+        if hook is not None:
+            hook()
+
     def __repr__(self) -> str:
         return f"<solver {self.name}: {', '.join(self.states)}>"
 

@@ -11,3 +11,12 @@ STATE_MODULES: dict[str, str] = {"planar": "planar", "buckling": "buckling", "te
 
 #: Small-strain (linear kinematics) plane-stress and plate models throughout.
 SMALL_STRAIN = True
+
+
+def release_caches() -> None:
+    """Drop the FvK Hessian structures kept for reuse across solves on one mesh
+    (``fvk_assembly.ElementAssembler``; up to ``CACHE_BYTES``).  NOTE: measured (issue 22): 525 MB stay
+    resident after a wrinkled ci 0 solve at L̃ = 8 until the next fem wrinkled mesh replaces them."""
+    from solvers.fem.fvk_assembly import ElementAssembler
+
+    ElementAssembler.clear_cache()

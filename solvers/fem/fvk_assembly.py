@@ -87,6 +87,11 @@ class ElementAssembler:
             cls._cache.pop(next(iter(cls._cache)))
         return asm
 
+    @classmethod
+    def clear_cache(cls) -> None:
+        """Forget every cached structure (``solvers.fem.release_caches``)."""
+        cls._cache.clear()
+
     @property
     def nbytes(self) -> int:
         """Bytes of the index arrays."""

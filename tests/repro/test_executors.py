@@ -310,3 +310,33 @@ def test_pool_workers_get_one_blas_thread_unless_the_user_chose(monkeypatch):
     with single_threaded_children():
         assert child_sees() == ["1", "1", "1", "3"]
     assert child_sees() == ["-", "-", "-", "3"]  # restored
+
+
+def test_a_serial_batch_releases_a_solvers_caches_after_each_run_of_its_state(monkeypatch):
+    """issue 22: the serial executor drops a solver's reuse caches (``release_caches``) after the last job
+    of a run of one solver and state, not between jobs of one run (where the cache is reused)."""
+    from repro import executors
+    from solvers import StateDispatchSolver
+
+    released: list[str] = []
+    monkeypatch.setattr(StateDispatchSolver, "release_caches", lambda self: released.append(self.name))
+    monkeypatch.setattr(observe_job, "solve_and_observe",
+                        lambda job, fields, packed: ({"wall_time": 0.0, "status": "ok"}, {}))
+    wr = [Scene(state="wrinkled", eps=e) for e in (1e-7, 2e-7)]
+    ci = Resolution("ci", -2)
+    batch = [Job("fem", wr[0], ci), Job("fem", wr[1], ci), Job("dmesh", wr[0], ci),
+             Job("fem", Scene(state="planar"), ci)]
+    seen: list[list[str]] = []
+    LocalExecutor().run_batch(batch, lambda job, *rest: seen.append(list(released)))
+    assert seen == [[], ["fem"], ["fem", "dmesh"], ["fem", "dmesh", "fem"]]
+    assert [executors.last_of_kind(batch, i) for i in range(4)] == [False, True, True, True]
+
+
+def test_fem_release_caches_empties_the_hessian_structure_cache():
+    from solvers import get_solver
+    from solvers.fem.fvk_assembly import ElementAssembler
+
+    ElementAssembler._cache[("test",)] = object()  # type: ignore[assignment]
+    get_solver("fem").release_caches()
+    assert ElementAssembler._cache == {}
+    get_solver("dmesh").release_caches()  # a solver without caches: a no-op
