@@ -41,6 +41,7 @@ __all__ = [
     "Energy",
     "MinimizeResult",
     "minimize",
+    "line_search",
     "RTOL",
     "MAX_ITERATIONS",
 ]
@@ -190,33 +191,12 @@ def minimize(
         if deadline is not None and budget_clock() > deadline:
             message = f"time budget exhausted after {it} iterations (decrement {decrement:.1e})"
             break
-        dq = s * d
-        alpha = 1.0
-        if mu == 0.0 and dec2 <= FULL_STEP_DECREMENT * energy_scale:
-            q = rx(q + dq)
-            U = problem.enthalpy(q)
-        else:
-            while True:
-                q_new = rx(q + alpha * dq)
-                U_new = problem.enthalpy(q_new)
-                if U_new <= U - ARMIJO * alpha * dec2 or alpha < 1e-10:
-                    break
-                alpha *= 0.5
-            if alpha < 1e-10:
-                message = f"line search failed at iteration {it} (decrement {decrement:.1e}, μ = {mu:.1e})"
-                break
-            if alpha == 1.0:
-                # NOTE: expansion.  In the flat valleys of the wrinkled state the energy is far from
-                # quadratic over a Newton step (as x⁴, whose Newton step reaches only 1/3 of the way),
-                # so longer steps along d are tried while they lower U.
-                for trial in EXPANSION:
-                    q_try = rx(q + trial * dq)
-                    U_try = problem.enthalpy(q_try)
-                    if U_try >= U_new:
-                        break
-                    alpha, U_new, q_new = trial, U_try, q_try
-            q = q_new
-            U = U_new
+        full = mu == 0.0 and dec2 <= FULL_STEP_DECREMENT * energy_scale
+        q_new, U_new, alpha = line_search(problem, rx, q, U, s * d, dec2, full)
+        if alpha < 1e-10:
+            message = f"line search failed at iteration {it} (decrement {decrement:.1e}, μ = {mu:.1e})"
+            break
+        q, U = q_new, U_new
         nc_t = 0.0
         theta_prev = None
         if (nc or use_theta) and mu > 0.0:
@@ -235,6 +215,35 @@ def minimize(
     return MinimizeResult(q, False, len(history), decrement, mu, message, U, history,
                           factorizations=solver.factorizations - n_fact0,
                           failed_factorizations=solver.failed - n_fail0)
+
+
+def line_search(problem: Energy, relax: Callable[[np.ndarray], np.ndarray], q: np.ndarray, U: float,
+                dq: np.ndarray, dec2: float, full: bool) -> tuple[np.ndarray, float, float]:
+    """(q', U', α) along the Newton step dq of predicted decrease dec2 = −gᵀd: Armijo backtracking from
+    α = 1 (halving), then, after an accepted full step, expansion to ``EXPANSION`` while U decreases
+    (NOTE: in the flat valleys of the wrinkled state the energy is far from quadratic over a Newton step,
+    as x⁴, whose Newton step reaches only 1/3 of the way).  ``full``: the full step unchecked (a
+    decrement under the round-off of U).  α < 1e-10: the search failed, (q, U) returned unchanged."""
+    if full:
+        q_new = relax(q + dq)
+        return q_new, problem.enthalpy(q_new), 1.0
+    alpha = 1.0
+    while True:
+        q_new = relax(q + alpha * dq)
+        U_new = problem.enthalpy(q_new)
+        if U_new <= U - ARMIJO * alpha * dec2 or alpha < 1e-10:
+            break
+        alpha *= 0.5
+    if alpha < 1e-10:
+        return q, U, alpha
+    if alpha == 1.0:
+        for trial in EXPANSION:
+            q_try = relax(q + trial * dq)
+            U_try = problem.enthalpy(q_try)
+            if U_try >= U_new:
+                break
+            alpha, U_new, q_new = trial, U_try, q_try
+    return q_new, U_new, alpha
 
 
 def lowest_eigenpair(Hs: sp.spmatrix, mu: float, factor: Factor,

@@ -27,8 +27,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from solvers.api import budget_clock
-from solvers.fem.newton import (ARMIJO, EXPANSION, FULL_STEP_DECREMENT, MAX_ITERATIONS, RTOL, Energy,
-                                MinimizeResult, negative_curvature_step)
+from solvers.fem.newton import (FULL_STEP_DECREMENT, MAX_ITERATIONS, RTOL, Energy, MinimizeResult,
+                                line_search, negative_curvature_step)
 
 __all__ = ["LDLFactor", "minimize_ldl", "DELTA"]
 
@@ -136,8 +136,8 @@ def minimize_ldl(
         if deadline is not None and budget_clock() > deadline:
             message = f"time budget exhausted after {it} iterations (decrement {decrement:.1e})"
             break
-        q, U, alpha = _line_search(problem, rx, q, U, s * d, dec2, n_neg == 0 and dec2 <= FULL_STEP_DECREMENT
-                                   * energy_scale)
+        full = n_neg == 0 and dec2 <= FULL_STEP_DECREMENT * energy_scale
+        q, U, alpha = line_search(problem, rx, q, U, s * d, dec2, full)
         if alpha < 1e-10:
             message = f"line search failed at iteration {it} (decrement {decrement:.1e}, {n_neg} negative)"
             break
@@ -150,29 +150,3 @@ def minimize_ldl(
                         "nc": nc_t})
     return MinimizeResult(q, False, len(history), decrement, 0.0, message, U, history,
                           factorizations=ldl.factorizations, failed_factorizations=ldl.failed)
-
-
-def _line_search(problem: Energy, rx: Callable[[np.ndarray], np.ndarray], q: np.ndarray, U: float,
-                 dq: np.ndarray, dec2: float, full: bool) -> tuple[np.ndarray, float, float]:
-    """(q', U', α): Armijo backtracking from α = 1, then expansion after a full step (``newton.minimize``);
-    ``full``: take the full step unchecked (a decrement under U's round-off).  α < 1e-10: failed."""
-    if full:
-        q_new = rx(q + dq)
-        return q_new, problem.enthalpy(q_new), 1.0
-    alpha = 1.0
-    while True:
-        q_new = rx(q + alpha * dq)
-        U_new = problem.enthalpy(q_new)
-        if U_new <= U - ARMIJO * alpha * dec2 or alpha < 1e-10:
-            break
-        alpha *= 0.5
-    if alpha < 1e-10:
-        return q, U, alpha
-    if alpha == 1.0:
-        for trial in EXPANSION:
-            q_try = rx(q + trial * dq)
-            U_try = problem.enthalpy(q_try)
-            if U_try >= U_new:
-                break
-            alpha, U_new, q_new = trial, U_try, q_try
-    return q_new, U_new, alpha
