@@ -15,8 +15,11 @@ SMALL_STRAIN = True
 
 def release_caches() -> None:
     """Drop the FvK Hessian structures kept for reuse across solves on one mesh
-    (``fvk_assembly.ElementAssembler``; up to ``CACHE_BYTES``).  NOTE: measured (issue 22): 525 MB stay
-    resident after a wrinkled ci 0 solve at L̃ = 8 until the next fem wrinkled mesh replaces them."""
+    (``fvk_assembly.ElementAssembler``; up to ``CACHE_BYTES``) and the ε chain's kept minima
+    (``wrinkled.eps_chain``).  NOTE: measured (issue 22): 525 MB stay resident after a wrinkled ci 0
+    solve at L̃ = 8 until the next fem wrinkled mesh replaces them."""
     from solvers.fem.fvk_assembly import ElementAssembler
+    from solvers.fem.wrinkled.eps_chain import clear_memo
 
     ElementAssembler.clear_cache()
+    clear_memo()

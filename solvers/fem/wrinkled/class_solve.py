@@ -113,11 +113,13 @@ def solve_class(
     deadline: float | None = None,
     solver: SPDSolver | None = None,
     trace: list[dict[str, Any]] | None = None,
+    start_raw: dict[str, np.ndarray] | None = None,
 ) -> ClassSolve:
     """Minimize the FvK enthalpy in the class (ζ even in x, parity ``parity_y`` in y) from scene.start,
     on the mesh sequence ``meshes`` (coarse to fine; the start is built on the first).  ``trace``, if
     given, receives one record per mesh (nodes, raw fields, U, U_plane, Newton result): a branch
-    followed across meshes, for convergence studies."""
+    followed across meshes, for convergence studies.  ``start_raw``: start instead from these raw fields
+    on the first mesh (another ε's minimum of this class: ``wrinkled.eps_chain``)."""
     t0 = time.perf_counter()
     solver = solver or SPDSolver()
     parity = "even" if parity_y == 1 else "odd"
@@ -130,7 +132,9 @@ def solve_class(
         q_plane = planar_state(problem, level_solver)
         U_plane = problem.enthalpy(q_plane)
         eps_c = math.nan
-        if raw is None:
+        if m == 0 and start_raw is not None:
+            q0, label = problem.from_raw(start_raw), "continued from another ε"
+        elif raw is None:
             mode = None
             if scene.start in ("default", "threshold"):
                 eps_c, mode = threshold_mode(problem, q_plane)

@@ -21,6 +21,7 @@ from solvers.fem.mesh import plate_nodes, tensor_triangles
 from solvers.fem.plate import HermiteSpace1D
 from solvers.fem.wrinkled.certificate import classify_branches
 from solvers.fem.wrinkled.class_solve import ClassSolve, solve_class
+from solvers.fem.wrinkled.eps_chain import solve_class_continued, uses_chain
 from solvers.fem.wrinkled.field import WrinkledField
 
 __all__ = ["Y_PARITIES", "WRINKLE_Y_SHARE", "ROWS_NEEDED", "SEQUENCE_BASE_LEVEL", "SEQUENCE_MAX_STEPS",
@@ -79,7 +80,8 @@ def solve_wrinkled(
     parities: tuple[int, ...] = Y_PARITIES,
 ) -> Solution:
     """The wrinkled state of ``scene`` (see module docstring); ``scaling`` and the perturbation seed
-    exist for the invariance test, ``parities`` to restrict the classes solved."""
+    exist for the invariance test, ``parities`` to restrict the classes solved.  On the fine tiers a
+    small ε is reached along the ε chain (``wrinkled.eps_chain``)."""
     if scene.clamp != "clamped":
         raise NotSupported("fem wrinkled: only clamped short edges (u_y = 0) are implemented")
     t0 = time.perf_counter()
@@ -87,8 +89,13 @@ def solve_wrinkled(
     meshes = [wrinkle_nodes(scene.L, r) for r in sequence_levels(resolution)]
     x, y = meshes[-1]
     solver = SPDSolver()
-    solves = [solve_class(scene, meshes, py, scaling=scaling, scale_perturbation_seed=scale_perturbation_seed,
-                          deadline=deadline, solver=solver) for py in parities]
+    if uses_chain(scene, resolution) and len(meshes) == 1 and scale_perturbation_seed is None:
+        solves = [solve_class_continued(scene, meshes[0], py, scaling=scaling, deadline=deadline,
+                                        solver=solver) for py in parities]
+    else:
+        solves = [solve_class(scene, meshes, py, scaling=scaling,
+                              scale_perturbation_seed=scale_perturbation_seed, deadline=deadline,
+                              solver=solver) for py in parities]
     return finish_wrinkled(scene, resolution, (x, y), solves, scaling=scaling, t0=t0, deadline=deadline)
 
 

@@ -1,0 +1,110 @@
+"""ε continuation of the fem wrinkled state on the fine tiers (:func:`solve_class_continued`).
+
+A class solve at a small ε from the scene's own start (the threshold mode) spends 100–200 shifted Newton
+steps finding the pattern, and on the standard tier's meshes it may not converge in 200.  From the
+minimum of a neighbouring ε (ratio 1.6) on the same mesh it takes 19–89 (measured at ci −1, ci 0 and
+standard −1: benchmarks/RESULTS_wrinkled_fem.md §13).  So on ``TIERS`` a scene with ε < ``EPS_TOP`` is
+solved along a fixed chain ε_k = EPS_TOP / RATIO^k (k = 0, 1, … while ε_k > ε), then ε itself: the
+chain's first point from the scene's own start, every later one from the previous minimum.
+
+The chain is the scene's own (a fixed grid, the same whatever else is solved), so a row does not depend
+on what the process solved before; the minima of its points are kept per process (``_MEMO``, keyed by
+mesh, scene without ε, class and ε_k) so that the scenes of an ε sweep share them — a kept point and a
+recomputed one are the same numbers (tested).  ``solvers.fem.release_caches`` drops them.  A chain point
+that does not converge ends the chain: the class is then solved from its own start, as off these tiers.
+
+NOTE: the price is the branch's history: where a neighbouring ε has another wrinkle number, the chain
+may stay on a metastable branch (ci −1 at t/W = 4e-5: 13 half-waves against the own start's 11, U 0.6 %
+of the gain higher); at ci 0 and standard −1 it found the same or a lower minimum in every measured case.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from typing import Any
+
+import numpy as np
+
+from solvers.api import Resolution, Scene
+from solvers.fem.linalg import SPDSolver
+from solvers.fem.wrinkled.class_solve import ClassSolve, solve_class
+
+__all__ = ["TIERS", "EPS_TOP", "RATIO", "chain", "uses_chain", "solve_class_continued", "clear_memo"]
+
+#: Tiers whose wrinkled solves go along the ε chain (the ci tier's ε ≥ 0.1 ε_c never would).
+TIERS = ("standard", "paper")
+#: ε of the chain's first point (0.04 ε_c at ε_c = 1e-6), and the ratio of neighbouring points (measured
+#: at 1.6; 0.04 / 1.6⁸ = 9.31e-4, the paper's smallest ε/ε_c).
+EPS_TOP = 4e-8
+RATIO = 1.6
+MEMO_SIZE = 64
+_MEMO: dict[tuple, tuple[dict[str, np.ndarray], float]] = {}
+
+
+def chain(eps: float) -> list[float]:
+    """The ε of the chain to ``eps``: EPS_TOP / RATIO^k while above ε (to 1e-6 relative), then ε."""
+    points = []
+    k = 0
+    while (e := EPS_TOP / RATIO**k) > eps * (1.0 + 1e-6):
+        points.append(e)
+        k += 1
+    return points + [eps]
+
+
+def uses_chain(scene: Scene, resolution: Resolution) -> bool:
+    """Whether the solve of ``scene`` goes along the ε chain: a fine tier, the default start, ε < EPS_TOP."""
+    return resolution.tier in TIERS and scene.start == "default" and 0.0 < scene.eps < EPS_TOP
+
+
+def clear_memo() -> None:
+    """Forget the kept chain minima."""
+    _MEMO.clear()
+
+
+def _key(scene: Scene, mesh: tuple[np.ndarray, np.ndarray], parity_y: int, eps: float, scaling: str) -> tuple:
+    others = {k: v for k, v in scene.as_dict().items() if k != "eps"}  # the scene without its ε
+    return (mesh[0].tobytes(), mesh[1].tobytes(), json.dumps(others, sort_keys=True, default=repr), parity_y,
+            float(eps), scaling)
+
+
+def solve_class_continued(scene: Scene, mesh: tuple[np.ndarray, np.ndarray], parity_y: int, *,
+                          scaling: str = "jacobi", deadline: float | None = None,
+                          solver: SPDSolver | None = None) -> ClassSolve:
+    """The class solve of ``scene`` on ``mesh`` at the end of its ε chain (module docstring); its
+    ``info`` counts the chain's points solved here and their Newton steps (``eps_chain_*``)."""
+    points = chain(scene.eps)
+    raw: dict[str, np.ndarray] | None = None
+    eps_c = float("nan")
+    solved, steps = 0, 0
+    for i, e in enumerate(points):
+        last = i == len(points) - 1
+        key = _key(scene, mesh, parity_y, e, scaling)
+        if not last and key in _MEMO:
+            raw, eps_c = _MEMO[key]
+            continue
+        cs = solve_class(scene.replace(eps=e), [mesh], parity_y, scaling=scaling, deadline=deadline,
+                         solver=solver, start_raw=raw)
+        solved, steps = solved + 1, steps + cs.result.iterations
+        if i == 0:
+            eps_c = cs.eps_c
+        if not cs.result.converged:
+            if last:
+                break
+            own = solve_class(scene, [mesh], parity_y, scaling=scaling, deadline=deadline, solver=solver)
+            return _noted(own, own.eps_c, f"ε chain stopped at ε = {e:.4g} ({cs.result.message}); own start",
+                          solved, steps)
+        raw = cs.raw
+        if not last:
+            while len(_MEMO) >= MEMO_SIZE:
+                _MEMO.pop(next(iter(_MEMO)))
+            _MEMO[key] = (raw, eps_c)
+    how = f"continued in ε from {points[0]:.4g} over {len(points) - 1} points" if len(points) > 1 else ""
+    return _noted(cs, eps_c, how, solved, steps)
+
+
+def _noted(cs: ClassSolve, eps_c: float, how: str, solved: int, steps: int) -> ClassSolve:
+    info: dict[str, Any] = {**cs.info, "eps_chain_points_solved": float(solved),
+                            "eps_chain_iterations": float(steps)}
+    label = f"{cs.label} ({how})" if how else cs.label
+    return dataclasses.replace(cs, eps_c=eps_c, info=info, label=label)
