@@ -25,8 +25,8 @@ from solvers.fem.wrinkled.eps_chain import solve_class_continued, uses_chain
 from solvers.fem.wrinkled.field import WrinkledField
 
 __all__ = ["Y_PARITIES", "WRINKLE_Y_SHARE", "ROWS_NEEDED", "SEQUENCE_BASE_LEVEL", "SEQUENCE_MAX_STEPS",
-           "TIME_BUDGET", "wrinkle_nodes", "sequence_levels", "solve_wrinkled", "best_branch",
-           "finish_wrinkled", "solve"]
+           "TIME_BUDGET", "FINE_TIER_BUDGET", "time_budget", "wrinkle_nodes", "sequence_levels",
+           "solve_wrinkled", "best_branch", "finish_wrinkled", "solve"]
 
 #: y-parities of ζ solved (ζ even in x throughout; see module docstring).
 Y_PARITIES = (1, -1)
@@ -54,8 +54,17 @@ ROWS_NEEDED = 10.8
 SEQUENCE_BASE_LEVEL = -2
 SEQUENCE_MAX_STEPS = 0
 #: Cost bound of one solve (CPU s of the solving thread, ``solvers.api.budget_clock``; all classes); a
-#: solve that runs out returns converged = False.
+#: solve that runs out returns converged = False.  ``FINE_TIER_BUDGET`` on the standard and paper tiers,
+#: whose solves are computed once and archived (issue 20): the ε chain of the benchmark scene on
+#: standard −1 is ≈ 340 CPU s per class (RESULTS_wrinkled_fem.md §13), beyond the ci bound for two.
 TIME_BUDGET = 600.0
+FINE_TIER_BUDGET = 3600.0
+
+
+def time_budget(resolution: Resolution) -> float:
+    """The cost bound of a solve on ``resolution``: ``TIME_BUDGET``, or on the fine tiers the larger of it
+    and ``FINE_TIER_BUDGET``."""
+    return TIME_BUDGET if resolution.tier not in ("standard", "paper") else max(TIME_BUDGET, FINE_TIER_BUDGET)
 
 
 def wrinkle_nodes(L: float, resolution: Resolution) -> tuple[np.ndarray, np.ndarray]:
@@ -85,7 +94,7 @@ def solve_wrinkled(
     if scene.clamp != "clamped":
         raise NotSupported("fem wrinkled: only clamped short edges (u_y = 0) are implemented")
     t0 = time.perf_counter()
-    deadline = budget_clock() + TIME_BUDGET  # CPU seconds of this thread (solvers.api.budget_clock)
+    deadline = budget_clock() + time_budget(resolution)  # CPU s of this thread (api.budget_clock)
     meshes = [wrinkle_nodes(scene.L, r) for r in sequence_levels(resolution)]
     x, y = meshes[-1]
     solver = SPDSolver()

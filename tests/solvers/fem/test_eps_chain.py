@@ -57,3 +57,10 @@ def test_the_driver_goes_along_the_chain_on_the_standard_tier(monkeypatch):
     assert sol.diagnostics["eps_chain_points_solved_y_even"] == pytest.approx(2.0)
     ci = driver.solve_wrinkled(TARGET, Resolution("ci", -2), parities=(1,))
     assert "continued in ε" not in ci.meta.message
+
+
+def test_the_fine_tiers_have_the_larger_cost_bound(monkeypatch):
+    assert driver.time_budget(Resolution("ci", 0)) == driver.TIME_BUDGET
+    assert driver.time_budget(Resolution("standard", -1)) == driver.FINE_TIER_BUDGET > driver.TIME_BUDGET
+    monkeypatch.setattr(driver, "TIME_BUDGET", 5000.0)  # a study's larger bound is kept everywhere
+    assert driver.time_budget(Resolution("standard", -1)) == 5000.0
