@@ -116,8 +116,16 @@ def test_cluster_loggers_silenced_on_shutdown_then_restored(caplog):
 @pytest.mark.slow
 def test_local_cluster_workers_ignore_ctrl_c():
     """The terminal's Ctrl-C goes to the whole process group: the LocalCluster's worker processes must
-    ignore it (this process reports the interrupt in one line and shuts them down)."""
-    with DaskExecutor(n_workers=1, processes=True) as ex:
-        seen = ex.client.run(lambda: signal.getsignal(signal.SIGINT) == signal.SIG_IGN)
-        assert list(seen.values()) == [True]
-        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    ignore it (this process reports the interrupt in one line and shuts them down).
+
+    NOTE: Python's own handler is installed first: a test run started in the background of a
+    non-interactive shell (``nohup … &``) inherits SIGINT ignored, and the check is that the executor
+    leaves this process's handler alone, whatever the launch."""
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with DaskExecutor(n_workers=1, processes=True) as ex:
+            seen = ex.client.run(lambda: signal.getsignal(signal.SIGINT) == signal.SIG_IGN)
+            assert list(seen.values()) == [True]
+            assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, inherited)
