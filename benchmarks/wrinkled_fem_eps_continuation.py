@@ -17,25 +17,10 @@ import sys
 import time
 
 from solvers.api import Resolution, Scene
-from solvers.fem.fvk import FvKProblem, state_parities
-from solvers.fem.linalg import SPDSolver
-from solvers.fem.newton import minimize
+from solvers.fem.fvk import FvKProblem
 from solvers.fem.wrinkled import class_solve as C
 from solvers.fem.wrinkled import wrinkle_nodes
 from solvers.fem.wrinkled.field import WrinkledField, wrinkle_count
-
-
-def continued(scene: Scene, mesh, py: int, raw: dict) -> tuple:
-    """minimize from ``raw`` (another ε's minimum on this mesh), as solve_class does from its start."""
-    x, y = mesh
-    p = FvKProblem(x, y, nu=scene.nu, T=scene.T, B=scene.bending_modulus, loading=scene.loading,
-                   parities=state_parities(1, py))
-    solver = SPDSolver()
-    relax = C.in_plane_relaxation(p, solver) if C.IN_PLANE_RELAXATION else None
-    q0 = relax(p.from_raw(raw)) if relax else p.from_raw(raw)
-    res = minimize(p, q0, C._scale(p, "jacobi", None), energy_scale=C.energy_scale(scene), solver=solver,
-                   relax=relax)
-    return p, res
 
 
 def pattern(p: FvKProblem, res, mesh) -> tuple[float, int]:
@@ -61,7 +46,8 @@ def main() -> None:
                     cs = C.solve_class(scene, [mesh], py)
                     p, res = cs.problem, cs.result
                 else:
-                    p, res = continued(scene, mesh, py, raw)
+                    cs = C.solve_class(scene, [mesh], py, start_raw=raw)  # from the previous ε's minimum
+                    p, res = cs.problem, cs.result
                 print(json.dumps({"eps": eps, "tier": tier, "level": level, "py": py, "start": start,
                                   "its": res.iterations,
                                   "fact": res.factorizations, "failed": res.failed_factorizations,

@@ -42,6 +42,7 @@ __all__ = [
     "MinimizeResult",
     "minimize",
     "line_search",
+    "stop_reason",
     "RTOL",
     "MAX_ITERATIONS",
 ]
@@ -185,11 +186,7 @@ def minimize(
                 history.append({"U": U, "decrement": decrement, "mu": 0.0, "alpha": 0.0})
                 return MinimizeResult(q, True, it, decrement, 0.0, "converged", U, history, factor, Hs,
                                       solver.factorizations - n_fact0, solver.failed - n_fail0)
-        if it == max_iterations:
-            message = f"not converged after {max_iterations} iterations (decrement {decrement:.1e})"
-            break
-        if deadline is not None and budget_clock() > deadline:
-            message = f"time budget exhausted after {it} iterations (decrement {decrement:.1e})"
+        if message := stop_reason(it, max_iterations, deadline, decrement):
             break
         full = mu == 0.0 and dec2 <= FULL_STEP_DECREMENT * energy_scale
         q_new, U_new, alpha = line_search(problem, rx, q, U, s * d, dec2, full)
@@ -215,6 +212,16 @@ def minimize(
     return MinimizeResult(q, False, len(history), decrement, mu, message, U, history,
                           factorizations=solver.factorizations - n_fact0,
                           failed_factorizations=solver.failed - n_fail0)
+
+
+def stop_reason(it: int, max_iterations: int, deadline: float | None, decrement: float) -> str:
+    """Why a minimization stops before the step of iteration ``it`` ("" to go on): the iteration cap, or
+    the time budget (``deadline`` on ``solvers.api.budget_clock``)."""
+    if it == max_iterations:
+        return f"not converged after {max_iterations} iterations (decrement {decrement:.1e})"
+    if deadline is not None and budget_clock() > deadline:
+        return f"time budget exhausted after {it} iterations (decrement {decrement:.1e})"
+    return ""
 
 
 def line_search(problem: Energy, relax: Callable[[np.ndarray], np.ndarray], q: np.ndarray, U: float,

@@ -26,9 +26,8 @@ from typing import Any, Callable
 import numpy as np
 import scipy.sparse as sp
 
-from solvers.api import budget_clock
 from solvers.fem.newton import (FULL_STEP_DECREMENT, MAX_ITERATIONS, RTOL, Energy, MinimizeResult,
-                                line_search, negative_curvature_step)
+                                line_search, negative_curvature_step, stop_reason)
 
 __all__ = ["LDLFactor", "minimize_ldl", "DELTA"]
 
@@ -130,11 +129,7 @@ def minimize_ldl(
                 history.append({"U": U, "decrement": decrement, "mu": 0.0, "alpha": 0.0, "negative": 0})
                 return MinimizeResult(q, True, it, decrement, 0.0, "converged", U, history,
                                       lambda b, F=F: F(b), Hs, ldl.factorizations, ldl.failed)
-        if it == max_iterations:
-            message = f"not converged after {max_iterations} iterations (decrement {decrement:.1e})"
-            break
-        if deadline is not None and budget_clock() > deadline:
-            message = f"time budget exhausted after {it} iterations (decrement {decrement:.1e})"
+        if message := stop_reason(it, max_iterations, deadline, decrement):
             break
         full = n_neg == 0 and dec2 <= FULL_STEP_DECREMENT * energy_scale
         q, U, alpha = line_search(problem, rx, q, U, s * d, dec2, full)

@@ -21,6 +21,8 @@ from solvers.fem.mesh import plate_nodes, tensor_triangles
 from solvers.fem.plate import HermiteSpace1D
 from solvers.fem.wrinkled.certificate import classify_branches
 from solvers.fem.wrinkled.class_solve import ClassSolve, solve_class
+# FINE_TIERS: the tiers whose solves are computed once and archived (they also go along the ε chain)
+from solvers.fem.wrinkled.eps_chain import TIERS as FINE_TIERS
 from solvers.fem.wrinkled.eps_chain import solve_class_continued, uses_chain
 from solvers.fem.wrinkled.field import WrinkledField
 
@@ -64,7 +66,7 @@ FINE_TIER_BUDGET = 3600.0
 def time_budget(resolution: Resolution) -> float:
     """The cost bound of a solve on ``resolution``: ``TIME_BUDGET``, or on the fine tiers the larger of it
     and ``FINE_TIER_BUDGET``."""
-    return TIME_BUDGET if resolution.tier not in ("standard", "paper") else max(TIME_BUDGET, FINE_TIER_BUDGET)
+    return TIME_BUDGET if resolution.tier not in FINE_TIERS else max(TIME_BUDGET, FINE_TIER_BUDGET)
 
 
 def wrinkle_nodes(L: float, resolution: Resolution) -> tuple[np.ndarray, np.ndarray]:
