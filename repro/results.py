@@ -282,6 +282,7 @@ class Store:
         """Delete the temporary files a killed writer left in the folder and its sub-folders (ours only:
         ``repro.archive.TEMP_GLOBS``, older than ``before`` (default: now) and held by no live writer)."""
         subs = [self.root / d for d in ("profiles", "fields", "solutions")]
+        subs += sorted(p for p in (self.root / "keep").glob("*") if p.is_dir())  # repro.solver_keep
         return clean_temporaries([self.root, *subs], time.time() if before is None else before)
 
     def free_bytes(self) -> int:

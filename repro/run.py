@@ -20,9 +20,11 @@ from repro.claims import CLAIMS, Claim, select
 from repro.evaluate import ClaimResult, evaluate
 from repro.execute import results_dir, run_jobs, solve_and_observe
 from repro.executors import Executor, LocalExecutor
+from repro.job_process import ARCHIVED_TIERS
 from repro.plan import LADDER, SMALL_STRAIN_FACTOR, Job, claim_scenes, jobs_for, resolution_for
 from repro.results import ResultsError, Store
 from repro.states import claim_state
+from repro.solver_keep import keep_folders
 from repro.versions import code_versions
 from solvers import SOLVER_NAMES, get_solver
 
@@ -116,11 +118,14 @@ def run(expr: str | None = None, tier: str = "ci", solvers: Iterable[str] = SOLV
     each.  ``executor`` runs the solves (``repro.executors``: default local with ``n_workers`` processes;
     a ``DaskExecutor`` for a cluster); the caller closes it.  On the standard tier the store's manifest
     (``results/standard/ARCHIVE.json``, ``repro.archive_audit``) is rewritten at the end, interrupted or
-    not, so that the store can be committed as it is.
+    not, so that the store can be committed as it is.  On the archived tiers the solvers keep what a
+    resumed run may reuse (the fem ε chain's minima) in ``<store>/keep/`` (``repro.solver_keep``).
     """
     store = Store(results_dir(tier, base))
+    solvers = tuple(solvers)
     try:
-        return _run(store, expr, tier, tuple(solvers), n_workers, quiet, executor)
+        with keep_folders(store.root, tier, solvers):  # the archived tiers' kept intermediates
+            return _run(store, expr, tier, solvers, n_workers, quiet, executor)
     finally:
         if tier == "standard":  # the committed store is sealed at the end of every sitting
             _seal(store)
@@ -283,6 +288,10 @@ def planned_jobs(claims: Iterable[Claim], wanted: dict[str, list[str]], tier: st
             if needs_twin(c, s) and not late_twin(c, s):
                 jobs.update(dict.fromkeys(jobs_for([c], [s], tier, SMALL_STRAIN_FACTOR)))
     # NOTE: within a level, one solver's jobs of one state run together: a serial run drops a solver's
-    # reuse caches after the last job of such a run (``executors.last_of_kind``; issue 22)
+    # reuse caches after the last job of such a run (``executors.last_of_kind``; issue 22).  On the
+    # archived tiers the largest ε first: a scene's ε chain (fem) is the start of every smaller ε's, so
+    # rows land one by one instead of all at the end of the smallest ε's chain.
+    archived = tier in ARCHIVED_TIERS
     return sorted(jobs, key=lambda j: (j.scene.state == "wrinkled", j.resolution.level,
-                                       j.scene.state != "planar", j.solver, j.scene.state))
+                                       j.scene.state != "planar", j.solver, j.scene.state,
+                                       -j.scene.eps if archived else 0.0))

@@ -12,6 +12,12 @@ STATE_MODULES: dict[str, str] = {"planar": "planar", "buckling": "buckling", "te
 #: Small-strain (linear kinematics) plane-stress and plate models throughout.
 SMALL_STRAIN = True
 
+#: Environment variable through which the harness names a folder where this solver keeps, across
+#: processes, what a later solve of the same code may reuse: the ε chain's minima on the archived tiers
+#: (``wrinkled.eps_chain``; ``repro.solver_keep`` sets ``RIBBON_REPRO_KEEP_<SOLVER>``, one folder per
+#: code version).
+KEEP_VARIABLE = "RIBBON_REPRO_KEEP_FEM"
+
 
 def release_caches() -> None:
     """Drop the FvK Hessian structures kept for reuse across solves on one mesh

@@ -19,7 +19,7 @@ import numpy as np
 from solvers.api import Scene
 from solvers.fem.fvk import FvKProblem, state_parities
 from solvers.fem.linalg import SPDSolver, condition_estimate
-from solvers.fem.newton import MinimizeResult, minimize
+from solvers.fem.newton import MAX_ITERATIONS, MinimizeResult, minimize
 from solvers.fem.wrinkled.field import prolong
 from solvers.fem.wrinkled.starts import planar_state, relaxed_start, seed_zeta, threshold_mode
 
@@ -114,12 +114,14 @@ def solve_class(
     solver: SPDSolver | None = None,
     trace: list[dict[str, Any]] | None = None,
     start_raw: dict[str, np.ndarray] | None = None,
+    max_iterations: int = MAX_ITERATIONS,
 ) -> ClassSolve:
     """Minimize the FvK enthalpy in the class (ζ even in x, parity ``parity_y`` in y) from scene.start,
     on the mesh sequence ``meshes`` (coarse to fine; the start is built on the first).  ``trace``, if
     given, receives one record per mesh (nodes, raw fields, U, U_plane, Newton result): a branch
     followed across meshes, for convergence studies.  ``start_raw``: start instead from these raw fields
-    on the first mesh (another ε's minimum of this class: ``wrinkled.eps_chain``)."""
+    on the first mesh (another ε's minimum of this class: ``wrinkled.eps_chain``); ``max_iterations``:
+    the Newton steps allowed on each mesh."""
     t0 = time.perf_counter()
     solver = solver or SPDSolver()
     parity = "even" if parity_y == 1 else "odd"
@@ -145,7 +147,7 @@ def solve_class(
         s = _scale(problem, scaling, scale_perturbation_seed)
         relax = in_plane_relaxation(problem, level_solver) if IN_PLANE_RELAXATION else None
         res = minimize(problem, q0, s, energy_scale=energy_scale(scene), deadline=deadline,
-                       solver=level_solver, relax=relax)
+                       solver=level_solver, relax=relax, max_iterations=max_iterations)
         info[f"iterations_mesh_{m}"] = float(res.iterations)
         raw = problem.raw(res.q)
         if trace is not None:

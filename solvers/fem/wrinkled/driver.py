@@ -59,8 +59,13 @@ SEQUENCE_MAX_STEPS = 0
 #: solve that runs out returns converged = False.  ``FINE_TIER_BUDGET`` on the standard and paper tiers,
 #: whose solves are computed once and archived (issue 20): the ε chain of the benchmark scene on
 #: standard −1 is ≈ 340 CPU s per class (RESULTS_wrinkled_fem.md §13), beyond the ci bound for two.
+#: NOTE: 12 h there, because a stored row is final for its code version: a solve cut by the budget is
+#: archived as not converged, while one stopped with the run (SIGTERM at a sitting's end) stores nothing
+#: and resumes its ε chain from the kept minima (``eps_chain``, "Across processes").  The archived rows at
+#: standard −1 took up to 2488 CPU s under load with the 200-step cap; a level-0 chain (4× the unknowns,
+#: up to 600 steps per point) is hours.  The bound is for a runaway solve only.
 TIME_BUDGET = 600.0
-FINE_TIER_BUDGET = 3600.0
+FINE_TIER_BUDGET = 12 * 3600.0
 
 
 def time_budget(resolution: Resolution) -> float:

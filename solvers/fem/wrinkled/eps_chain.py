@@ -13,6 +13,22 @@ mesh, scene without ε, class and ε_k) so that the scenes of an ε sweep share 
 recomputed one are the same numbers (tested).  ``solvers.fem.release_caches`` drops them.  A chain point
 that does not converge ends the chain: the class is then solved from its own start, as off these tiers.
 
+Across processes: where the environment names a folder (``solvers.fem.KEEP_VARIABLE``, set by the
+harness on the archived tiers, one folder per fem code version: ``repro.solver_keep``), every converged
+chain point is also written there (``<sha1 of the key>.npz``, atomically) and read back before it is
+solved, so that a run stopped at the end of a sitting resumes its chains where they stopped (a level-0
+chain is hours of steps).  A file that is absent, unreadable or for another key is recomputed.  The
+folder's minima are this code's only if the folder is this code version's: the harness's part.
+
+On these tiers a class solve may take ``MAX_ITERATIONS`` Newton steps (the ci tier's solves keep
+``newton.MAX_ITERATIONS`` = 200).  NOTE: measured (``benchmarks/wrinkled_fem_chain_ratio.py``, standard
+−2, L̃ = 8, T̃ = 0.01, y-even): between neighbouring chain points the pattern reorganizes (λ ∝ ε^(1/4)
+changes by 12 % per point at ratio 1.6, a few wrinkles more across the width) and Newton crawls through
+it, 20–200 steps per point (172 at 6.1e-9; 200 and not converged at 2.38e-9), about the same total
+for any ratio (4e-8 → 2e-9: 897, 790 and 746 steps at ratios 1.25, 1.6 and 2.5, with one or two points
+stopped at 200); the archived standard −1 rows at ε = 2e-9 and 3.7e-9 stopped at the 200-step cap from
+the chain point next to them.
+
 NOTE: the price is the branch's history: where a neighbouring ε has another wrinkle number, the chain
 may stay on a metastable branch (ci −1 at t/W = 4e-5: 13 half-waves against the own start's 11, U 0.6 %
 of the gain higher); at ci 0 and standard −1 it found the same or a lower minimum in every measured case.
@@ -21,16 +37,23 @@ of the gain higher); at ci 0 and standard −1 it found the same or a lower mini
 from __future__ import annotations
 
 import dataclasses
+import fcntl
+import hashlib
 import json
+import os
+import zipfile
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from solvers.api import Resolution, Scene
+from solvers.fem import KEEP_VARIABLE
 from solvers.fem.linalg import SPDSolver
 from solvers.fem.wrinkled.class_solve import ClassSolve, solve_class
 
-__all__ = ["TIERS", "EPS_TOP", "RATIO", "chain", "uses_chain", "solve_class_continued", "clear_memo"]
+__all__ = ["TIERS", "EPS_TOP", "RATIO", "MAX_ITERATIONS", "chain", "uses_chain", "solve_class_continued",
+           "clear_memo"]
 
 #: Tiers whose wrinkled solves go along the ε chain (the ci tier's ε ≥ 0.1 ε_c never would).
 TIERS = ("standard", "paper")
@@ -39,6 +62,8 @@ TIERS = ("standard", "paper")
 EPS_TOP = 4e-8
 RATIO = 1.6
 MEMO_SIZE = 64
+#: Newton steps allowed to each class solve along the chain (module docstring, NOTE).
+MAX_ITERATIONS = 600
 _MEMO: dict[tuple, tuple[dict[str, np.ndarray], float]] = {}
 
 
@@ -80,27 +105,89 @@ def solve_class_continued(scene: Scene, mesh: tuple[np.ndarray, np.ndarray], par
     for i, e in enumerate(points):
         last = i == len(points) - 1
         key = _key(scene, mesh, parity_y, e, scaling)
-        if not last and key in _MEMO:
-            raw, eps_c = _MEMO[key]
+        if not last and (kept := _kept(key)) is not None:
+            raw, eps_c = kept
             continue
         cs = solve_class(scene.replace(eps=e), [mesh], parity_y, scaling=scaling, deadline=deadline,
-                         solver=solver, start_raw=raw)
+                         solver=solver, start_raw=raw, max_iterations=MAX_ITERATIONS)
         solved, steps = solved + 1, steps + cs.result.iterations
         if i == 0:
             eps_c = cs.eps_c
         if not cs.result.converged:
             if last:
                 break
-            own = solve_class(scene, [mesh], parity_y, scaling=scaling, deadline=deadline, solver=solver)
+            own = solve_class(scene, [mesh], parity_y, scaling=scaling, deadline=deadline, solver=solver,
+                              max_iterations=MAX_ITERATIONS)
             return _noted(own, own.eps_c, f"ε chain stopped at ε = {e:.4g} ({cs.result.message}); own start",
                           solved, steps)
         raw = cs.raw
         if not last:
-            while len(_MEMO) >= MEMO_SIZE:
-                _MEMO.pop(next(iter(_MEMO)))
-            _MEMO[key] = (raw, eps_c)
+            _keep(key, raw, eps_c)
     how = f"continued in ε from {points[0]:.4g} over {len(points) - 1} points" if len(points) > 1 else ""
     return _noted(cs, eps_c, how, solved, steps)
+
+
+def _digest(key: tuple) -> str:
+    h = hashlib.sha1()
+    for part in key:
+        h.update(part if isinstance(part, bytes) else repr(part).encode())
+        h.update(b"\0")
+    return h.hexdigest()
+
+
+def _description(key: tuple) -> str:
+    """The key without its mesh bytes (their digest is the file name), to check a file against."""
+    return json.dumps([repr(p) for p in key[2:]] + [len(key[0]), len(key[1])])
+
+
+def _keep_path(key: tuple) -> Path | None:
+    folder = os.environ.get(KEEP_VARIABLE)
+    return Path(folder) / f"{_digest(key)}.npz" if folder else None
+
+
+def _kept(key: tuple) -> tuple[dict[str, np.ndarray], float] | None:
+    """A chain point's kept minimum: this process's, else the keep folder's, else None."""
+    if key in _MEMO:
+        return _MEMO[key]
+    path = _keep_path(key)
+    if path is None or not path.is_file():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            if str(z["description"]) != _description(key):
+                return None
+            kept = ({k[4:]: np.array(z[k]) for k in z.files if k.startswith("raw_")}, float(z["eps_c"]))
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+        return None  # damaged or half-written by another writer: recomputed
+    _remember(key, kept)
+    return kept
+
+
+def _remember(key: tuple, kept: tuple[dict[str, np.ndarray], float]) -> None:
+    while len(_MEMO) >= MEMO_SIZE:
+        _MEMO.pop(next(iter(_MEMO)))
+    _MEMO[key] = kept
+
+
+def _keep(key: tuple, raw: dict[str, np.ndarray], eps_c: float) -> None:
+    """Keep a converged chain point in this process and, if the environment names one, in the folder
+    (written to ``.<name>.<pid>.tmp``, locked while written, then renamed: a reader never sees half a
+    file, and the harness's clean-up of killed writers' temporaries knows the name)."""
+    _remember(key, (raw, eps_c))
+    path = _keep_path(key)
+    if path is None:
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "wb") as f:
+            fcntl.flock(f, fcntl.LOCK_EX)
+            np.savez(f, description=np.array(_description(key)), eps_c=np.array(eps_c),
+                     **{f"raw_{k}": v for k, v in raw.items()})
+            f.flush()
+            os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def _noted(cs: ClassSolve, eps_c: float, how: str, solved: int, steps: int) -> ClassSolve:

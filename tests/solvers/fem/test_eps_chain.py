@@ -62,5 +62,64 @@ def test_the_driver_goes_along_the_chain_on_the_standard_tier(monkeypatch):
 def test_the_fine_tiers_have_the_larger_cost_bound(monkeypatch):
     assert driver.time_budget(Resolution("ci", 0)) == driver.TIME_BUDGET
     assert driver.time_budget(Resolution("standard", -1)) == driver.FINE_TIER_BUDGET > driver.TIME_BUDGET
-    monkeypatch.setattr(driver, "TIME_BUDGET", 5000.0)  # a study's larger bound is kept everywhere
-    assert driver.time_budget(Resolution("standard", -1)) == 5000.0
+    larger = 2 * driver.FINE_TIER_BUDGET
+    monkeypatch.setattr(driver, "TIME_BUDGET", larger)  # a study's larger bound is kept everywhere
+    assert driver.time_budget(Resolution("standard", -1)) == larger
+
+
+def test_chain_minima_kept_in_the_folder_serve_another_process_with_the_same_numbers(tmp_path, monkeypatch):
+    """Across processes (a run resumed in a later sitting): the folder named by ``KEEP_VARIABLE`` holds
+    every converged chain point; a process with an empty memo reads it back bit for bit, and a damaged
+    file or one written for another key is recomputed, never used."""
+    from solvers.fem import KEEP_VARIABLE
+
+    monkeypatch.setenv(KEEP_VARIABLE, str(tmp_path / "keep"))
+    mesh = MESH[0]
+    EC.clear_memo()
+    cold = EC.solve_class_continued(TARGET, mesh, 1)
+    files = sorted((tmp_path / "keep").iterdir())
+    assert [f.suffix for f in files] == [".npz"]  # EPS_TOP's minimum; the scene's own ε is not a chain point
+    EC.clear_memo()  # what a new process has
+    warm = EC.solve_class_continued(TARGET, mesh, 1)
+    assert warm.info["eps_chain_points_solved"] == 1
+    assert warm.energy == cold.energy and warm.eps_c == cold.eps_c
+    assert all(np.array_equal(warm.raw[k], cold.raw[k]) for k in cold.raw)
+
+    files[0].write_bytes(b"half a file")  # damaged: recomputed and rewritten
+    EC.clear_memo()
+    again = EC.solve_class_continued(TARGET, mesh, 1)
+    assert again.info["eps_chain_points_solved"] == 2 and again.energy == cold.energy
+    with np.load(files[0]) as z:
+        assert float(z["eps_c"]) == cold.eps_c
+        other = {k: z[k] for k in z.files}
+    other["description"] = np.array("another key")
+    np.savez(files[0], **other)
+    EC.clear_memo()
+    assert EC.solve_class_continued(TARGET, mesh, 1).info["eps_chain_points_solved"] == 2
+    assert sorted(p.name for p in (tmp_path / "keep").iterdir()) == [files[0].name]  # no temporaries left
+    EC.clear_memo()
+
+
+def test_without_the_variable_nothing_is_written(tmp_path, monkeypatch):
+    from solvers.fem import KEEP_VARIABLE
+
+    monkeypatch.delenv(KEEP_VARIABLE, raising=False)
+    monkeypatch.chdir(tmp_path)
+    EC.clear_memo()
+    EC.solve_class_continued(TARGET, MESH[0], 1)
+    assert list(tmp_path.iterdir()) == []
+    EC.clear_memo()
+
+
+def test_the_chain_allows_the_fine_tiers_more_newton_steps(monkeypatch):
+    """Each class solve along the chain gets ``EC.MAX_ITERATIONS`` steps (the ci tier: newton's 200)."""
+    from solvers.fem import newton
+
+    seen = []
+    real = EC.solve_class
+    monkeypatch.setattr(EC, "solve_class",
+                        lambda *a, **k: seen.append(k.get("max_iterations")) or real(*a, **k))
+    EC.clear_memo()
+    EC.solve_class_continued(TARGET, MESH[0], 1)
+    assert seen == [EC.MAX_ITERATIONS] * 2 and EC.MAX_ITERATIONS > newton.MAX_ITERATIONS
+    EC.clear_memo()
