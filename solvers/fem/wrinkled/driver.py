@@ -23,7 +23,7 @@ from solvers.fem.wrinkled.certificate import classify_branches
 from solvers.fem.wrinkled.class_solve import ClassSolve, solve_class
 # FINE_TIERS: the tiers whose solves are computed once and archived (they also go along the ε chain)
 from solvers.fem.wrinkled.eps_chain import TIERS as FINE_TIERS
-from solvers.fem.wrinkled.eps_chain import solve_class_continued, uses_chain
+from solvers.fem.wrinkled.eps_chain import solve_class_fine, uses_chain
 from solvers.fem.wrinkled.field import WrinkledField
 
 __all__ = ["Y_PARITIES", "WRINKLE_Y_SHARE", "ROWS_NEEDED", "SEQUENCE_BASE_LEVEL", "SEQUENCE_MAX_STEPS",
@@ -97,7 +97,8 @@ def solve_wrinkled(
 ) -> Solution:
     """The wrinkled state of ``scene`` (see module docstring); ``scaling`` and the perturbation seed
     exist for the invariance test, ``parities`` to restrict the classes solved.  On the fine tiers a
-    small ε is reached along the ε chain (``wrinkled.eps_chain``)."""
+    small ε is reached along the ε chain, and a level above standard −1 nested on the level below
+    (``wrinkled.eps_chain.solve_class_fine``)."""
     if scene.clamp != "clamped":
         raise NotSupported("fem wrinkled: only clamped short edges (u_y = 0) are implemented")
     t0 = time.perf_counter()
@@ -106,8 +107,8 @@ def solve_wrinkled(
     x, y = meshes[-1]
     solver = SPDSolver()
     if uses_chain(scene, resolution) and len(meshes) == 1 and scale_perturbation_seed is None:
-        solves = [solve_class_continued(scene, meshes[0], py, scaling=scaling, deadline=deadline,
-                                        solver=solver) for py in parities]
+        solves = [solve_class_fine(scene, resolution, lambda r: wrinkle_nodes(scene.L, r), py,
+                                   scaling=scaling, deadline=deadline, solver=solver) for py in parities]
     else:
         solves = [solve_class(scene, meshes, py, scaling=scaling,
                               scale_perturbation_seed=scale_perturbation_seed, deadline=deadline,

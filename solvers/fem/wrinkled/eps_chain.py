@@ -29,6 +29,14 @@ for any ratio (4e-8 → 2e-9: 897, 790 and 746 steps at ratios 1.25, 1.6 and 2.5
 stopped at 200); the archived standard −1 rows at ε = 2e-9 and 3.7e-9 stopped at the 200-step cap from
 the chain point next to them.
 
+Nested: a level above ``NESTED_BASE_LEVEL`` (standard 0, paper …) does not go along the chain on its
+own mesh: it starts from the level below's minimum at the scene's own ε, prolonged (nested iteration,
+issue 19), and that minimum is the level below's row's own class solve (kept, so a level-0 solve after
+the level −1 row costs only its own steps).  NOTE: measured (``benchmarks/wrinkled_fem_nested_fine.py``,
+L̃ = 8, T̃ = 0.01, y-even; counts, load 3–6): at ε = 1.5e-8 the chain on standard −1 takes 297 steps
+(118 + 58 + 95 + 26) and the prolonged level-0 Newton 18 (30 factorizations, converged), where the chain
+on level 0 itself would take about as many steps as on −1 at 4× the unknowns.
+
 NOTE: the price is the branch's history: where a neighbouring ε has another wrinkle number, the chain
 may stay on a metastable branch (ci −1 at t/W = 4e-5: 13 half-waves against the own start's 11, U 0.6 %
 of the gain higher); at ci 0 and standard −1 it found the same or a lower minimum in every measured case.
@@ -43,7 +51,7 @@ import json
 import os
 import zipfile
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -51,9 +59,12 @@ from solvers.api import Resolution, Scene
 from solvers.fem import KEEP_VARIABLE
 from solvers.fem.linalg import SPDSolver
 from solvers.fem.wrinkled.class_solve import ClassSolve, solve_class
+from solvers.fem.wrinkled.field import prolong
 
-__all__ = ["TIERS", "EPS_TOP", "RATIO", "MAX_ITERATIONS", "chain", "uses_chain", "solve_class_continued",
-           "clear_memo"]
+__all__ = ["TIERS", "EPS_TOP", "RATIO", "MAX_ITERATIONS", "NESTED_BASE_LEVEL", "chain", "uses_chain",
+           "solve_class_continued", "solve_class_fine", "clear_memo"]
+
+Mesh = tuple[np.ndarray, np.ndarray]
 
 #: Tiers whose wrinkled solves go along the ε chain (the ci tier's ε ≥ 0.1 ε_c never would).
 TIERS = ("standard", "paper")
@@ -62,6 +73,9 @@ TIERS = ("standard", "paper")
 EPS_TOP = 4e-8
 RATIO = 1.6
 MEMO_SIZE = 64
+#: The level of the fine tiers that goes along the ε chain; every level above it is nested on the one
+#: below (module docstring, "Nested").
+NESTED_BASE_LEVEL = -1
 #: Newton steps allowed to each class solve along the chain (module docstring, NOTE).
 MAX_ITERATIONS = 600
 _MEMO: dict[tuple, tuple[dict[str, np.ndarray], float]] = {}
@@ -121,10 +135,41 @@ def solve_class_continued(scene: Scene, mesh: tuple[np.ndarray, np.ndarray], par
             return _noted(own, own.eps_c, f"ε chain stopped at ε = {e:.4g} ({cs.result.message}); own start",
                           solved, steps)
         raw = cs.raw
-        if not last:
-            _keep(key, raw, eps_c)
+        _keep(key, raw, eps_c)  # the scene's own point too: the start of the level above (nested)
     how = f"continued in ε from {points[0]:.4g} over {len(points) - 1} points" if len(points) > 1 else ""
     return _noted(cs, eps_c, how, solved, steps)
+
+
+def solve_class_fine(scene: Scene, resolution: Resolution, mesh_of: Callable[[Resolution], Mesh],
+                     parity_y: int, *, scaling: str = "jacobi", deadline: float | None = None,
+                     solver: SPDSolver | None = None) -> ClassSolve:
+    """The class solve of ``scene`` on the fine tier ``resolution`` (``uses_chain``): along the ε chain on
+    ``NESTED_BASE_LEVEL`` and below it; above it nested — the minimum of the level below at the scene's
+    own ε (kept, else solved the same way), prolonged to this level's mesh (``field.prolong``), is the
+    start of this level's Newton (module docstring, "Nested").  ``info["nested_coarse_iterations"]``:
+    the Newton steps this call spent below (0 where the level below's minimum was kept)."""
+    if resolution.level <= NESTED_BASE_LEVEL:
+        return solve_class_continued(scene, mesh_of(resolution), parity_y, scaling=scaling,
+                                     deadline=deadline, solver=solver)
+    below = Resolution(resolution.tier, resolution.level - 1)
+    coarse, fine = mesh_of(below), mesh_of(resolution)
+    key = _key(scene, coarse, parity_y, scene.eps, scaling)
+    coarse_steps = 0.0
+    if (kept := _kept(key)) is None:
+        cs_below = solve_class_fine(scene, below, mesh_of, parity_y, scaling=scaling, deadline=deadline,
+                                    solver=solver)
+        coarse_steps = cs_below.result.iterations + cs_below.info.get("nested_coarse_iterations", 0.0) \
+            + cs_below.info.get("eps_chain_iterations", 0.0)
+        kept = (cs_below.raw, cs_below.eps_c)
+        if cs_below.result.converged:
+            _keep(key, *kept)
+    raw, eps_c = kept
+    cs = solve_class(scene, [fine], parity_y, scaling=scaling, deadline=deadline, solver=solver,
+                     start_raw=prolong(raw, coarse, fine), max_iterations=MAX_ITERATIONS)
+    info = {**cs.info, "nested_from_level": float(below.level),
+            "nested_coarse_iterations": float(coarse_steps)}
+    label = f"nested from {below.tier} {below.level:+d} at this ε, ζ y-{'even' if parity_y == 1 else 'odd'}"
+    return dataclasses.replace(cs, eps_c=eps_c, info=info, label=label)
 
 
 def _digest(key: tuple) -> str:

@@ -77,8 +77,11 @@ def test_chain_minima_kept_in_the_folder_serve_another_process_with_the_same_num
     mesh = MESH[0]
     EC.clear_memo()
     cold = EC.solve_class_continued(TARGET, mesh, 1)
-    files = sorted((tmp_path / "keep").iterdir())
-    assert [f.suffix for f in files] == [".npz"]  # EPS_TOP's minimum; the scene's own ε is not a chain point
+    names = sorted(p.name for p in (tmp_path / "keep").iterdir())
+    assert [n[-4:] for n in names] == [".npz", ".npz"]  # EPS_TOP's minimum and the scene's own
+    files = [p for p in (tmp_path / "keep").iterdir()
+             if repr(float(EC.EPS_TOP)) in str(np.load(p)["description"])]
+    assert len(files) == 1
     EC.clear_memo()  # what a new process has
     warm = EC.solve_class_continued(TARGET, mesh, 1)
     assert warm.info["eps_chain_points_solved"] == 1
@@ -96,7 +99,7 @@ def test_chain_minima_kept_in_the_folder_serve_another_process_with_the_same_num
     np.savez(files[0], **other)
     EC.clear_memo()
     assert EC.solve_class_continued(TARGET, mesh, 1).info["eps_chain_points_solved"] == 2
-    assert sorted(p.name for p in (tmp_path / "keep").iterdir()) == [files[0].name]  # no temporaries left
+    assert sorted(p.name for p in (tmp_path / "keep").iterdir()) == names  # no temporaries left
     EC.clear_memo()
 
 
@@ -122,4 +125,54 @@ def test_the_chain_allows_the_fine_tiers_more_newton_steps(monkeypatch):
     EC.clear_memo()
     EC.solve_class_continued(TARGET, MESH[0], 1)
     assert seen == [EC.MAX_ITERATIONS] * 2 and EC.MAX_ITERATIONS > newton.MAX_ITERATIONS
+    EC.clear_memo()
+
+
+def _mesh_of(resolution: Resolution) -> tuple[np.ndarray, np.ndarray]:
+    """Small stand-ins for the standard tier's meshes: level −1 is MESH[0], level 0 has twice its rows."""
+    x, y = MESH[0]
+    if resolution.level <= EC.NESTED_BASE_LEVEL:
+        return x, y
+    return x, np.sort(np.concatenate([y, 0.5 * (y[1:] + y[:-1])]))
+
+
+def test_a_level_above_the_base_starts_from_the_level_below_at_its_own_eps(tmp_path, monkeypatch):
+    """Nested: level 0's class solve is level −1's minimum at the scene's ε, prolonged, then Newton on
+    level 0 — the same numbers whether level −1 is solved in the call or read from the keep folder."""
+    from solvers.fem import KEEP_VARIABLE
+    from solvers.fem.wrinkled.class_solve import solve_class
+    from solvers.fem.wrinkled.field import prolong
+
+    coarse, fine = _mesh_of(Resolution("standard", -1)), _mesh_of(Resolution("standard", 0))
+    monkeypatch.delenv(KEEP_VARIABLE, raising=False)
+    EC.clear_memo()
+    below = EC.solve_class_continued(TARGET, coarse, 1)
+    by_hand = solve_class(TARGET, [fine], 1, start_raw=prolong(below.raw, coarse, fine))
+    assert by_hand.result.converged
+
+    monkeypatch.setenv(KEEP_VARIABLE, str(tmp_path))
+    EC.clear_memo()
+    nested = EC.solve_class_fine(TARGET, Resolution("standard", 0), _mesh_of, 1)
+    assert nested.info["nested_from_level"] == EC.NESTED_BASE_LEVEL
+    assert "nested from standard -1" in nested.label
+    assert nested.info["nested_coarse_iterations"] >= below.result.iterations > 0
+    assert nested.energy == by_hand.energy and nested.eps_c == below.eps_c
+
+    EC.clear_memo()  # another process: level −1's minimum at this ε comes from the folder
+    again = EC.solve_class_fine(TARGET, Resolution("standard", 0), _mesh_of, 1)
+    assert again.info["nested_coarse_iterations"] == 0.0
+    assert again.energy == nested.energy
+    assert all(np.array_equal(again.raw[k], nested.raw[k]) for k in nested.raw)
+    base = EC.solve_class_fine(TARGET, Resolution("standard", -1), _mesh_of, 1)  # the base: the chain
+    assert "continued in ε" in base.label and base.energy == below.energy
+    EC.clear_memo()
+
+
+def test_the_driver_nests_the_standard_tiers_level_0(monkeypatch):
+    monkeypatch.setattr(driver, "wrinkle_nodes", lambda L, r: _mesh_of(r))
+    EC.clear_memo()
+    sol = driver.solve_wrinkled(TARGET, Resolution("standard", 0), parities=(1,))
+    assert "nested from standard -1" in sol.meta.message
+    assert sol.diagnostics["nested_from_level_y_even"] == pytest.approx(EC.NESTED_BASE_LEVEL)
+    assert sol.h_across == pytest.approx(np.diff(_mesh_of(Resolution("standard", 0))[1]).max(), rel=0.5)
     EC.clear_memo()
