@@ -97,7 +97,7 @@ def solve_wrinkled(
 ) -> Solution:
     """The wrinkled state of ``scene`` (see module docstring); ``scaling`` and the perturbation seed
     exist for the invariance test, ``parities`` to restrict the classes solved.  On the fine tiers a
-    small ε is reached along the ε chain, and a level above standard −1 nested on the level below
+    small ε is reached along the ε chain on the level's companion mesh, then polished on the level's own
     (``wrinkled.eps_chain.solve_class_fine``)."""
     if scene.clamp != "clamped":
         raise NotSupported("fem wrinkled: only clamped short edges (u_y = 0) are implemented")

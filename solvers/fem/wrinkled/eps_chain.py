@@ -29,13 +29,24 @@ for any ratio (4e-8 → 2e-9: 897, 790 and 746 steps at ratios 1.25, 1.6 and 2.5
 stopped at 200); the archived standard −1 rows at ε = 2e-9 and 3.7e-9 stopped at the 200-step cap from
 the chain point next to them.
 
-Nested: a level above ``NESTED_BASE_LEVEL`` (standard 0, paper …) does not go along the chain on its
-own mesh: it starts from the level below's minimum at the scene's own ε, prolonged (nested iteration,
-issue 19), and that minimum is the level below's row's own class solve (kept, so a level-0 solve after
-the level −1 row costs only its own steps).  NOTE: measured (``benchmarks/wrinkled_fem_nested_fine.py``,
-L̃ = 8, T̃ = 0.01, y-even; counts, load 3–6): at ε = 1.5e-8 the chain on standard −1 takes 297 steps
-(118 + 58 + 95 + 26) and the prolonged level-0 Newton 18 (30 factorizations, converged), where the chain
-on level 0 itself would take about as many steps as on −1 at 4× the unknowns.
+Companion mesh: on these tiers a level's chain does not run on the level's own mesh but on its companion
+(``companion_mesh``): the same y lines — the rows across the width, which set how many wrinkles fit — and
+the x lines of ``COMPANION_X_LEVELS`` levels below (the wrinkles vary slowly along x): a quarter of the
+unknowns, half on −1 (the floor's x lines, below); the companion's minimum at the scene's own ε,
+prolonged, starts the level's Newton, a polish. NOTE: measured (``benchmarks/wrinkled_fem_nested_fine.py``
+and ``…_companion.py``, L̃ = 8, T̃ = 0.01, y-even, counts under load 3–6), level 0 reached three ways at ε
+= 3.7e-9 (8.3 rows per period on standard −1): from the chain on the companion (37 × 295 lines, as many
+unknowns as −1; 908 steps) the level-0 Newton takes **17** steps (86 CPU s) to U = −3.97927481727718e-4;
+from standard −1's own chain minimum (nested iteration; 960 steps on −1) **174** (895 CPU s: ten to 1e-11
+of U, then a crawl along the soft pattern valley) to the same U to the last digit; a chain on level 0
+itself is ≈ 900 steps at 4× the unknowns. At ε = 1.5e-8 (14 rows on −1) the nested path took 18. So the
+rows across the width, not the x lines, decide whether the finer level only polishes. Standard −1 at ε =
+3.7e-9 from its companion (37 × 149 lines, half the unknowns: 995 chain steps at about half the cost of
+−1's own 960) polishes in **10** steps, to U 7.8e-13 (3e-5 of the gain) below the minimum of −1's own
+chain, whose 3.815e-9 point had stopped at the 200-step cap (the companion's took 346). The floor: x lines
+of standard −3 (19 × 149 for −1) failed in the threshold mode of the chain's first point (the inertia's
+SuperLU fallback pivoted off the diagonal), so no companion has coarser x lines than −2's, and −2 goes
+along the chain on its own mesh, as before.
 
 NOTE: the price is the branch's history: where a neighbouring ε has another wrinkle number, the chain
 may stay on a metastable branch (ci −1 at t/W = 4e-5: 13 half-waves against the own start's 11, U 0.6 %
@@ -61,8 +72,8 @@ from solvers.fem.linalg import SPDSolver
 from solvers.fem.wrinkled.class_solve import ClassSolve, solve_class
 from solvers.fem.wrinkled.field import prolong
 
-__all__ = ["TIERS", "EPS_TOP", "RATIO", "MAX_ITERATIONS", "NESTED_BASE_LEVEL", "chain", "uses_chain",
-           "solve_class_continued", "solve_class_fine", "clear_memo"]
+__all__ = ["TIERS", "EPS_TOP", "RATIO", "MAX_ITERATIONS", "COMPANION_X_LEVELS", "COMPANION_X_FLOOR", "chain",
+           "uses_chain", "companion_mesh", "solve_class_continued", "solve_class_fine", "clear_memo"]
 
 Mesh = tuple[np.ndarray, np.ndarray]
 
@@ -73,9 +84,10 @@ TIERS = ("standard", "paper")
 EPS_TOP = 4e-8
 RATIO = 1.6
 MEMO_SIZE = 64
-#: The level of the fine tiers that goes along the ε chain; every level above it is nested on the one
-#: below (module docstring, "Nested").
-NESTED_BASE_LEVEL = -1
+#: A fine-tier level's chain runs on its companion mesh: its own y lines, the x lines of this many levels
+#: below, and not below COMPANION_X_FLOOR (module docstring, "Companion mesh").
+COMPANION_X_LEVELS = 2
+COMPANION_X_FLOOR = -2
 #: Newton steps allowed to each class solve along the chain (module docstring, NOTE).
 MAX_ITERATIONS = 600
 _MEMO: dict[tuple, tuple[dict[str, np.ndarray], float]] = {}
@@ -135,40 +147,44 @@ def solve_class_continued(scene: Scene, mesh: tuple[np.ndarray, np.ndarray], par
             return _noted(own, own.eps_c, f"ε chain stopped at ε = {e:.4g} ({cs.result.message}); own start",
                           solved, steps)
         raw = cs.raw
-        _keep(key, raw, eps_c)  # the scene's own point too: the start of the level above (nested)
+        _keep(key, raw, eps_c)  # the scene's own point too: the start of the level's polish
     how = f"continued in ε from {points[0]:.4g} over {len(points) - 1} points" if len(points) > 1 else ""
     return _noted(cs, eps_c, how, solved, steps)
+
+
+def companion_mesh(resolution: Resolution, mesh_of: Callable[[Resolution], Mesh]) -> Mesh:
+    """The mesh a fine-tier level's chain runs on (module docstring, "Companion mesh"): this level's y
+    lines (the rows across the width, which set λ) and the x lines of ``COMPANION_X_LEVELS`` levels below
+    (not below ``COMPANION_X_FLOOR``)."""
+    x_level = max(resolution.level - COMPANION_X_LEVELS, COMPANION_X_FLOOR)
+    return mesh_of(Resolution(resolution.tier, x_level))[0], mesh_of(resolution)[1]
 
 
 def solve_class_fine(scene: Scene, resolution: Resolution, mesh_of: Callable[[Resolution], Mesh],
                      parity_y: int, *, scaling: str = "jacobi", deadline: float | None = None,
                      solver: SPDSolver | None = None) -> ClassSolve:
-    """The class solve of ``scene`` on the fine tier ``resolution`` (``uses_chain``): along the ε chain on
-    ``NESTED_BASE_LEVEL`` and below it; above it nested — the minimum of the level below at the scene's
-    own ε (kept, else solved the same way), prolonged to this level's mesh (``field.prolong``), is the
-    start of this level's Newton (module docstring, "Nested").  ``info["nested_coarse_iterations"]``:
-    the Newton steps this call spent below (0 where the level below's minimum was kept)."""
-    if resolution.level <= NESTED_BASE_LEVEL:
-        return solve_class_continued(scene, mesh_of(resolution), parity_y, scaling=scaling,
-                                     deadline=deadline, solver=solver)
-    below = Resolution(resolution.tier, resolution.level - 1)
-    coarse, fine = mesh_of(below), mesh_of(resolution)
-    key = _key(scene, coarse, parity_y, scene.eps, scaling)
-    coarse_steps = 0.0
-    if (kept := _kept(key)) is None:
-        cs_below = solve_class_fine(scene, below, mesh_of, parity_y, scaling=scaling, deadline=deadline,
-                                    solver=solver)
-        coarse_steps = cs_below.result.iterations + cs_below.info.get("nested_coarse_iterations", 0.0) \
-            + cs_below.info.get("eps_chain_iterations", 0.0)
-        kept = (cs_below.raw, cs_below.eps_c)
-        if cs_below.result.converged:
-            _keep(key, *kept)
+    """The class solve of ``scene`` on the fine tier ``resolution`` (``uses_chain``): the ε chain on the
+    level's companion mesh down to the scene's own ε (kept), its minimum prolonged to the level's mesh
+    (``field.prolong``), then Newton there (module docstring, "Companion mesh").  ``info``: the chain's
+    counts (``eps_chain_*``, 0 where the companion's minimum at this ε was kept) and
+    ``companion_x_nodes``."""
+    fine = mesh_of(resolution)
+    companion = companion_mesh(resolution, mesh_of)
+    if all(np.array_equal(a, b) for a, b in zip(companion, fine)):  # the floor level: its own mesh
+        return solve_class_continued(scene, fine, parity_y, scaling=scaling, deadline=deadline, solver=solver)
+    chain_info = {"eps_chain_points_solved": 0.0, "eps_chain_iterations": 0.0}
+    chain_label = "its minimum at this ε kept"
+    if (kept := _kept(_key(scene, companion, parity_y, scene.eps, scaling))) is None:
+        cs_chain = solve_class_continued(scene, companion, parity_y, scaling=scaling, deadline=deadline,
+                                         solver=solver)
+        kept, chain_label = (cs_chain.raw, cs_chain.eps_c), cs_chain.label
+        chain_info = {k: cs_chain.info[k] for k in chain_info}
     raw, eps_c = kept
     cs = solve_class(scene, [fine], parity_y, scaling=scaling, deadline=deadline, solver=solver,
-                     start_raw=prolong(raw, coarse, fine), max_iterations=MAX_ITERATIONS)
-    info = {**cs.info, "nested_from_level": float(below.level),
-            "nested_coarse_iterations": float(coarse_steps)}
-    label = f"nested from {below.tier} {below.level:+d} at this ε, ζ y-{'even' if parity_y == 1 else 'odd'}"
+                     start_raw=prolong(raw, companion, fine), max_iterations=MAX_ITERATIONS)
+    info = {**cs.info, **chain_info, "companion_x_nodes": float(companion[0].size)}
+    label = (f"from the companion mesh ({companion[0].size} × {companion[1].size} lines: {chain_label}), "
+             f"ζ y-{'even' if parity_y == 1 else 'odd'}")
     return dataclasses.replace(cs, eps_c=eps_c, info=info, label=label)
 
 

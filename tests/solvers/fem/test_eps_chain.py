@@ -129,50 +129,62 @@ def test_the_chain_allows_the_fine_tiers_more_newton_steps(monkeypatch):
 
 
 def _mesh_of(resolution: Resolution) -> tuple[np.ndarray, np.ndarray]:
-    """Small stand-ins for the standard tier's meshes: level −1 is MESH[0], level 0 has twice its rows."""
+    """Small stand-ins for the standard tier's meshes: level −1 is MESH[0]; each level has twice the
+    y lines of the one below, and level −2 half of MESH[0]'s x lines."""
     x, y = MESH[0]
-    if resolution.level <= EC.NESTED_BASE_LEVEL:
-        return x, y
-    return x, np.sort(np.concatenate([y, 0.5 * (y[1:] + y[:-1])]))
+    for _ in range(resolution.level + 1):
+        y = np.sort(np.concatenate([y, 0.5 * (y[1:] + y[:-1])]))
+    return (x[::2] if resolution.level <= -2 else x), y
 
 
-def test_a_level_above_the_base_starts_from_the_level_below_at_its_own_eps(tmp_path, monkeypatch):
-    """Nested: level 0's class solve is level −1's minimum at the scene's ε, prolonged, then Newton on
-    level 0 — the same numbers whether level −1 is solved in the call or read from the keep folder."""
+def test_the_companion_mesh_has_the_levels_rows_and_coarser_x_lines():
+    level0 = _mesh_of(Resolution("standard", 0))
+    below = _mesh_of(Resolution("standard", EC.COMPANION_X_FLOOR))
+    comp = EC.companion_mesh(Resolution("standard", 0), _mesh_of)
+    assert np.array_equal(comp[1], level0[1]) and np.array_equal(comp[0], below[0])
+    assert comp[0].size < level0[0].size
+    floor = Resolution("standard", EC.COMPANION_X_FLOOR)
+    assert all(np.array_equal(a, b) for a, b in zip(EC.companion_mesh(floor, _mesh_of), _mesh_of(floor)))
+
+
+def test_a_fine_level_is_polished_from_its_companions_chain(tmp_path, monkeypatch):
+    """Level 0's class solve is the chain on its companion mesh down to the scene's ε, prolonged, then
+    Newton on level 0 — the same numbers whether the companion's minimum is solved in the call or read
+    from the keep folder (another process)."""
     from solvers.fem import KEEP_VARIABLE
     from solvers.fem.wrinkled.class_solve import solve_class
     from solvers.fem.wrinkled.field import prolong
 
-    coarse, fine = _mesh_of(Resolution("standard", -1)), _mesh_of(Resolution("standard", 0))
+    res = Resolution("standard", 0)
+    comp, fine = EC.companion_mesh(res, _mesh_of), _mesh_of(res)
     monkeypatch.delenv(KEEP_VARIABLE, raising=False)
     EC.clear_memo()
-    below = EC.solve_class_continued(TARGET, coarse, 1)
-    by_hand = solve_class(TARGET, [fine], 1, start_raw=prolong(below.raw, coarse, fine))
+    chained = EC.solve_class_continued(TARGET, comp, 1)
+    by_hand = solve_class(TARGET, [fine], 1, start_raw=prolong(chained.raw, comp, fine))
     assert by_hand.result.converged
 
     monkeypatch.setenv(KEEP_VARIABLE, str(tmp_path))
     EC.clear_memo()
-    nested = EC.solve_class_fine(TARGET, Resolution("standard", 0), _mesh_of, 1)
-    assert nested.info["nested_from_level"] == EC.NESTED_BASE_LEVEL
-    assert "nested from standard -1" in nested.label
-    assert nested.info["nested_coarse_iterations"] >= below.result.iterations > 0
-    assert nested.energy == by_hand.energy and nested.eps_c == below.eps_c
+    cold = EC.solve_class_fine(TARGET, res, _mesh_of, 1)
+    assert "companion mesh" in cold.label and cold.info["eps_chain_points_solved"] == 2
+    assert cold.info["companion_x_nodes"] == comp[0].size
+    assert cold.energy == by_hand.energy and cold.eps_c == chained.eps_c
 
-    EC.clear_memo()  # another process: level −1's minimum at this ε comes from the folder
-    again = EC.solve_class_fine(TARGET, Resolution("standard", 0), _mesh_of, 1)
-    assert again.info["nested_coarse_iterations"] == 0.0
-    assert again.energy == nested.energy
-    assert all(np.array_equal(again.raw[k], nested.raw[k]) for k in nested.raw)
-    base = EC.solve_class_fine(TARGET, Resolution("standard", -1), _mesh_of, 1)  # the base: the chain
-    assert "continued in ε" in base.label and base.energy == below.energy
+    EC.clear_memo()  # another process: the companion's minimum at this ε comes from the folder
+    warm = EC.solve_class_fine(TARGET, res, _mesh_of, 1)
+    assert warm.info["eps_chain_points_solved"] == 0.0
+    assert warm.energy == cold.energy
+    assert all(np.array_equal(warm.raw[k], cold.raw[k]) for k in cold.raw)
+    floor = EC.solve_class_fine(TARGET, Resolution("standard", EC.COMPANION_X_FLOOR), _mesh_of, 1)
+    assert "continued in ε" in floor.label and "companion" not in floor.label
     EC.clear_memo()
 
 
-def test_the_driver_nests_the_standard_tiers_level_0(monkeypatch):
+def test_the_driver_polishes_the_standard_tiers_level_0_from_its_companion(monkeypatch):
     monkeypatch.setattr(driver, "wrinkle_nodes", lambda L, r: _mesh_of(r))
     EC.clear_memo()
     sol = driver.solve_wrinkled(TARGET, Resolution("standard", 0), parities=(1,))
-    assert "nested from standard -1" in sol.meta.message
-    assert sol.diagnostics["nested_from_level_y_even"] == pytest.approx(EC.NESTED_BASE_LEVEL)
-    assert sol.h_across == pytest.approx(np.diff(_mesh_of(Resolution("standard", 0))[1]).max(), rel=0.5)
+    assert "companion mesh" in sol.meta.message
+    comp = EC.companion_mesh(Resolution("standard", 0), _mesh_of)
+    assert sol.diagnostics["companion_x_nodes_y_even"] == pytest.approx(comp[0].size)
     EC.clear_memo()
