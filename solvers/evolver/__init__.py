@@ -45,9 +45,10 @@ ladder (ci 0 … +2), a solve from the sine seed (then with ``hessian_seek`` in 
 420 s limit after 181 rounds (killed, nothing returned; dmesh certifies ci 0 with λ = 0.139 W); continued
 from the ci −1 minimum (``start_from``) with plain Newton steps where the Hessian is positive definite it
 converged and was certified in 48 rounds: gain U_plane − U = 3.71e-9 (dmesh 3.83e-9), a 6-half-wave
-pattern, λ = 0.1368 W (dmesh's lowest: 7 half-waves, λ = 0.139 W).  ``solve`` does no continuation and
-ci +1, +2 are not measured, so the harness is not given this state yet; call
-:func:`solvers.evolver.wrinkled.solve_wrinkled` directly.
+pattern, λ = 0.1368 W (dmesh's lowest: 7 half-waves, λ = 0.139 W).  ``wrinkled.solve`` now continues each
+level above ci −1 from the level below (``CONTINUATION_BASE``), but ci +1 and +2 are not measured and the
+ci main job runs every registered solver on the whole ladder, so the harness is not given this state yet;
+call :func:`solvers.evolver.wrinkled.solve` (or ``solve_wrinkled``) directly.
 """
 
 #: ``wrinkled`` exists (solvers/evolver/wrinkled.py) but is not registered: see the module docstring.

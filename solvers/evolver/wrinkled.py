@@ -58,7 +58,7 @@ from solvers.evolver.planar import solve_planar
 from solvers.evolver.runner import grip_pdelta, require_evolver, run_evolver
 from solvers.evolver.scripts import PRELUDE, dump_vertices
 
-__all__ = ["ROWS_NEEDED", "centre_pattern", "seed_k", "solve", "solve_wrinkled"]
+__all__ = ["ROWS_NEEDED", "CONTINUATION_BASE", "centre_pattern", "seed_k", "solve", "solve_wrinkled"]
 
 PRECISION = "double"
 #: Rows per wavelength for 1 % on λ, A and U: dmesh's measurement (solvers/dmesh/wrinkled/driver.py) on the
@@ -66,6 +66,10 @@ PRECISION = "double"
 ROWS_NEEDED = 20.0
 #: λ/λ_CM measured by dmesh on the default scene (solvers/dmesh/wrinkled/ladder.py, LAMBDA_OVER_CM).
 LAMBDA_OVER_CM = 0.83
+#: ``solve`` solves this level from the seed and every level above from the one below (mesh continuation).
+#: NOTE: measured (package docstring): ci 0 from the seed ran out of 420 s after 181 rounds; from the
+#: ci −1 minimum it converged and was certified in 48.
+CONTINUATION_BASE = -1
 
 
 def seed_k(scene: Scene) -> int:
@@ -229,5 +233,12 @@ def _dx(X: np.ndarray) -> float:
 
 
 def solve(scene: Scene, resolution: Resolution) -> Solution:
-    """Wrinkled state through SE on the full sheet; see :func:`solve_wrinkled`."""
-    return solve_wrinkled(scene, resolution)
+    """Wrinkled state through SE on the full sheet (:func:`solve_wrinkled`), by mesh continuation: a level
+    above ``CONTINUATION_BASE`` starts from the level below's minimum (``start_from``), itself solved the
+    same way, where that minimum is converged and wrinkled; otherwise (a flat or failed coarse solve) from
+    the seed."""
+    if resolution.level <= CONTINUATION_BASE or resolution.triangles is not None:
+        return solve_wrinkled(scene, resolution)
+    coarse = solve(scene, Resolution(resolution.tier, resolution.level - 1))
+    usable = coarse.meta.converged and bool(coarse.meta.extra.get("wrinkled"))
+    return solve_wrinkled(scene, resolution, start_from=coarse if usable else None)

@@ -67,3 +67,32 @@ def test_start_from_a_solution_on_the_same_mesh_stays_there(ci_m1) -> None:
     assert s.meta.converged, s.meta.message
     assert s.energy == pytest.approx(ci_m1.energy, rel=1e-12)
     assert s.meta.iterations < ci_m1.meta.iterations and s.meta.extra["start_from"] == "ci-1"
+
+
+def test_solve_continues_each_level_from_the_wrinkled_minimum_below(monkeypatch) -> None:
+    """``solve``: the base level from the seed, each level above from the level below where that one is
+    converged and wrinkled, else from the seed (the SE runs replaced by a record of the calls)."""
+    from types import SimpleNamespace
+
+    from solvers.evolver import wrinkled as SW
+
+    calls = []
+
+    def fake(scene, resolution, start_from=None, **_):
+        calls.append((resolution.level, None if start_from is None else start_from.level))
+        wrinkled = resolution.level > flat_up_to
+        return SimpleNamespace(level=resolution.level, meta=SimpleNamespace(
+            converged=True, extra={"wrinkled": wrinkled}))
+
+    monkeypatch.setattr(SW, "solve_wrinkled", fake)
+    flat_up_to = -99
+    SW.solve(SCENE, Resolution("ci", 1))
+    base = SW.CONTINUATION_BASE
+    assert calls == [(base, None)] + [(lv, lv - 1) for lv in range(base + 1, 2)]
+    calls.clear()
+    flat_up_to = base  # the base level stays flat: the next one starts from the seed
+    SW.solve(SCENE, Resolution("ci", base + 1))
+    assert calls == [(base, None), (base + 1, None)]
+    calls.clear()
+    SW.solve(SCENE, Resolution("ci", base))
+    assert calls == [(base, None)]
