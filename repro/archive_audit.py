@@ -236,9 +236,14 @@ def audit(folder: Path | str, resolve: bool = True, quiet: bool = True,
 
 def cheapest_rows(folder: Path | str, state: str = "wrinkled",
                   current: Mapping[str, str] | None = None) -> dict[str, dict[str, Any]]:
-    """Per solver, the archived row of ``state`` (default start, converged) that took the least wall
-    time: the one the audit solves again; among the rows of the ``current`` code version (solver →
-    version) where the solver has any, so that a stale row is picked only when every row is stale."""
+    """Per solver, the archived row of ``state`` (default start, converged) that is the least work to
+    solve again from scratch: the smallest mesh, then the largest ε (nearest threshold, and on the fine
+    tiers the shortest ε chain), then the least wall time — the stored wall time alone understates a
+    solve whose chain minima were kept by an earlier one (fem on the archived tiers: the ε sweep's first
+    row took 91 s and solved the chain, the next ones 62–438 s with its points kept, while the audit,
+    with no keep folder, solves the whole chain: 176 s for the first); among the rows of the ``current``
+    code version (solver → version) where the solver has any, so that a stale row is picked only when
+    every row is stale."""
     obs = Store(folder).observations(latest=False)  # every version's rows: the current one preferred
     if obs.empty or "state" not in obs:
         return {}
@@ -248,7 +253,9 @@ def cheapest_rows(folder: Path | str, state: str = "wrinkled",
     out = {}
     for solver, g in sel.groupby("solver"):
         now = g[g.code_version.astype(str) == (current or {}).get(str(solver))] if "code_version" in g else g
-        out[str(solver)] = (now if not now.empty else g).sort_values("wall_time").iloc[0].to_dict()
+        pick = now if not now.empty else g
+        order = [c for c in ("n_triangles", "eps", "wall_time") if c in pick]
+        out[str(solver)] = pick.sort_values(order, ascending=[c != "eps" for c in order]).iloc[0].to_dict()
     return out
 
 
