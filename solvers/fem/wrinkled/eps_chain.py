@@ -11,7 +11,10 @@ The chain is the scene's own (a fixed grid, the same whatever else is solved), s
 on what the process solved before; the minima of its points are kept per process (``_MEMO``, keyed by
 mesh, scene without ε, class and ε_k) so that the scenes of an ε sweep share them — a kept point and a
 recomputed one are the same numbers (tested).  ``solvers.fem.release_caches`` drops them.  A chain point
-that does not converge ends the chain: the class is then solved from its own start, as off these tiers.
+that does not converge is not kept, and the chain goes on from its state.  NOTE: it used to end the
+chain, the class then solved from its own start; measured, that start failed at ε = 9.3e-10 on standard
+0's companion mesh (the threshold mode's inertia fell back to SuperLU, which pivoted off the diagonal:
+an error, not a row), and from the own start a small ε is the 100–200-step pattern search anyway.
 
 Across processes: where the environment names a folder (``solvers.fem.KEEP_VARIABLE``, set by the
 harness on the archived tiers, one folder per fem code version: ``repro.solver_keep``), every converged
@@ -127,7 +130,7 @@ def solve_class_continued(scene: Scene, mesh: tuple[np.ndarray, np.ndarray], par
     points = chain(scene.eps)
     raw: dict[str, np.ndarray] | None = None
     eps_c = float("nan")
-    solved, steps = 0, 0
+    solved, steps, unconverged = 0, 0, 0
     for i, e in enumerate(points):
         last = i == len(points) - 1
         key = _key(scene, mesh, parity_y, e, scaling)
@@ -139,17 +142,15 @@ def solve_class_continued(scene: Scene, mesh: tuple[np.ndarray, np.ndarray], par
         solved, steps = solved + 1, steps + cs.result.iterations
         if i == 0:
             eps_c = cs.eps_c
-        if not cs.result.converged:
-            if last:
-                break
-            own = solve_class(scene, [mesh], parity_y, scaling=scaling, deadline=deadline, solver=solver,
-                              max_iterations=MAX_ITERATIONS)
-            return _noted(own, own.eps_c, f"ε chain stopped at ε = {e:.4g} ({cs.result.message}); own start",
-                          solved, steps)
         raw = cs.raw
+        if not cs.result.converged:  # not kept; the chain goes on from its state (module docstring)
+            unconverged += not last
+            continue
         _keep(key, raw, eps_c)  # the scene's own point too: the start of the level's polish
     how = f"continued in ε from {points[0]:.4g} over {len(points) - 1} points" if len(points) > 1 else ""
-    return _noted(cs, eps_c, how, solved, steps)
+    if unconverged:
+        how += f", {unconverged} of them not converged"
+    return _noted(cs, eps_c, how, solved, steps, unconverged)
 
 
 def companion_mesh(resolution: Resolution, mesh_of: Callable[[Resolution], Mesh]) -> Mesh:
@@ -251,8 +252,9 @@ def _keep(key: tuple, raw: dict[str, np.ndarray], eps_c: float) -> None:
         tmp.unlink(missing_ok=True)
 
 
-def _noted(cs: ClassSolve, eps_c: float, how: str, solved: int, steps: int) -> ClassSolve:
+def _noted(cs: ClassSolve, eps_c: float, how: str, solved: int, steps: int, unconverged: int) -> ClassSolve:
     info: dict[str, Any] = {**cs.info, "eps_chain_points_solved": float(solved),
-                            "eps_chain_iterations": float(steps)}
+                            "eps_chain_iterations": float(steps),
+                            "eps_chain_points_unconverged": float(unconverged)}
     label = f"{cs.label} ({how})" if how else cs.label
     return dataclasses.replace(cs, eps_c=eps_c, info=info, label=label)

@@ -188,3 +188,30 @@ def test_the_driver_polishes_the_standard_tiers_level_0_from_its_companion(monke
     comp = EC.companion_mesh(Resolution("standard", 0), _mesh_of)
     assert sol.diagnostics["companion_x_nodes_y_even"] == pytest.approx(comp[0].size)
     EC.clear_memo()
+
+
+def test_a_chain_point_that_does_not_converge_is_not_kept_and_the_chain_goes_on(tmp_path, monkeypatch):
+    """No fall-back to the scene's own start (which failed at a small ε on a fine mesh): the next point
+    starts from the unconverged state, and the point is not kept (a rerun solves it again)."""
+    import dataclasses
+
+    from solvers.fem import KEEP_VARIABLE
+
+    monkeypatch.setenv(KEEP_VARIABLE, str(tmp_path))
+    real, starts = EC.solve_class, []
+
+    def first_point_stalls(scene, meshes, py, **kw):
+        starts.append(kw.get("start_raw") is not None)
+        cs = real(scene, meshes, py, **kw)
+        if scene.eps == EC.EPS_TOP:
+            cs = dataclasses.replace(cs, result=dataclasses.replace(cs.result, converged=False))
+        return cs
+
+    monkeypatch.setattr(EC, "solve_class", first_point_stalls)
+    EC.clear_memo()
+    cs = EC.solve_class_continued(TARGET, MESH[0], 1)
+    assert starts == [False, True]  # the target from the stalled point's state, no own start
+    assert cs.result.converged and cs.info["eps_chain_points_unconverged"] == 1.0
+    assert "1 of them not converged" in cs.label
+    assert len(list(tmp_path.iterdir())) == 1  # the target's minimum only
+    EC.clear_memo()
