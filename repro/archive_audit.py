@@ -240,7 +240,7 @@ def cheapest_rows(folder: Path | str, state: str = "wrinkled",
     solve again from scratch: the smallest mesh, then the largest ε (nearest threshold, and on the fine
     tiers the shortest ε chain), then the least wall time — the stored wall time alone understates a
     solve whose chain minima were kept by an earlier one (fem on the archived tiers: the ε sweep's first
-    row took 91 s and solved the chain, the next ones 62–438 s with its points kept, while the audit,
+    row took 91 s and solved the chain, the next ones 57–326 s with its points kept, while the audit,
     with no keep folder, solves the whole chain: 176 s for the first); among the rows of the ``current``
     code version (solver → version) where the solver has any, so that a stale row is picked only when
     every row is stale."""
