@@ -5,14 +5,22 @@ tier, so the test and the report cannot disagree.  A claim our numerics refute i
 reason is the finding (``Claim.refuted``) only while that solver's own verdict is FAIL
 (``repro.verdict.test_outcome``: an INCONCLUSIVE refutation turns the test red); an
 inconclusive verdict is an xfail with its cause (never a pass); a state a solver lacks is a skip.
+
+Before the first claim test, every solve of the selected tests runs in one batch on a pool of
+``claim_workers()`` processes (``solved_store``: the batch ``repro run --jobs N`` runs, the claims'
+scenes and the branch study), so that a whole-suite run uses every core; each test then judges from the
+stored rows.  ``pytest -k <claim>`` solves only what that claim reads.
 """
 
 from __future__ import annotations
+
+import os
 
 import pytest
 
 from repro import run as R
 from repro import verdict as V
+from repro.branches import uses_branch_study
 from repro.claims import CLAIMS
 from solvers import SOLVER_NAMES
 
@@ -27,6 +35,44 @@ def _params():
 
 _cache: dict[tuple[str, str], R.ClaimResult] = {}
 
+#: Most pool workers by default: a ci wrinkled solve holds up to ≈ 2 GB (README, "Memory").
+MAX_TEST_WORKERS = 4
+
+
+def claim_workers() -> int:
+    """Worker processes for the claims' solves: ``RIBBON_REPRO_TEST_JOBS`` if set (≥ 1), else the CPUs
+    this process may use, at most ``MAX_TEST_WORKERS``."""
+    text = os.environ.get("RIBBON_REPRO_TEST_JOBS")
+    if text is not None:
+        n = int(text)
+        if n < 1:
+            raise ValueError(f"RIBBON_REPRO_TEST_JOBS must be an integer ≥ 1, got {text!r}")
+        return n
+    return max(1, min(len(os.sched_getaffinity(0)), MAX_TEST_WORKERS))
+
+
+def selected_pairs(items) -> list[tuple]:
+    """The (claim, solver) pairs of the collected ``test_claim`` items, in collection order."""
+    pairs = [(it.callspec.params["claim"], it.callspec.params["solver"]) for it in items
+             if getattr(it, "originalname", None) == "test_claim" and hasattr(it, "callspec")]
+    return list(dict.fromkeys(pairs))
+
+
+@pytest.fixture(scope="session")
+def solved_store(claims_store, request):
+    """``claims_store`` with every solve of the selected claim tests done in one batch (``repro.run``'s
+    first two batches: the claims' jobs, then the branch study) on ``claim_workers()`` processes."""
+    pairs = selected_pairs(request.session.items)
+    claims = list(dict.fromkeys(c for c, _ in pairs))
+    wanted = {c.id: [s for c2, s in pairs if c2 is c] for c in claims}
+    n = claim_workers()
+    R.run_jobs(claims_store, R.planned_jobs(claims, wanted, TIER), n, quiet=True)
+    studied = [s for s in SOLVER_NAMES
+               if any(uses_branch_study(c, TIER) and s in wanted[c.id] for c in claims)]
+    if studied:
+        R.solve_branch_study(claims_store, TIER, studied, n, quiet=True)
+    return claims_store
+
 
 def _outcome(claim, solver, store) -> R.ClaimResult:
     """Verdict of (claim, solver), with the cross-solver agreement applied (solving the twin too)."""
@@ -37,8 +83,8 @@ def _outcome(claim, solver, store) -> R.ClaimResult:
 
 
 @pytest.mark.parametrize("claim,solver", list(_params()))
-def test_claim(claim, solver, claims_store):
-    r = _outcome(claim, solver, claims_store)
+def test_claim(claim, solver, solved_store):
+    r = _outcome(claim, solver, solved_store)
     print(f"{claim.id} [{solver}]: {r.verdict} (own {r.solver_verdict}) — "
           f"value {r.value:.6g} ± {r.uncertainty:.2g} "
           f"(paper {claim.paper_value:g}, tol {claim.tolerance:g}); "
@@ -50,3 +96,13 @@ def test_claim(claim, solver, claims_store):
     if kind == "xfail":
         pytest.xfail(f"refuted: {claim.refuted}" if refuted else message)
     assert kind == "pass", f"{message} (value {r.value:.6g} ± {r.uncertainty:.2g})"
+
+
+def test_claim_workers_reads_the_variable_and_refuses_a_bad_one(monkeypatch):
+    monkeypatch.setenv("RIBBON_REPRO_TEST_JOBS", "3")
+    assert claim_workers() == 3
+    monkeypatch.setenv("RIBBON_REPRO_TEST_JOBS", "0")
+    with pytest.raises(ValueError, match="RIBBON_REPRO_TEST_JOBS"):
+        claim_workers()
+    monkeypatch.delenv("RIBBON_REPRO_TEST_JOBS")
+    assert 1 <= claim_workers() <= min(len(os.sched_getaffinity(0)), MAX_TEST_WORKERS)
