@@ -237,13 +237,16 @@ def audit(folder: Path | str, resolve: bool = True, quiet: bool = True,
 def cheapest_rows(folder: Path | str, state: str = "wrinkled",
                   current: Mapping[str, str] | None = None) -> dict[str, dict[str, Any]]:
     """Per solver, the archived row of ``state`` (default start, converged) that is the least work to
-    solve again from scratch: the smallest mesh, then the largest ε (nearest threshold, and on the fine
-    tiers the shortest ε chain), then the least wall time — the stored wall time alone understates a
-    solve whose chain minima were kept by an earlier one (fem on the archived tiers: the ε sweep's first
-    row took 91 s and solved the chain, the next ones 57–326 s with its points kept, while the audit,
-    with no keep folder, solves the whole chain: 176 s for the first); among the rows of the ``current``
-    code version (solver → version) where the solver has any, so that a stale row is picked only when
-    every row is stale."""
+    solve again from scratch: the coarsest ladder level, then the largest ε (nearest threshold, and on
+    the fine tiers the shortest ε chain), then the smallest mesh, then the least wall time.  The stored
+    wall time alone understates a solve whose chain minima were kept by an earlier one (fem on the
+    archived tiers: the ε sweep's first row took 91 s and solved the chain, the next ones 57–326 s with
+    its points kept, while the audit, with no keep folder, solves the whole chain: 176 s for the first).
+    Within a level ε goes before the mesh: the T̃ and L̃ sweeps sit at ε = 3.7e-9, and a −2 row there
+    solves its own chain from 4e-8 (fem, T̃ = 0.005: 276 s under load against 74–91 s for the ε sweep's
+    −2 row at 1.5e-8), so the L̃ = 4 sheet's half-size mesh would be the dearer pick.  Among the rows of
+    the ``current`` code version (solver → version) where the solver has any, so that a stale row is
+    picked only when every row is stale."""
     obs = Store(folder).observations(latest=False)  # every version's rows: the current one preferred
     if obs.empty or "state" not in obs:
         return {}
@@ -254,7 +257,7 @@ def cheapest_rows(folder: Path | str, state: str = "wrinkled",
     for solver, g in sel.groupby("solver"):
         now = g[g.code_version.astype(str) == (current or {}).get(str(solver))] if "code_version" in g else g
         pick = now if not now.empty else g
-        order = [c for c in ("n_triangles", "eps", "wall_time") if c in pick]
+        order = [c for c in ("level", "eps", "n_triangles", "wall_time") if c in pick]
         out[str(solver)] = pick.sort_values(order, ascending=[c != "eps" for c in order]).iloc[0].to_dict()
     return out
 

@@ -273,13 +273,17 @@ def test_the_progress_table_shows_each_wrinkled_solve_in_stale_or_missing(tmp_pa
 
 def test_the_row_solved_again_is_the_least_work_from_scratch_not_the_least_stored_time(tiny):
     """A row whose stored wall time is small because an earlier solve's chain minima were kept is not the
-    cheapest to solve again: the smallest mesh first, then the largest ε, then the wall time."""
+    cheapest to solve again: the coarsest level first, then the largest ε, then the mesh, then the wall
+    time — a half-size sheet at a smaller ε (the L̃ sweep's, with a longer chain) is not picked."""
     store = Store(tiny)
     fem = next(r for r in store.observations().to_dict("records") if r["solver"] == "fem")
     first = dict(fem, key=fem["key"] + "a", eps=2e-9, wall_time=10.0)  # solved its chain
     kept_chain = dict(fem, key=fem["key"] + "b", eps=1e-9, wall_time=1.0)  # the chain's points kept
-    bigger = dict(fem, key=fem["key"] + "c", eps=4e-9, n_triangles=fem["n_triangles"] * 4, wall_time=0.5)
-    for r in (first, kept_chain, bigger):
+    finer = dict(fem, key=fem["key"] + "c", eps=4e-9, level=fem["level"] + 1,
+                 n_triangles=fem["n_triangles"] * 4, wall_time=0.5)
+    shorter = dict(fem, key=fem["key"] + "d", eps=1e-9, L=fem["L"] / 2,
+                   n_triangles=fem["n_triangles"] // 2, wall_time=0.5)
+    for r in (first, kept_chain, finer, shorter):
         store.put(r)
     store.put(dict(fem, eps=1e-9, wall_time=20.0))  # the tiny archive's own row: smaller ε, slower
     assert A.cheapest_rows(tiny, "planar", {"fem": fem["code_version"]})["fem"]["key"] == first["key"]
