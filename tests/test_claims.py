@@ -35,7 +35,8 @@ def _params():
 
 _cache: dict[tuple[str, str], R.ClaimResult] = {}
 
-#: Most pool workers by default: a ci wrinkled solve holds up to ≈ 2 GB (README, "Memory").
+#: Most pool workers by default: each may hold ≈ 2.5 GB (a pool worker keeps its caches; the whole
+#: claims part on 2 workers peaked at 2.46 GB in one process, load 4–8, 2026-12-21).
 MAX_TEST_WORKERS = 4
 
 
