@@ -244,7 +244,8 @@ def cheapest_rows(folder: Path | str, state: str = "wrinkled",
     its points kept, while the audit, with no keep folder, solves the whole chain: 176 s for the first).
     Within a level ε goes before the mesh: the T̃ and L̃ sweeps sit at ε = 3.7e-9, and a −2 row there
     solves its own chain from 4e-8 (fem, T̃ = 0.005: 276 s under load against 74–91 s for the ε sweep's
-    −2 row at 1.5e-8), so the L̃ = 4 sheet's half-size mesh would be the dearer pick.  Among the rows of
+    −2 row at 1.5e-8), so the L̃ = 4 sheet's half-size mesh, with as long a chain, is the likely dearer
+    pick (an estimate: that row is not archived yet).  Among the rows of
     the ``current`` code version (solver → version) where the solver has any, so that a stale row is
     picked only when every row is stale."""
     obs = Store(folder).observations(latest=False)  # every version's rows: the current one preferred

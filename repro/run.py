@@ -31,7 +31,7 @@ from solvers import SOLVER_NAMES, get_solver
 __all__ = ["LADDER", "Job", "ClaimResult", "jobs_for", "solve_and_observe", "run_jobs", "evaluate",
            "with_agreement", "evaluate_claim", "run", "select", "results_dir", "claim_scenes",
            "resolution_for", "SMALL_STRAIN_FACTOR", "needs_twin", "late_twin", "twin_comparable",
-           "planned_jobs", "ClaimReads", "solve_branch_study"]
+           "planned_jobs", "ClaimReads", "solve_branch_study", "selection"]
 
 
 def solve_branch_study(store: Store, tier: str = "ci", solvers: Iterable[str] = SOLVER_NAMES,
@@ -141,15 +141,23 @@ def _seal(store: Store) -> None:
             pass
 
 
-def _run(store: Store, expr: str | None, tier: str, solvers: tuple[str, ...], n_workers: int, quiet: bool,
-         executor: Executor | None) -> pd.DataFrame:
-    pairs = select(expr, CLAIMS, solvers)
-    ver = code_versions()
+def selection(pairs: Iterable[tuple[Claim, str]], tier: str
+              ) -> tuple[list[Claim], dict[str, list[str]], list[str]]:
+    """The claims of (claim, solver) ``pairs`` in order, the solvers wanted per claim id, and the solvers
+    whose branch study a wanted claim reads on ``tier`` (``uses_branch_study``)."""
+    pairs = list(pairs)
     claims = list(dict.fromkeys(c for c, _ in pairs))
     wanted = {c.id: [s for c2, s in pairs if c2 is c] for c in claims}
-    jobs = planned_jobs(claims, wanted, tier)
     studied = [s for s in SOLVER_NAMES
                if any(uses_branch_study(c, tier) and s in wanted[c.id] for c in claims)]
+    return claims, wanted, studied
+
+
+def _run(store: Store, expr: str | None, tier: str, solvers: tuple[str, ...], n_workers: int, quiet: bool,
+         executor: Executor | None) -> pd.DataFrame:
+    ver = code_versions()
+    claims, wanted, studied = selection(select(expr, CLAIMS, solvers), tier)
+    jobs = planned_jobs(claims, wanted, tier)
     judge = _Judge(claims, wanted, store, tier, ver, studied,
                    lambda c: evaluate_claim(c, store, tier, wanted[c.id], n_workers, quiet, ver, executor,
                                             solved=True))

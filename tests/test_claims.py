@@ -20,7 +20,6 @@ import pytest
 
 from repro import run as R
 from repro import verdict as V
-from repro.branches import uses_branch_study
 from repro.claims import CLAIMS
 from solvers import SOLVER_NAMES
 
@@ -45,7 +44,7 @@ def claim_workers() -> int:
     this process may use, at most ``MAX_TEST_WORKERS``."""
     text = os.environ.get("RIBBON_REPRO_TEST_JOBS")
     if text is not None:
-        n = int(text)
+        n = int(text) if text.strip().isdigit() else 0
         if n < 1:
             raise ValueError(f"RIBBON_REPRO_TEST_JOBS must be an integer ≥ 1, got {text!r}")
         return n
@@ -63,13 +62,9 @@ def selected_pairs(items) -> list[tuple]:
 def solved_store(claims_store, request):
     """``claims_store`` with every solve of the selected claim tests done in one batch (``repro.run``'s
     first two batches: the claims' jobs, then the branch study) on ``claim_workers()`` processes."""
-    pairs = selected_pairs(request.session.items)
-    claims = list(dict.fromkeys(c for c, _ in pairs))
-    wanted = {c.id: [s for c2, s in pairs if c2 is c] for c in claims}
+    claims, wanted, studied = R.selection(selected_pairs(request.session.items), TIER)
     n = claim_workers()
     R.run_jobs(claims_store, R.planned_jobs(claims, wanted, TIER), n, quiet=True)
-    studied = [s for s in SOLVER_NAMES
-               if any(uses_branch_study(c, TIER) and s in wanted[c.id] for c in claims)]
     if studied:
         R.solve_branch_study(claims_store, TIER, studied, n, quiet=True)
     return claims_store
@@ -102,8 +97,9 @@ def test_claim(claim, solver, solved_store):
 def test_claim_workers_reads_the_variable_and_refuses_a_bad_one(monkeypatch):
     monkeypatch.setenv("RIBBON_REPRO_TEST_JOBS", "3")
     assert claim_workers() == 3
-    monkeypatch.setenv("RIBBON_REPRO_TEST_JOBS", "0")
-    with pytest.raises(ValueError, match="RIBBON_REPRO_TEST_JOBS"):
-        claim_workers()
+    for bad in ("0", "two"):
+        monkeypatch.setenv("RIBBON_REPRO_TEST_JOBS", bad)
+        with pytest.raises(ValueError, match="RIBBON_REPRO_TEST_JOBS"):
+            claim_workers()
     monkeypatch.delenv("RIBBON_REPRO_TEST_JOBS")
     assert 1 <= claim_workers() <= min(len(os.sched_getaffinity(0)), MAX_TEST_WORKERS)
