@@ -19,8 +19,10 @@ from __future__ import annotations
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from repro.executors import Executor, LocalExecutor
+from repro.job_claims import JobClaims
 from repro.observables import ZONE_SLACK, ZONE_TAUT, ZONE_WRINKLED
 from repro.observe_job import job_error_row, observe_solution, solution_fields, solve_and_observe
 from repro.plan import Job
@@ -63,7 +65,8 @@ def run_jobs(store: Store, jobs: list[Job], n_workers: int = 1, quiet: bool = Fa
     observables changed since) is observed here from that solution, without solving; the others are
     solved by ``executor`` (``repro.executors``: ``LocalExecutor(n_workers)`` by default, or a
     ``DaskExecutor``).  Whichever it is, rows, profiles, fields and solutions are stored here, by this
-    process.
+    process.  Each job is claimed right before its solve and the store read again
+    (``repro.job_claims``), so that several runs on one folder share the work instead of repeating it.
     """
     # NOTE: through the module, so that a test pinning ``repro.versions`` pins what is read here
     version = version or versions.code_versions({j.solver for j in jobs})
@@ -103,4 +106,42 @@ def run_jobs(store: Store, jobs: list[Job], n_workers: int = 1, quiet: bool = Fa
             finish(job, row, prof, fields, reobserved=True)
         return rest
 
-    executor.run_batch(reobserve(todo), finish)
+    claims = JobClaims(store.root)
+    held: list[Job] = []
+
+    def start(job: Job) -> bool:
+        """Claim ``job`` right before its solve and read the store again (``repro.job_claims``)."""
+        key = job.key(version[job.solver])
+        if not claims.claim(key):
+            held.append(job)  # another run solves it: waited for after this batch
+            return False
+        if (row := store.reusable(key)) is not None:  # stored by another run since the plan
+            claims.release(key)
+            progress(job, row, cached=True)
+            return False
+        return True
+
+    def finish_claimed(job: Job, *out: Any, **kw: Any) -> None:
+        try:
+            finish(job, *out, **kw)
+        finally:
+            claims.release(job.key(version[job.solver]))
+
+    try:
+        batch = reobserve(todo)
+        while True:  # one batch, then one more for each round of jobs another run held
+            executor.run_batch(batch, finish_claimed, start)
+            if not held:
+                break
+            waited, held[:] = list(held), []
+            batch = []
+            for job in waited:  # solved by another run: wait for it, then use its row or solve it here
+                key = job.key(version[job.solver])
+                claims.wait(key)
+                if (row := store.reusable(key)) is not None:
+                    progress(job, row, cached=True)
+                else:
+                    batch.append(job)
+            batch = reobserve(batch)
+    finally:
+        claims.release_all()

@@ -62,6 +62,9 @@ EXECUTORS = ("local", "dask")
 
 #: ``finish(job, row, profiles, fields, packed)``: store one finished job (in the submitting process).
 Finish = Callable[["Job", dict, dict, dict, "bytes | None"], None]
+#: ``start(job)``: called right before ``job`` is solved; False skips it (``repro.job_claims``: another run
+#: holds it, or stored it since the plan).  A pool or Dask starts every job of a batch at once.
+Start = Callable[["Job"], bool]
 
 
 class ExecutorError(RuntimeError):
@@ -75,7 +78,7 @@ class MissingExtra(ExecutorError):
 class Executor(Protocol):
     """Solves batches of jobs; ``finish`` is called in the submitting process as each one completes."""
 
-    def run_batch(self, batch: list[Job], finish: Finish) -> None: ...
+    def run_batch(self, batch: list[Job], finish: Finish, start: Start | None = None) -> None: ...
 
     def close(self) -> None: ...
 
@@ -100,6 +103,11 @@ def last_of_kind(batch: list[Job], i: int) -> bool:
     there is none): where a serial executor releases the solver's caches (issue 22)."""
     nxt = batch[i + 1] if i + 1 < len(batch) else None
     return nxt is None or (nxt.solver, nxt.scene.state) != (batch[i].solver, batch[i].scene.state)
+
+
+def _started(batch: list[Job], start: Start | None) -> list[Job]:
+    """The jobs of ``batch`` that ``start`` lets begin (all of them at once: a pool's or Dask's batch)."""
+    return batch if start is None else [j for j in batch if start(j)]
 
 
 def release_freed_memory() -> None:
@@ -168,8 +176,9 @@ class LocalExecutor:
         self.n_workers = int(n_workers)
         self.isolate = isolate
 
-    def run_batch(self, batch: list[Job], finish: Finish) -> None:
+    def run_batch(self, batch: list[Job], finish: Finish, start: Start | None = None) -> None:
         if self.n_workers > 1 and len(batch) > 1:
+            batch = _started(batch, start)
             with single_threaded_children(), \
                     ProcessPoolExecutor(max_workers=self.n_workers, mp_context=mp.get_context("spawn"),
                                         initializer=_worker_init, initargs=(os.getpid(),)) as pool:
@@ -179,6 +188,10 @@ class LocalExecutor:
             return
         for i, job in enumerate(batch):
             last = last_of_kind(batch, i)
+            if start is not None and not start(job):
+                if last:  # what this process's earlier jobs of the run keep
+                    get_solver(job.solver).release_caches()
+                continue
             if self.isolate is not None and self.isolate(job):
                 out = solve_in_child(solve_job, job)
                 if last:  # what this process's earlier jobs of the run keep
@@ -252,7 +265,8 @@ class DaskExecutor:
             self._owned_client = True
         return self._client
 
-    def run_batch(self, batch: list[Job], finish: Finish) -> None:
+    def run_batch(self, batch: list[Job], finish: Finish, start: Start | None = None) -> None:
+        batch = _started(batch, start)
         if not batch:
             return
         distributed = _distributed()

@@ -265,14 +265,15 @@ class _Notifying:
     def __init__(self, inner: Executor, judge: _Judge) -> None:
         self.inner, self.judge = inner, judge
 
-    def run_batch(self, batch: list[Job], finish: Callable[..., None]) -> None:
+    def run_batch(self, batch: list[Job], finish: Callable[..., None],
+                  start: Callable[[Job], bool] | None = None) -> None:
         self.judge.check(refresh=True)
 
         def finished(job: Job, *rest: object) -> None:
             finish(job, *rest)
             self.judge.stored(job)
 
-        self.inner.run_batch(batch, finished)
+        self.inner.run_batch(batch, finished, start)
 
     def close(self) -> None:
         self.inner.close()

@@ -64,9 +64,9 @@ class _Spy:
     def __init__(self, store: Store) -> None:
         self.store, self.batches = store, []
 
-    def run_batch(self, batch, finish):  # type: ignore[no-untyped-def]
+    def run_batch(self, batch, finish, start=None):  # type: ignore[no-untyped-def]
         self.batches.append(([j.scene.state for j in batch], len(self.store.observations())))
-        LocalExecutor().run_batch(batch, finish)
+        LocalExecutor().run_batch(batch, finish, start)
 
     def close(self) -> None:
         pass

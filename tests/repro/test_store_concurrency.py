@@ -104,3 +104,80 @@ def test_many_upserting_writers(tmp_path: Path) -> None:
     assert set(zip(own.claim, own.solver)) == {(f"c{i}", f"s{w}") for w in range(4) for i in range(10)}
     shared = claims[claims.claim == "shared"]
     assert len(shared) == 1 and shared.verdict.iloc[0] in {f"by {w}" for w in range(4)}
+
+
+# -- per-job claims: two runs on one folder share the jobs (repro.job_claims) ------------------------
+
+def _install_fake(fake) -> None:  # type: ignore[no-untyped-def]
+    """The fake solver everywhere the harness looks one up, and a pinned code version (in this process)."""
+    from repro import evaluate, observe_job, plan, run, versions
+
+    for mod in (run, plan, observe_job, evaluate):
+        mod.get_solver = lambda name: fake  # type: ignore[attr-defined]
+    versions.code_version = lambda solver=None: "pinned"
+
+
+def _plane_jobs() -> list:  # type: ignore[type-arg]
+    from repro import run as R
+    from repro.claims import by_id
+
+    return R.jobs_for([by_id("plane_linear_in_load")], ["fem"], "ci")
+
+
+def _run_jobs_child(root: str, markers: str, start: mp.synchronize.Event) -> int:  # type: ignore[name-defined]
+    """A whole ``run_jobs`` of the nine planar jobs with a slow fake solver; returns how many it solved."""
+    from repro import run as R
+    from tests.repro.fakes import FakeSolver
+
+    fake = FakeSolver(delay=0.3, marker_dir=markers)
+    _install_fake(fake)
+    store = Store(root)
+    jobs = _plane_jobs()
+    start.wait()
+    R.run_jobs(store, jobs, quiet=True)
+    return fake.calls
+
+
+def test_two_runs_share_the_jobs(tmp_path: Path) -> None:
+    """Two ``run_jobs`` of the same nine jobs, started together: every job solved exactly once (each run
+    claims a job right before solving it and reads the store again), both runs did part of the work, and
+    each ends with all nine rows; no claim file is left."""
+    root, markers = tmp_path / "ci", tmp_path / "markers"
+    markers.mkdir()
+    solved = _run_all(_run_jobs_child, [(str(root), str(markers)), (str(root), str(markers))])
+    names = [p.name.rsplit("-", 1)[0] for p in markers.iterdir()]  # "<scene>-<resolution>" per solve
+    assert len(names) == len(set(names)) == 9 and sum(solved) == 9
+    assert min(solved) >= 1
+    assert len(Store(root).observations()) == 9
+    assert list((root / ".claims").iterdir()) == []
+
+
+def test_a_held_job_is_waited_for_then_solved_if_its_holder_stored_none(tmp_path: Path, monkeypatch) -> None:
+    """A job another run holds is put off, waited for after the rest, and solved here when its holder lets
+    go without storing a row (a run that died: the kernel drops its lock)."""
+    import threading
+
+    from repro import run as R
+    from repro.job_claims import JobClaims
+    from tests.repro.fakes import FakeSolver
+
+    fake = FakeSolver()
+    for mod in ("run", "plan", "observe_job", "evaluate"):
+        monkeypatch.setattr(f"repro.{mod}.get_solver", lambda name: fake)
+    monkeypatch.setattr("repro.versions.code_version", lambda solver=None: "pinned")
+    store, jobs = Store(tmp_path / "ci"), _plane_jobs()
+    other = JobClaims(store.root)
+    held_key = jobs[3].key("pinned")
+    assert other.claim(held_key)
+    assert not JobClaims(store.root).claim(held_key)  # another claim (flock per open file) is refused
+    done = threading.Event()
+    worker = threading.Thread(target=lambda: (R.run_jobs(store, jobs, quiet=True), done.set()))
+    worker.start()
+    deadline = time.time() + 60
+    while fake.calls < 8 and time.time() < deadline:
+        time.sleep(0.01)
+    time.sleep(0.2)
+    assert fake.calls == 8 and not done.is_set() and store.get(held_key) is None  # waiting for the holder
+    other.release(held_key)
+    worker.join(60)
+    assert done.is_set() and fake.calls == 9 and len(store.observations()) == 9
