@@ -23,7 +23,8 @@ from solvers.fem.eigen import inertia
 from solvers.fem.fvk import FvKProblem, state_parities
 from solvers.fem.linalg import SPDSolver
 from solvers.fem.newton import MinimizeResult, minimize
-from solvers.fem.wrinkled.class_solve import ClassSolve, _scale, condition_and_release, energy_scale
+from solvers.fem.wrinkled.class_solve import (ClassSolve, _scale, condition_and_release, energy_scale,
+                                              in_plane_relaxation)
 from solvers.fem.wrinkled.field import WrinkledField, wrinkle_count
 from solvers.fem.wrinkled.starts import planar_state
 
@@ -42,8 +43,19 @@ ESCAPE_EIGENPAIRS = 6
 #: Newton steps allowed to the escape (the class solves: ``newton.MAX_ITERATIONS``).  NOTE: measured
 #: (RESULTS_wrinkled_fem.md §14): from the y-even saddle of standard −1 at ε/ε_c = 0.015 (θ = −2.25e-9,
 #: the soft wrinkle phase) the escape converges and is certified after 299 steps, most of them along the
-#: soft valley with a decrement ≈ 1e-6; it stopped at the class solves' 200 before.
+#: soft valley with a decrement ≈ 1e-6; it stopped at the class solves' 200 before.  With the in-plane
+#: field eliminated (``ESCAPE_ELIMINATES_IN_PLANE``) it takes 36 there (§17).
 ESCAPE_MAX_ITERATIONS = 600
+#: The escape eliminates the in-plane field exactly in every trial of its Newton iteration
+#: (``class_solve.in_plane_relaxation``, nonlinear elimination).  NOTE: measured (RESULTS_wrinkled_fem.md
+#: §17, standard −1's companion at ε/ε_c = 0.015): the escaped minimum differs from the saddle by 1.5 % of
+#: max |ζ|, a shift of the pattern's phase, yet on the straight segment between them U rises by 1e-7
+#: (5·10⁵ × the 2.2e-13 gained) as [t(1 − t)]² — the membrane strain ½|∇ζ|² is quadratic in the step and
+#: the in-plane field does not follow it — and 3e-11 with the in-plane field eliminated at each point.
+#: So the coupled Newton crawls along the valley (263 steps, 360 factorizations) and the eliminated one
+#: does not (36 steps, 54 factorizations), to the same U.  The class solves keep the coupled iteration
+#: (``class_solve.IN_PLANE_RELAXATION``: measured slower for the pattern search).
+ESCAPE_ELIMINATES_IN_PLANE = True
 
 
 def unstable_direction(problem: FvKProblem, q: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, float] | None:
@@ -74,7 +86,8 @@ def escape_class(
 ) -> ClassSolve:
     """Leave a symmetric saddle: minimize in the half space (ζ even in x, no parity in y) from the saddle
     displaced along its unstable direction (``unstable_direction`` in the half space: the start lies below
-    the saddle, so the minimum found does too), max |Δζ| = ``ESCAPE_MIX`` max |ζ|, the sign of lower U.
+    the saddle, so the minimum found does too), max |Δζ| = ``ESCAPE_MIX`` max |ζ|, the sign of lower U;
+    the in-plane field eliminated in every trial (``ESCAPE_ELIMINATES_IN_PLANE``).
     Where no negative eigenvalue is found near 0, the displacement is the other y-parity branch's ζ
     (cos + η sin is a shift of the pattern across the width), or seeded noise without one."""
     t0 = time.perf_counter()
@@ -102,20 +115,23 @@ def escape_class(
     dq *= ESCAPE_MIX * np.abs(q_s[sz]).max() / max(np.abs(dq[sz]).max(), 1e-300)
 
     def lower_side(dq: np.ndarray) -> tuple[np.ndarray, float]:
-        """q_s ± dq, the sign of lower U (+ on a tie), and its U."""
-        U_plus, U_minus = problem.enthalpy(q_s + dq), problem.enthalpy(q_s - dq)
-        return (q_s - dq, U_minus) if U_minus < U_plus else (q_s + dq, U_plus)
+        """q_s ± dq, the sign of lower U (+ on a tie), and U − U(saddle) (``enthalpy_change``: exact where
+        the difference is below U's round-off)."""
+        dU_plus, dU_minus = problem.enthalpy_change(q_s, dq), problem.enthalpy_change(q_s, -dq)
+        return (q_s - dq, dU_minus) if dU_minus < dU_plus else (q_s + dq, dU_plus)
 
-    q0, U0 = lower_side(dq)
+    q0, dU0 = lower_side(dq)
     if unstable is not None:  # below the saddle: shorten the displacement until U(q0) < U(saddle)
-        U_s = problem.enthalpy(q_s)
         for _ in range(12):
-            if U0 < U_s:
+            if dU0 < 0.0:
                 break
             dq *= 0.5
-            q0, U0 = lower_side(dq)
+            q0, dU0 = lower_side(dq)
+    relax = in_plane_relaxation(problem, solver) if ESCAPE_ELIMINATES_IN_PLANE else None
+    if relax is not None:
+        q0 = relax(q0)  # U only falls: the exact minimizer over u at this ζ
     res = minimize(problem, q0, s, energy_scale=energy_scale(scene), deadline=deadline, solver=solver,
-                   max_iterations=ESCAPE_MAX_ITERATIONS)
+                   relax=relax, max_iterations=ESCAPE_MAX_ITERATIONS)
     cond, res = condition_and_release(res)
     return ClassSolve(parity_y=0, label=f"{saddle.label} → escaped along {how}, ζ y-free", problem=problem,
                       result=res, raw=problem.raw(res.q), energy=res.energy, planar_energy=U_plane,

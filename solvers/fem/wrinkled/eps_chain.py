@@ -173,7 +173,8 @@ def solve_class_fine(scene: Scene, resolution: Resolution, mesh_of: Callable[[Re
     companion = companion_mesh(resolution, mesh_of)
     if all(np.array_equal(a, b) for a, b in zip(companion, fine)):  # the floor level: its own mesh
         return solve_class_continued(scene, fine, parity_y, scaling=scaling, deadline=deadline, solver=solver)
-    chain_info = {"eps_chain_points_solved": 0.0, "eps_chain_iterations": 0.0}
+    counts = ("eps_chain_points_solved", "eps_chain_iterations", "eps_chain_points_unconverged")
+    chain_info = dict.fromkeys(counts, 0.0)
     chain_label = "its minimum at this ε kept"
     if (kept := _kept(_key(scene, companion, parity_y, scene.eps, scaling))) is None:
         cs_chain = solve_class_continued(scene, companion, parity_y, scaling=scaling, deadline=deadline,
@@ -184,8 +185,10 @@ def solve_class_fine(scene: Scene, resolution: Resolution, mesh_of: Callable[[Re
     cs = solve_class(scene, [fine], parity_y, scaling=scaling, deadline=deadline, solver=solver,
                      start_raw=prolong(raw, companion, fine), max_iterations=MAX_ITERATIONS)
     info = {**cs.info, **chain_info, "companion_x_nodes": float(companion[0].size)}
-    label = (f"from the companion mesh ({companion[0].size} × {companion[1].size} lines: {chain_label}), "
-             f"ζ y-{'even' if parity_y == 1 else 'odd'}")
+    parity = f"ζ y-{'even' if parity_y == 1 else 'odd'}"
+    chain_label = chain_label.replace(f", {parity}", "")  # said once, at the end
+    lines = f"{companion[0].size} × {companion[1].size} lines"
+    label = f"from the companion mesh ({lines}: {chain_label}), {parity}"
     return dataclasses.replace(cs, eps_c=eps_c, info=info, label=label)
 
 

@@ -85,3 +85,38 @@ def test_the_escape_gets_its_own_iteration_cap(monkeypatch):
     with pytest.raises(Stop) as stop:
         certificate.escape_class(Scene(state="wrinkled", eps=1e-7, L=4.0), (x, y), saddle, None)
     assert stop.value.args[0] == certificate.ESCAPE_MAX_ITERATIONS > 200
+
+
+def test_the_escape_eliminates_the_in_plane_field(monkeypatch):
+    """``escape_class`` starts its Newton iteration below the saddle with the in-plane field at its exact
+    minimizer for that ζ, and eliminates it in every trial (``relax``): the coupled iteration crawled along
+    the pattern's phase valley, 263 steps against 36 (RESULTS_wrinkled_fem.md §17)."""
+    import types
+
+    from solvers.api import Scene
+    from solvers.fem.wrinkled import certificate
+
+    seen = {}
+
+    class Stop(Exception):
+        pass
+
+    def capture(problem, q0, scale, **kwargs):  # type: ignore[no-untyped-def]
+        seen.update(problem=problem, q0=q0, relax=kwargs.get("relax"))
+        raise Stop
+
+    monkeypatch.setattr(certificate, "minimize", capture)
+    x, y = np.linspace(-2.0, 2.0, 9), np.linspace(-0.5, 0.5, 7)
+    P = problem("load", 1)
+    rng = np.random.default_rng(3)
+    q = 1e-3 * rng.standard_normal(P.n)
+    saddle = types.SimpleNamespace(raw=P.raw(q), label="saddle", eps_c=float("nan"))
+    with pytest.raises(Stop):
+        certificate.escape_class(Scene(state="wrinkled", eps=1e-7, L=4.0), (x, y), saddle, None)
+    half, q0, relax = seen["problem"], seen["q0"], seen["relax"]
+    assert relax is not None
+    su = slice(0, half.slices["zeta"].start)
+    g = half.gradient(q0)
+    assert np.abs(g[su]).max() <= 1e-9 * np.abs(half.gradient(half.from_raw(saddle.raw))[su]).max()
+    again = relax(q0)
+    assert half.enthalpy_change(q0, again - q0) == pytest.approx(0.0, abs=1e-15 * abs(half.enthalpy(q0)))

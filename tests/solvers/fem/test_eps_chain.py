@@ -167,12 +167,14 @@ def test_a_fine_level_is_polished_from_its_companions_chain(tmp_path, monkeypatc
     EC.clear_memo()
     cold = EC.solve_class_fine(TARGET, res, _mesh_of, 1)
     assert "companion mesh" in cold.label and cold.info["eps_chain_points_solved"] == 2
+    assert cold.info["eps_chain_points_unconverged"] == 0.0  # the chain's counts, all three
+    assert cold.label.count("ζ y-even") == 1  # the class said once
     assert cold.info["companion_x_nodes"] == comp[0].size
     assert cold.energy == by_hand.energy and cold.eps_c == chained.eps_c
 
     EC.clear_memo()  # another process: the companion's minimum at this ε comes from the folder
     warm = EC.solve_class_fine(TARGET, res, _mesh_of, 1)
-    assert warm.info["eps_chain_points_solved"] == 0.0
+    assert warm.info["eps_chain_points_solved"] == warm.info["eps_chain_points_unconverged"] == 0.0
     assert warm.energy == cold.energy
     assert all(np.array_equal(warm.raw[k], cold.raw[k]) for k in cold.raw)
     floor = EC.solve_class_fine(TARGET, Resolution("standard", EC.COMPANION_X_FLOOR), _mesh_of, 1)
