@@ -5,8 +5,8 @@ tier's archive), by which time another ``repro run`` on the same folder may have
 solving it.  So right before a job is solved, its run claims it: an exclusive, non-blocking ``flock`` of
 ``<root>/.claims/<row key>``, held until the job's row is stored, then the store is read again.  A job
 another process holds is put off and, once every other job of the batch is done, waited for (a line on
-stderr every few seconds names the holder, as ``archive.FolderLock``); if its row is then stored it is
-used, else (the holder died: the kernel released its lock) this run solves it.
+stderr every ``REPORT_EVERY`` seconds names the holder, as ``archive.FolderLock`` does); if its row is
+then stored it is used, else (the holder died: the kernel released its lock) this run solves it.
 
 The lock file records ``pid=… host=… since=…`` and is removed on release.  A waiter that wins the lock of
 a file removed meanwhile (the holder's release) sees that its inode is no longer the path's and tries
@@ -89,9 +89,9 @@ class JobClaims:
         for key in list(self._held):
             self.release(key)
 
-    def wait(self, key: str, poll: float = 0.05) -> None:
+    def wait(self, key: str, poll: float = 0.01) -> None:
         """Block until no other process holds ``key`` (then hold nothing), saying who holds it every
-        ``REPORT_EVERY`` seconds."""
+        ``REPORT_EVERY`` seconds; the poll doubles from ``poll`` up to 1 s (a held job may take hours)."""
         t0 = time.monotonic()
         nxt = t0 + REPORT_EVERY
         while not self.claim(key):
@@ -101,6 +101,7 @@ class JobClaims:
                             f"{now - t0:.0f} s")
                 nxt = now + REPORT_EVERY
             time.sleep(poll)
+            poll = min(2.0 * poll, 1.0)
         self.release(key)
 
 
