@@ -173,9 +173,7 @@ class FolderLock:
                     time.sleep(pause)
                     pause = min(2 * pause, 0.05)
             try:
-                os.ftruncate(fd, 0)
-                stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
-                os.pwrite(fd, f"pid={os.getpid()} host={socket.gethostname()} since={stamp}\n".encode(), 0)
+                stamp_holder(fd)
             except OSError:
                 pass  # who holds it is information, not a condition of holding it
         except BaseException:
@@ -188,6 +186,13 @@ class FolderLock:
         if self._fd is not None:
             os.close(self._fd)  # releases the lock
             self._fd = None
+
+
+def stamp_holder(fd: int) -> None:
+    """Write ``pid=<pid> host=<host> since=<UTC time>`` into the held lock file ``fd`` (who holds it)."""
+    os.ftruncate(fd, 0)
+    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
+    os.pwrite(fd, f"pid={os.getpid()} host={socket.gethostname()} since={stamp}\n".encode(), 0)
 
 
 def write_arrays(path: Path, arrays: Mapping[str, Any]) -> str:

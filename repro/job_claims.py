@@ -19,14 +19,14 @@ a store through Dask (``--executor dask``), not through this.
 
 from __future__ import annotations
 
-import datetime as _dt
 import fcntl
 import os
-import socket
 import sys
 import time
 from pathlib import Path
 from typing import Callable
+
+from repro.archive import stamp_holder
 
 __all__ = ["JobClaims"]
 
@@ -68,9 +68,7 @@ class JobClaims:
             if _same_file(fd, path):
                 break
             os.close(fd)  # the file we locked was released and removed meanwhile: claim the new one
-        stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"pid={os.getpid()} host={socket.gethostname()} since={stamp}\n".encode(), 0)
+        stamp_holder(fd)
         self._held[key] = fd
         return True
 
