@@ -37,10 +37,10 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
-__all__ = ["ResultsError", "ResultsCorrupt", "atomic_write_bytes", "stamp_holder", "unlink_quietly", "clean_temporaries",
+__all__ = ["ResultsError", "ResultsCorrupt", "atomic_write_bytes", "unlink_quietly", "clean_temporaries",
            "FolderLock", "arrays_problem", "write_table", "read_table", "tail_digest", "TEMP_GLOBS",
            "write_arrays", "read_arrays", "pack_solution", "unpack_solution", "write_solution",
-           "read_solution", "SOLUTION_MAGIC"]
+           "read_solution", "SOLUTION_MAGIC", "stamp_holder"]
 
 
 class ResultsError(RuntimeError):
