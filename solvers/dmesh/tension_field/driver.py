@@ -5,6 +5,7 @@ See :mod:`solvers.dmesh.tension_field` for the model, the symmetry reduction and
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from typing import Any, Callable
@@ -21,6 +22,7 @@ from solvers.dmesh.symmetry import expand_quarter, sector_bases
 from solvers.dmesh.tension_field.confinement import midline_measurements
 from solvers.dmesh.tension_field.continuation import coarser_foldable, planar_start, prolong
 from solvers.dmesh.nc_newton import nc_newton_minimize, second_order_check
+from solvers.dmesh.spd_factor import SPDFactor
 from solvers.dmesh.sheet_problem import (
     Y_MODULUS,
     TensionFieldProblem,
@@ -33,32 +35,61 @@ __all__ = ["full_space_check", "solve", "solve_tension_field"]
 
 def full_space_check(problem: TensionFieldProblem, q: np.ndarray, nc_tol: float, seed: int,
                      sectors: dict[str, sp.csr_matrix] | None = None) -> dict:
-    """Second-order check of a full-sheet state: ‖∇U‖₂/(2T̃W) and λ_min(K, M) over **all** unknowns.
+    """Second-order check of a full-sheet state: ‖∇U‖₂/(2T̃W) and whether λ_min(K, M) ≥ −κ over **all**
+    unknowns (κ = ``nc_tol``).
 
     A critical point of the symmetric subspace is a critical point of the full energy (the subspace is
     the fixed-point set of the mirror group: principle of symmetric criticality, Palais 1979), but it can
     be unstable to a non-symmetric perturbation; this check says whether it is.  With ``sectors``
-    (:func:`~solvers.dmesh.symmetry.sector_bases`, valid at a mirror-symmetric state) λ_min is the minimum
-    over the four sector pencils (R_sᵀ K R_s, R_sᵀ M R_s); without, one LOBPCG on the full pencil.
+    (:func:`~solvers.dmesh.symmetry.sector_bases`, valid at a mirror-symmetric state) the pencil is
+    checked block by block, the four sector pencils (R_sᵀ K R_s, R_sᵀ M R_s); without, as one.
+
+    Per pencil, by inertia first: K + κM positive definite (its supernodal Cholesky exists) ⇔ every
+    eigenvalue of K d = λ M d exceeds −κ (Sylvester's law of inertia; M = diag(mass) > 0) — exact, and one
+    factorization.  Only where that factorization fails is λ_min computed, by preconditioned LOBPCG
+    (:func:`~solvers.dmesh.nc_newton.second_order_check`), for the message and the continuation.  So
+    ``lambda_min`` is NaN when every pencil was certified by inertia (``lambda_min_above`` = −κ then).
     """
     t = time.perf_counter()
     g = problem.gradient(q)
     K, Kp = problem.hessians(q)
     rng = np.random.default_rng(seed + 7919)
-    per = {}
     if sectors is None:
-        lam, _, info = second_order_check(K, Kp, problem.mass, rng)
-        per["full"] = (lam, info["residual"])
+        blocks = {"full": (K, Kp, problem.mass)}
     else:
+        blocks = {}
         for name, R in sectors.items():
             RT = R.T.tocsr()
             Ms = np.asarray(R.multiply(R).T @ problem.mass).ravel()  # Rᵀ M R is diagonal: disjoint columns
-            lam_s, _, info = second_order_check((RT @ K @ R).tocsr(), (RT @ Kp @ R).tocsr(), Ms, rng)
-            per[name] = (lam_s, info["residual"])
-    lam = min(v[0] for v in per.values())
-    return {"residual": float(np.linalg.norm(g)) / (2.0 * problem.T), "lambda_min": lam,
-            "stable": bool(lam >= -nc_tol), "per_sector": {k: v[0] for k, v in per.items()},
-            "eig_residual": max(v[1] for v in per.values()), "wall": time.perf_counter() - t}
+            blocks[name] = ((RT @ K @ R).tocsr(), (RT @ Kp @ R).tocsr(), Ms)
+    per: dict[str, float] = {}
+    residuals: list[float] = []
+    certified: dict[str, bool] = {}
+    for name, (Ks, Kps, Ms) in blocks.items():
+        certified[name] = _above_minus_kappa(Ks, Ms, nc_tol)
+        if certified[name]:
+            per[name] = math.nan
+            continue
+        lam_s, _, info = second_order_check(Ks, Kps, Ms, rng)
+        per[name] = lam_s
+        residuals.append(info["residual"])
+    computed = [v for v in per.values() if math.isfinite(v)]
+    stable = all(certified.values())
+    return {"residual": float(np.linalg.norm(g)) / (2.0 * problem.T),
+            "lambda_min": min(computed) if computed else math.nan,
+            "lambda_min_above": -nc_tol if stable else None,
+            "stable": stable, "method": "inertia (Cholesky of K + κM), LOBPCG where it fails",
+            "per_sector": per, "per_sector_certified": certified,
+            "eig_residual": max(residuals) if residuals else math.nan, "wall": time.perf_counter() - t}
+
+
+def _above_minus_kappa(K: sp.spmatrix, mass: np.ndarray, kappa: float) -> bool:
+    """λ_min(K, M) > −κ, M = diag(mass): the supernodal Cholesky of K + κM exists (Sylvester)."""
+    try:
+        SPDFactor(strict=True).factor((K + sp.diags(kappa * mass)).tocsc())
+        return True
+    except np.linalg.LinAlgError:
+        return False
 
 
 def solve_tension_field(
@@ -260,7 +291,8 @@ def _report(scene: Scene, solved: _Solved, *, symmetry: str, zeta_parity: tuple[
         "criterion": "||grad U||_2 <= rtol * 2 T W and lambda_min(K, M) >= -nc_rtol T / h^2",
         "rtol": rtol,
         "nc_tol": nc_rtol * scene.T / h**2,
-        # the last λ_min: full-space check (quarter mode without continuation) or the minimizer's own
+        # the last λ_min: full-space check (quarter mode without continuation; NaN where its inertia
+        # proved every eigenvalue > −κ without computing one) or the minimizer's own
         "lambda_min": check["lambda_min"] if check is not None and len(phases) == 1 else last.lambda_min,
         "lambda_min_solved_space": last.lambda_min,
         "n_negative_curvature_steps": int(sum(ph.n_nc_steps for ph in phases)),
@@ -273,7 +305,8 @@ def _report(scene: Scene, solved: _Solved, *, symmetry: str, zeta_parity: tuple[
         "perturbation_amplitude": amplitude,
     }
     message = (last.message if check is None or len(phases) > 1 or check["stable"]
-               else last.message + f"; full-space check: λ_min = {check['lambda_min']:.3e} < −κ")
+               else last.message + f"; full-space check: λ_min = {check['lambda_min']:.3e} "
+               f"(K + κM not positive definite: an eigenvalue ≤ −κ = {-extra['nc_tol']:.3e})")
     return {"converged": solved.converged, "iterations": int(sum(ph.iterations for ph in phases)),
             "message": message, "extra": extra}
 

@@ -20,6 +20,7 @@ from solvers.dmesh.planar import planar_mesh, solve_planar
 from solvers.dmesh.stretching import hessian_pattern, second_piola_kirchhoff
 from solvers.dmesh.sheet_problem import build_quarter_problem, build_tension_field_problem, expand_quarter
 from solvers.dmesh.tension_field import confinement_density, sector_bases, solve_tension_field
+from solvers.dmesh.tension_field.driver import _above_minus_kappa
 from solvers.dmesh.stretching_hessian import negative_stress_part, tension_field_hessian
 from solvers.dmesh.nc_newton import nc_newton_minimize
 from tests.solvers.double_well import double_well
@@ -32,6 +33,14 @@ TFT_SCENE = Scene(state="tension_field", T=0.01, nu=NU, L=8.0)
 @pytest.fixture(scope="module")
 def folded():
     return solve_tension_field(TFT_SCENE, FOLDING)
+
+
+def _stable_in_full_space(sol) -> bool:
+    """λ_min ≥ −κ over all unknowns: the full-space check's inertia (quarter solves), else the value."""
+    chk, extra = sol.meta.extra["full_space_check"], sol.meta.extra
+    if chk is not None and not extra["full_continuation"]:
+        return bool(chk["stable"])
+    return bool(extra["lambda_min"] >= -extra["nc_tol"])
 
 
 # ---------------------------------------------------------------- modified Hessian
@@ -91,7 +100,7 @@ def test_sheet_without_compression_stays_flat_and_equals_planar(scene: Scene) ->
     pts, tri = sol.points, sol.triangles
     planar = solve_planar(scene.replace(state="planar"), FOLDING, symmetric=False, mesh=(pts, tri))
     assert sol.meta.converged, sol.meta.message
-    assert sol.meta.extra["lambda_min"] >= -sol.meta.extra["nc_tol"]
+    assert _stable_in_full_space(sol)
     h = FOLDING.h(scene.L)
     # the seeded ζ₀ = 10⁻³ h ξ must have decayed, not grown
     assert sol.diagnostics["max_abs_zeta"] < 1e-3 * h
@@ -110,7 +119,7 @@ def test_compressed_sheet_does_not_fall_back_to_the_flat_saddle(folded) -> None:
     h = FOLDING.h(TFT_SCENE.L)
     U_plane = sol.diagnostics["U_plane"]
     assert sol.meta.converged, sol.meta.message
-    assert sol.meta.extra["lambda_min"] >= -sol.meta.extra["nc_tol"]
+    assert _stable_in_full_space(sol)
     # strictly below the planar saddle by far more than round-off (~1e-16 |U|)
     assert U_plane - sol.energy > 1e-8 * abs(U_plane)
     # folds grew far beyond the seeded ζ₀ = 10⁻³ h ξ (a fall-back would shrink them)
@@ -236,17 +245,36 @@ def test_sector_bases_block_diagonalize_the_full_hessian_at_a_symmetric_state() 
     assert abs(min(lam_sec) - lam_full) <= 1e-10 * abs(lam_full)
 
 
+def test_inertia_check_brackets_the_lowest_eigenvalue_of_the_pencil() -> None:
+    """K + κM positive definite ⇔ λ_min(K, M) > −κ: at an indefinite state (random ζ) the check says yes
+    for κ 1 % above −λ_min and no for κ 1 % below it (λ_min from a dense eigen-solve), in each sector."""
+    Q, F, (src, fx, fy) = _quarter_and_full(TFT_SCENE, (1, 1), n=200)
+    q = 0.03 * np.random.default_rng(4).standard_normal(Q.n_unknowns)
+    qf = F.unknowns(expand_quarter(Q.displacement(q), src, fx, fy))
+    K = F.hessians(qf)[0]
+    for R in sector_bases(F, src, fx, fy).values():
+        Ks = (R.T @ K @ R).tocsr()
+        ms = np.asarray(R.multiply(R).T @ F.mass).ravel()
+        w = 1.0 / np.sqrt(ms)
+        lam = np.linalg.eigvalsh(w[:, None] * Ks.toarray() * w[None, :]).min()
+        assert lam < 0.0  # the random state is indefinite in every sector: both sides are tested
+        assert _above_minus_kappa(Ks, ms, 1.01 * -lam)
+        assert not _above_minus_kappa(Ks, ms, 0.99 * -lam)
+
+
 def test_quarter_solve_reproduces_the_full_sheet_solve() -> None:
-    """Same mesh (the full mesh is the mirror image of the quarter), both converged with rtol = 1e-10:
+    """Same mesh (the full mesh is the mirror image of the quarter), both converged with rtol = 1e-12:
     energy and macro observables agree to round-off / the convergence level; the quarter solve's
-    full-space check finds no unstable non-symmetric mode."""
-    a = solve_tension_field(TFT_SCENE, FOLDING, rtol=1e-10)
-    b = solve_tension_field(TFT_SCENE, FOLDING, rtol=1e-10, symmetry="none")
+    full-space check finds no unstable non-symmetric mode.  NOTE: the observables are first order in the
+    state's error, ≈ residual / λ_min ≈ 2e-7 relative at rtol = 1e-10 (the full solve stopped at 9.3e-11
+    on one machine, its Φ² 8.5e-8 off), so the 1e-10 comparison needs the tighter rtol (both reach 1e-14)."""
+    a = solve_tension_field(TFT_SCENE, FOLDING, rtol=1e-12)
+    b = solve_tension_field(TFT_SCENE, FOLDING, rtol=1e-12, symmetry="none")
     assert a.meta.converged and b.meta.converged, (a.meta.message, b.meta.message)
     assert a.meta.extra["full_space_check"]["stable"]
     assert not a.meta.extra["full_continuation"]
-    assert a.meta.extra["lambda_min"] >= -a.meta.extra["nc_tol"]
-    assert a.meta.residual <= 1e-10
+    assert _stable_in_full_space(a)
+    assert a.meta.residual <= 1e-12 and b.meta.residual <= 1e-12
     np.testing.assert_array_equal(np.sort(a.points, axis=0), np.sort(b.points, axis=0))
     assert abs(a.energy - b.energy) <= 1e-12 * abs(b.energy)
     for key in ("phi2_direct_center", "delta_center", "slaving_center", "min_principal_stress_over_T",
@@ -262,10 +290,10 @@ def test_full_space_check_catches_a_symmetric_saddle(folded) -> None:
     sol = solve_tension_field(TFT_SCENE, FOLDING, zeta_parity=(-1, -1))
     chk = sol.meta.extra["full_space_check"]
     assert not chk["stable"] and chk["lambda_min"] < -sol.meta.extra["nc_tol"]
-    assert chk["per_sector"]["++"] >= -sol.meta.extra["nc_tol"]  # stable within its own subspace
+    assert chk["per_sector_certified"]["++"]  # stable within its own subspace (inertia)
     assert sol.meta.extra["full_continuation"]
     assert sol.meta.converged, sol.meta.message
-    assert sol.meta.extra["lambda_min"] >= -sol.meta.extra["nc_tol"]
+    assert _stable_in_full_space(sol)
     assert abs(sol.energy - folded.energy) <= 1e-12 * abs(folded.energy)
 
 
