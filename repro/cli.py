@@ -247,7 +247,7 @@ def _extremes(args: argparse.Namespace, expr: str | None, solvers: tuple[str, ..
         raise UsageError(f"-k {expr!r} selected no extreme scene (names: <solver>-<extreme id>)")
     store = _open_store(args, write=True)
     # each row is merged into extremes.csv as it finishes (an interrupted run keeps them)
-    df = run_extremes(args.tier, solvers, args.timeout, expr, store=store, quiet=args.quiet)
+    df = run_extremes(args.tier, solvers, args.timeout, expr, store=store, quiet=args.quiet, jobs=args.jobs)
     print(df[["extreme", "solver", "outcome", "wall_time", "detail"]].to_string(index=False, max_colwidth=70))
 
 
@@ -256,7 +256,7 @@ def _branches(args: argparse.Namespace, solvers: tuple[str, ...]) -> None:
     from repro.studies import branch_rows, branch_summary
 
     store = _open_store(args, write=True)
-    solve_branch_study(store, args.tier, solvers, quiet=args.quiet)
+    solve_branch_study(store, args.tier, solvers, args.jobs, quiet=args.quiet)
     obs = store.observations()
     summary, n = branch_summary(obs, args.tier, solvers), len(branch_rows(obs, args.tier, solvers))
     print(summary.to_string(index=False) if not summary.empty

@@ -89,10 +89,13 @@ def parser(description: str) -> argparse.ArgumentParser:
                                 "(default: ./results; a folder named after the tier is taken as that "
                                 "tier's folder itself: --results results/ci is results/ci, "
                                 "not results/ci/ci)")
-        if name in ("run", "all"):
+        if name in ("run", "all", "extremes", "branches"):
             q.add_argument("--jobs", type=_jobs, default=1,
-                           help="worker processes, ≥ 1 (default 1); "
-                                "with --executor dask: LocalCluster workers")
+                           help="worker processes, ≥ 1 (default 1)"
+                                + ("; with --executor dask: LocalCluster workers" if name in ("run", "all")
+                                   else "; extremes: scenes solved at once, each in its child"
+                                   if name == "extremes" else ""))
+        if name in ("run", "all"):
             q.add_argument("--executor", default="local", choices=("local", "dask"),
                            help="where the solves run: local (this machine, --jobs processes; default) "
                                 "or dask (extra 'distributed'; a LocalCluster of --jobs workers, "

@@ -156,6 +156,10 @@ def _solve_in_child(q: Any, solver: str, scene: Scene, res: Resolution, parent: 
         q.put(("error", False, f"{type(exc).__name__}: {exc}"[:300], {}, 0.0))
 
 
+#: The children of ``run_extreme`` now solving (``_run_concurrently`` kills them on an interrupt).
+_RUNNING: set[Any] = set()
+
+
 def check_timeout(timeout: float | None) -> None:
     """A time limit is > 0 and finite seconds, or None (no limit); anything else is a ValueError."""
     if timeout is not None and not (isinstance(timeout, (int, float)) and math.isfinite(timeout)
@@ -189,9 +193,11 @@ def run_extreme(ex: Extreme, solver: str, tier: str = "ci", timeout: float | Non
     p = ctx.Process(target=_solve_in_child, args=(q, solver, ex.scene, Resolution(tier, level), os.getpid()))
     t0 = time.perf_counter()
     p.start()
+    _RUNNING.add(p)
     try:
         p.join(timeout)
     finally:  # also on Ctrl-C: no child outlives its parent's wait
+        _RUNNING.discard(p)
         if p.is_alive():
             p.kill()
             p.join()
@@ -247,7 +253,8 @@ def keep_stored(old: dict[str, Any], new: dict[str, Any]) -> bool:
 
 
 def run_extremes(tier: str = "ci", solvers: tuple[str, ...] = SOLVER_NAMES, timeout: float | None = 120.0,
-                 only: str | None = None, store: Any = None, quiet: bool = True) -> pd.DataFrame:
+                 only: str | None = None, store: Any = None, quiet: bool = True,
+                 jobs: int = 1) -> pd.DataFrame:
     """Run the extreme scenes; ``only``: a pytest-style -k expression on ``<solver>-<extreme id>``.
 
     Each row records its tier and the solver's code version; with a ``store`` (``repro.results.Store``)
@@ -255,16 +262,24 @@ def run_extremes(tier: str = "ci", solvers: tuple[str, ...] = SOLVER_NAMES, time
     interrupted run keeps what finished and other rows are never dropped; a worse outcome never
     replaces a better stored one of the same code version (``keep_stored``: the stored row is kept, and
     returned, its detail saying what this run saw).
+
+    ``jobs``: how many children solve at once (each its own scene and time limit; with ``jobs`` > 1 each
+    gets one BLAS/OpenMP thread, ``repro.executors.single_threaded_children``).  Rows are stored as they
+    finish and returned in ``select_extremes`` order, whatever the order of finishing.
     """
     from repro.results import EXTREME_KEYS
     from repro.versions import code_versions
 
     check_timeout(timeout)
+    if not (isinstance(jobs, int) and jobs >= 1):
+        raise ValueError(f"jobs must be an integer >= 1, got {jobs!r}")
     pairs = select_extremes(solvers, only)
     version = code_versions(dict.fromkeys(s for _, s in pairs))
-    rows = []
-    for i, (ex, s) in enumerate(pairs, 1):
-        row = {**run_extreme(ex, s, tier, timeout), "tier": tier, "code_version": version[s]}
+    rows: dict[int, dict[str, Any]] = {}
+
+    def finish(i: int, row: dict[str, Any]) -> None:
+        ex, s = pairs[i]
+        row = {**row, "tier": tier, "code_version": version[s]}
         kept, seen_outcome, seen_wall = "", row["outcome"], row["wall_time"]
         if store is not None:
             merged = store.upsert("extremes", pd.DataFrame([row]), EXTREME_KEYS, keep_old=keep_stored)
@@ -273,8 +288,39 @@ def run_extremes(tier: str = "ci", solvers: tuple[str, ...] = SOLVER_NAMES, time
                 seen = f"this run: {row['outcome']}, {row['detail']}"
                 kept = f"; stored {old.iloc[-1]['outcome']} of the same code kept"
                 row = {**old.iloc[-1].to_dict(), "detail": f"{old.iloc[-1]['detail']} ({seen})"}
-        rows.append(row)
+        rows[i] = row
         if not quiet:
-            print(f"[{i:3d}/{len(pairs)}] {s:5s} {ex.id:28s} {seen_outcome} ({seen_wall:.1f} s){kept}",
-                  file=sys.stderr, flush=True)
-    return pd.DataFrame(rows)
+            print(f"[{len(rows):3d}/{len(pairs)}] {s:5s} {ex.id:28s} {seen_outcome} "
+                  f"({seen_wall:.1f} s){kept}", file=sys.stderr, flush=True)
+
+    if jobs == 1 or len(pairs) < 2:
+        for i, (ex, s) in enumerate(pairs):
+            finish(i, run_extreme(ex, s, tier, timeout))
+    else:
+        _run_concurrently(pairs, tier, timeout, jobs, finish)
+    return pd.DataFrame([rows[i] for i in sorted(rows)])
+
+
+def _run_concurrently(pairs: list[tuple[Extreme, str]], tier: str, timeout: float | None, jobs: int,
+                      finish: Callable[[int, dict[str, Any]], None]) -> None:
+    """``run_extreme`` of every pair, ``jobs`` at a time: each waits for its child in a thread of its own,
+    and ``finish`` runs here, in the calling thread, as each one ends.  On an interrupt (Ctrl-C, or an
+    error in ``finish``) every running child is killed before the exception goes on; what finished stays
+    finished, and a scene cut short is not stored."""
+    from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+
+    from repro.executors import single_threaded_children
+
+    with single_threaded_children(), ThreadPoolExecutor(max_workers=jobs) as pool:
+        todo = {pool.submit(run_extreme, ex, s, tier, timeout): i for i, (ex, s) in enumerate(pairs)}
+        try:
+            while todo:
+                done, _ = wait(todo, timeout=0.5, return_when=FIRST_COMPLETED)
+                for f in sorted(done, key=todo.__getitem__):  # those done together: in order
+                    finish(todo.pop(f), f.result())
+        except BaseException:
+            for f in todo:
+                f.cancel()
+            for p in _RUNNING.copy():  # copied under the GIL: the threads add and discard
+                p.kill()
+            raise

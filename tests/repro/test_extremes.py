@@ -134,3 +134,84 @@ def test_child_exits_when_its_parent_is_killed(tmp_path) -> None:
     if alive:
         os.kill(child, signal.SIGKILL)
     assert not alive, "the extreme scene's child outlived its killed parent"
+
+
+def _fake_row(ex, solver, outcome="ok"):  # type: ignore[no-untyped-def]
+    return {"extreme": ex.id, "solver": solver, "state": ex.scene.state, "level": ex.level,
+            "expectation": "", "outcome": outcome, "detail": "", "wall_time": 0.2}
+
+
+def test_concurrent_extremes_run_jobs_at_a_time_and_keep_their_order(monkeypatch, tmp_path) -> None:
+    import threading
+
+    from repro.results import Store
+
+    lock, running, peak = threading.Lock(), [0], [0]
+
+    def fake(ex, solver, tier="ci", timeout=None):  # type: ignore[no-untyped-def]
+        with lock:
+            running[0] += 1
+            peak[0] = max(peak[0], running[0])
+        time.sleep(0.2 if ex.id == "planar_nu_zero" else 0.05)  # the first pair finishes last
+        with lock:
+            running[0] -= 1
+        return _fake_row(ex, solver)
+
+    monkeypatch.setattr(E, "run_extreme", fake)
+    only = "planar_nu_zero or planar_square or planar_long"
+    st = Store(tmp_path / "ci")
+    rows = E.run_extremes("ci", ("fem", "dmesh"), 30.0, only, store=st, jobs=2)
+    want = [(ex.id, s) for ex, s in E.select_extremes(("fem", "dmesh"), only)]
+    assert list(zip(rows.extreme, rows.solver)) == want and len(want) == 6
+    assert peak[0] == 2  # two at once, never more
+    assert set(zip(st.table("extremes").extreme, st.table("extremes").solver)) == set(want)
+    try:
+        E.run_extremes("ci", ("fem",), 30.0, only, jobs=0)
+    except ValueError as exc:
+        assert "jobs must be an integer >= 1" in str(exc)
+    else:
+        raise AssertionError("jobs=0 was accepted")
+
+
+def test_concurrent_extremes_interrupted_kill_the_running_children(monkeypatch, tmp_path) -> None:
+    import threading
+
+    from repro.results import Store
+
+    class Child:
+        def __init__(self) -> None:
+            self.killed = threading.Event()
+
+        def kill(self) -> None:
+            self.killed.set()
+
+    children: list[Child] = []
+
+    def fake(ex, solver, tier="ci", timeout=None):  # type: ignore[no-untyped-def]
+        if ex.id == "planar_square":
+            time.sleep(0.1)
+            raise KeyboardInterrupt
+        if ex.id == "planar_long":  # a long solve, still running at the interrupt
+            child = Child()
+            children.append(child)
+            E._RUNNING.add(child)
+            try:
+                assert child.killed.wait(20), "the running child was not killed"
+            finally:
+                E._RUNNING.discard(child)
+            return _fake_row(ex, solver, "error")
+        return _fake_row(ex, solver)
+
+    monkeypatch.setattr(E, "run_extreme", fake)
+    st = Store(tmp_path / "ci")
+    t0 = time.perf_counter()
+    try:
+        E.run_extremes("ci", ("fem",), 30.0, "planar_nu_zero or planar_square or planar_long", store=st,
+                       jobs=3)
+    except KeyboardInterrupt:
+        pass
+    else:
+        raise AssertionError("the interrupt was swallowed")
+    assert time.perf_counter() - t0 < 10
+    assert len(children) == 1 and children[0].killed.is_set()
+    assert list(st.table("extremes").extreme) == ["planar_nu_zero"]  # finished; the killed one is not stored
