@@ -321,6 +321,8 @@ def _run_concurrently(pairs: list[tuple[Extreme, str]], tier: str, timeout: floa
         except BaseException:
             for f in todo:
                 f.cancel()
-            for p in _RUNNING.copy():  # copied under the GIL: the threads add and discard
-                p.kill()
+            while not all(f.done() for f in todo):  # a child started after a kill is killed next round
+                for p in _RUNNING.copy():  # copied under the GIL: the threads add and discard
+                    p.kill()
+                wait(todo, timeout=0.1)
             raise
