@@ -5,12 +5,13 @@ and checked (issue 20), the way reference data are published:
 
 - ``write_manifest(folder)``: ``ARCHIVE.json`` beside the tables — per table (``*.csv``) its SHA-256, its
   rows, and per solver the code versions that computed its rows with the date each was first archived;
-  the profiles (``profiles/*.npz``) as a count and one SHA-256 over their names and digests; the command
+  the profiles (``profiles/*.npz``) and the solvers' kept packs (``kept/*.tar.xz``,
+  ``repro.kept_points``) each as a count and one SHA-256 over their names and digests; the command
   that computes the store.  ``run --tier standard`` rewrites it at the end of every sitting (an
   interrupted one too), so a partial store is committed sealed.  The raw fields and the stored
   solutions are not archived (``.gitignore``).
 - ``audit(folder)``: every table read back against its own checksum line and tier (``results.Store``)
-  and against the manifest; a table or profile changed since it was archived, a table missing from it,
+  and against the manifest; a table, profile or pack changed since it was archived, a table missing from it,
   a row of another tier are *failures*.  Rows whose code version is not the current one are *stale* and
   claims not in the archive *pending*: neither fails.  Then the cheapest archived wrinkled row per
   solver (``cheapest_rows``) is solved again and compared with its stored row (``resolve_and_compare``:
@@ -33,6 +34,7 @@ from typing import Any, Mapping
 
 from repro import execute
 from repro.archive import atomic_write_bytes
+from repro.kept_points import KEPT_DIR
 from repro.claims import select
 from repro.plan import Job
 from repro.results import SCENE_COLUMNS, UNDER_RESOLVED, ResultsError, Store
@@ -56,20 +58,26 @@ TOLERANCES: dict[str, float] = {"U": 1e-9, "wrinkle_wavelength": 1e-6, "wrinkle_
 MAX_MB = 50
 
 
+#: The committed folders of files beside the tables: (folder, glob, manifest key).  ``kept``: the solvers'
+#: kept intermediates (``repro.kept_points``).
+_FILE_SETS = (("profiles", "*.npz", "profiles"), (KEPT_DIR, "*.tar.xz", "kept"))
+
+
 def _archived_files(folder: Path) -> list[Path]:
-    """The files of ``folder`` that are committed: its tables, manifest and profiles."""
-    prof = sorted((folder / "profiles").glob("*.npz")) if (folder / "profiles").is_dir() else []
-    return sorted(folder.glob("*.csv")) + sorted(folder.glob(MANIFEST)) + prof
+    """The files of ``folder`` that are committed: its tables, manifest, profiles and kept packs."""
+    extra = [f for sub, pattern, _ in _FILE_SETS if (folder / sub).is_dir()
+             for f in sorted((folder / sub).glob(pattern))]
+    return sorted(folder.glob("*.csv")) + sorted(folder.glob(MANIFEST)) + extra
 
 
 def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _profiles_digest(folder: Path) -> tuple[int, str]:
-    """(number of profile archives, SHA-256 over their names and SHA-256s)."""
+def _files_digest(folder: Path, sub: str = "profiles", pattern: str = "*.npz") -> tuple[int, str]:
+    """(number of files ``sub/pattern``, SHA-256 over their names and SHA-256s)."""
     h = hashlib.sha256()
-    files = sorted((folder / "profiles").glob("*.npz")) if (folder / "profiles").is_dir() else []
+    files = sorted((folder / sub).glob(pattern)) if (folder / sub).is_dir() else []
     for f in files:
         h.update(f"{f.name} {_sha256(f)}\n".encode())
     return len(files), h.hexdigest()
@@ -108,9 +116,11 @@ def write_manifest(folder: Path | str, command: str = COMMAND) -> dict[str, Any]
                 versions.setdefault(str(solver), {})[ver] = {"rows": int(len(g)), "archived": first}
         tables[f"{name}.csv"] = {"sha256": _sha256(store.path(name)), "rows": int(len(df)),
                                  "code_versions": versions}
-    n, digest = _profiles_digest(folder)
-    manifest = {"tier": store.tier, "command": command, "sealed": now, "tables": tables,
-                "profiles": {"files": n, "sha256": digest}}
+    manifest: dict[str, Any] = {"tier": store.tier, "command": command, "sealed": now, "tables": tables}
+    for sub, pattern, key in _FILE_SETS:
+        n, digest = _files_digest(folder, sub, pattern)
+        if n or key == "profiles":  # no "kept" entry for a store without packs (as sealed before them)
+            manifest[key] = {"files": n, "sha256": digest}
     atomic_write_bytes(folder / MANIFEST, (json.dumps(manifest, indent=1, sort_keys=True) + "\n").encode())
     return manifest
 
@@ -199,11 +209,12 @@ def _check_against_manifest(folder: Path, store: Store, manifest: Mapping[str, A
                                 f"it was archived; restore it from git, or recompute it with `{COMMAND}`")
     for name in listed:
         rep.failures.append(f"{folder / name} is listed in {MANIFEST} but missing: restore it from git")
-    n, digest = _profiles_digest(folder)
-    prof = manifest.get("profiles", {})
-    if (n, digest) != (prof.get("files", 0), prof.get("sha256", hashlib.sha256().hexdigest())):
-        rep.failures.append(f"{folder / 'profiles'}: {n} files that do not match {MANIFEST} "
-                            f"({prof.get('files', 0)} archived): a profile changed or is missing")
+    for sub, pattern, key in _FILE_SETS:
+        n, digest = _files_digest(folder, sub, pattern)
+        sealed = manifest.get(key, {})
+        if (n, digest) != (sealed.get("files", 0), sealed.get("sha256", hashlib.sha256().hexdigest())):
+            rep.failures.append(f"{folder / sub}: {n} files that do not match {MANIFEST} "
+                                f"({sealed.get('files', 0)} archived): a file changed or is missing")
 
 
 def audit(folder: Path | str, resolve: bool = True, quiet: bool = True,

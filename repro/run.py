@@ -24,6 +24,7 @@ from repro.job_process import ARCHIVED_TIERS
 from repro.plan import LADDER, SMALL_STRAIN_FACTOR, Job, claim_scenes, jobs_for, resolution_for
 from repro.results import ResultsError, Store
 from repro.states import claim_state
+from repro.kept_points import KEPT_DIR, pack, unpack
 from repro.solver_keep import keep_folders
 from repro.versions import code_versions
 from solvers import SOLVER_NAMES, get_solver
@@ -119,22 +120,29 @@ def run(expr: str | None = None, tier: str = "ci", solvers: Iterable[str] = SOLV
     a ``DaskExecutor`` for a cluster); the caller closes it.  On the standard tier the store's manifest
     (``results/standard/ARCHIVE.json``, ``repro.archive_audit``) is rewritten at the end, interrupted or
     not, so that the store can be committed as it is.  On the archived tiers the solvers keep what a
-    resumed run may reuse (the fem ε chain's minima) in ``<store>/keep/`` (``repro.solver_keep``).
+    resumed run may reuse (the fem ε chain's minima) in ``<store>/keep/`` (``repro.solver_keep``); the
+    run restores them from the committed packs ``<store>/kept/`` first and packs them there at its end,
+    interrupted or not (``repro.kept_points``), so that another machine resumes from them too.
     """
     store = Store(results_dir(tier, base))
     solvers = tuple(solvers)
     try:
-        with keep_folders(store.root, tier, solvers):  # the archived tiers' kept intermediates
-            return _run(store, expr, tier, solvers, n_workers, quiet, executor)
+        with keep_folders(store.root, tier, solvers) as keep:  # the archived tiers' kept intermediates
+            unpack(store.root, keep)  # what another machine kept (the committed packs)
+            try:
+                return _run(store, expr, tier, solvers, n_workers, quiet, executor)
+            finally:
+                pack(store.root, keep)  # committed and sealed with the tables
     finally:
         if tier == "standard":  # the committed store is sealed at the end of every sitting
             _seal(store)
 
 
 def _seal(store: Store) -> None:
-    """Rewrite the archive's manifest (``archive_audit.write_manifest``) if the folder holds tables; a
-    table that fails its checksum is left to the audit (the run's own error, if any, is the one raised)."""
-    if any(store.root.glob("*.csv")):
+    """Rewrite the archive's manifest (``archive_audit.write_manifest``) if the folder holds tables or
+    kept packs; a table that fails its checksum is left to the audit (the run's own error, if any, is the
+    one raised)."""
+    if any(store.root.glob("*.csv")) or any(store.root.glob(f"{KEPT_DIR}/*.tar.xz")):
         try:
             write_manifest(store.root)
         except ResultsError:
