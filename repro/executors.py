@@ -45,7 +45,7 @@ from repro import observe_job
 from repro.job_process import children_ignore_sigint as _children_ignore_sigint
 # THREAD_VARIABLES: thread counts of the BLAS/OpenMP libraries, set to 1 for pool workers (as Dask's nanny
 # does); declared in job_process, whose children get this process's own
-from repro.job_process import THREAD_VARIABLES, heavy, solve_in_child
+from repro.job_process import THREAD_VARIABLES, heavy, single_threaded_children, solve_in_child
 from repro.observe_job import job_error_row
 from repro.versions import code_version
 from solvers import get_solver
@@ -136,28 +136,12 @@ def _solve_job_versioned(job: Job) -> tuple[dict, dict, dict, bytes | None, str]
 
 
 def _worker_init(parent: int) -> None:
-    from repro.extremes import exit_with_parent
+    from repro.job_process import exit_with_parent
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     exit_with_parent(parent)
 
 
-
-
-@contextlib.contextmanager
-def single_threaded_children() -> Iterator[None]:
-    """While open, processes started from here get one BLAS/OpenMP thread (``THREAD_VARIABLES`` = 1
-    where the user has not set them); this process's own libraries, loaded already, are not affected.
-
-    NOTE: measured (benchmarks/RESULTS_wrinkled_fem.md, section 9): two workers on two cores factor the
-    fem wrinkled ci 0 Hessian under CHOLMOD in 0.21 s each on one OpenBLAS thread, 0.22–0.23 s on two."""
-    added = [k for k in THREAD_VARIABLES if k not in os.environ]
-    os.environ.update({k: "1" for k in added})
-    try:
-        yield
-    finally:
-        for k in added:
-            os.environ.pop(k, None)
 
 
 class LocalExecutor:

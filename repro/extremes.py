@@ -20,6 +20,7 @@ from typing import Any, Callable
 
 import pandas as pd
 
+from repro.job_process import exit_with_parent, single_threaded_children
 from solvers import SOLVER_NAMES, get_solver
 from solvers.api import Resolution, Scene
 
@@ -125,19 +126,6 @@ EXTREMES: tuple[Extreme, ...] = (
             "ε = 1e-12: wrinkles below mesh scale; a converged TFT-like state "
             "or a clear under-resolution error"),
 )
-
-
-def exit_with_parent(parent: int, period: float = 0.5) -> None:
-    """Exit this process as soon as its parent is gone (SIGKILL or SIGTERM of the parent leaves no
-    orphan solving on): a daemon thread polls the parent's pid."""
-    import threading
-
-    def watch() -> None:
-        while os.getppid() == parent:
-            time.sleep(period)
-        os._exit(1)
-
-    threading.Thread(target=watch, daemon=True).start()
 
 
 def _solve_in_child(q: Any, solver: str, scene: Scene, res: Resolution, parent: int | None = None) -> None:
@@ -264,7 +252,7 @@ def run_extremes(tier: str = "ci", solvers: tuple[str, ...] = SOLVER_NAMES, time
     returned, its detail saying what this run saw).
 
     ``jobs``: how many children solve at once (each its own scene and time limit; with ``jobs`` > 1 each
-    gets one BLAS/OpenMP thread, ``repro.executors.single_threaded_children``).  Rows are stored as they
+    gets one BLAS/OpenMP thread, ``repro.job_process.single_threaded_children``).  Rows are stored as they
     finish and returned in ``select_extremes`` order, whatever the order of finishing.
     """
     from repro.results import EXTREME_KEYS
@@ -308,8 +296,6 @@ def _run_concurrently(pairs: list[tuple[Extreme, str]], tier: str, timeout: floa
     error in ``finish``) every running child is killed before the exception goes on; what finished stays
     finished, and a scene cut short is not stored."""
     from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
-
-    from repro.executors import single_threaded_children
 
     with single_threaded_children(), ThreadPoolExecutor(max_workers=jobs) as pool:
         todo = {pool.submit(run_extreme, ex, s, tier, timeout): i for i, (ex, s) in enumerate(pairs)}

@@ -33,7 +33,7 @@ if TYPE_CHECKING:
     from repro.plan import Job
 
 __all__ = ["HEAVY_TRIANGLES", "ARCHIVED_TIERS", "THREAD_VARIABLES", "heavy", "solve_in_child",
-           "children_ignore_sigint"]
+           "exit_with_parent", "single_threaded_children", "children_ignore_sigint"]
 
 #: ``(row, profiles, fields, packed solution or None)`` of one job (``repro.executors.solve_job``).
 Outcome = tuple[dict, dict, dict, "bytes | None"]
@@ -71,8 +71,6 @@ def heavy(job: Job) -> bool:
 
 
 def _child(conn: Any, solve: Callable[[Job], Outcome], job: Job, parent: int) -> None:
-    from repro.extremes import exit_with_parent
-
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # already ignored from its start; also if not
     exit_with_parent(parent)
     try:
@@ -86,6 +84,18 @@ def _child(conn: Any, solve: Callable[[Job], Outcome], job: Job, parent: int) ->
     conn.close()
 
 
+def exit_with_parent(parent: int, period: float = 0.5) -> None:
+    """Exit this process as soon as its parent is gone (SIGKILL or SIGTERM of the parent leaves no
+    orphan solving on): a daemon thread polls the parent's pid."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(period)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
 #: Thread counts of the BLAS/OpenMP libraries (``repro.executors``: 1 for pool workers).
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OMP_THREAD_LIMIT", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 #: This process's thread variables as they were when it started (imported): a child gets these, not what
@@ -94,6 +104,22 @@ THREAD_VARIABLES = ("OMP_NUM_THREADS", "OMP_THREAD_LIMIT", "OPENBLAS_NUM_THREADS
 #: spawned after it ran OpenBLAS on one thread: its fem row differed from this process's in the last
 #: digits (the full test suite, where the Dask tests run first).
 _START_THREADS = {k: os.environ.get(k) for k in THREAD_VARIABLES}
+
+
+@contextlib.contextmanager
+def single_threaded_children() -> Iterator[None]:
+    """While open, processes started from here get one BLAS/OpenMP thread (``THREAD_VARIABLES`` = 1
+    where the user has not set them); this process's own libraries, loaded already, are not affected.
+
+    NOTE: measured (benchmarks/RESULTS_wrinkled_fem.md, section 9): two workers on two cores factor the
+    fem wrinkled ci 0 Hessian under CHOLMOD in 0.21 s each on one OpenBLAS thread, 0.22–0.23 s on two."""
+    added = [k for k in THREAD_VARIABLES if k not in os.environ]
+    os.environ.update({k: "1" for k in added})
+    try:
+        yield
+    finally:
+        for k in added:
+            os.environ.pop(k, None)
 
 
 @contextlib.contextmanager
