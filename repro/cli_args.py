@@ -48,6 +48,11 @@ def _jobs(text: str) -> int:
     return value
 
 
+#: The commands that take ``--jobs``, and what it means for each beyond "worker processes".
+_JOBS_HELP = {"run": "; with --executor dask: LocalCluster workers",
+              "all": "; with --executor dask: LocalCluster workers",
+              "extremes": "; extremes: scenes solved at once, each in its child", "branches": ""}
+
 _K_HELP = {"list": "<solver>-<claim id>", "run": "<solver>-<claim id>", "extremes": "<solver>-<extreme id>",
            "bench": "<solver>-<state>", "export": "<solver>-<state> (e.g. fem-planar, dmesh-tension_field)"}
 
@@ -89,12 +94,9 @@ def parser(description: str) -> argparse.ArgumentParser:
                                 "(default: ./results; a folder named after the tier is taken as that "
                                 "tier's folder itself: --results results/ci is results/ci, "
                                 "not results/ci/ci)")
-        if name in ("run", "all", "extremes", "branches"):
+        if name in _JOBS_HELP:
             q.add_argument("--jobs", type=_jobs, default=1,
-                           help="worker processes, ≥ 1 (default 1)"
-                                + ("; with --executor dask: LocalCluster workers" if name in ("run", "all")
-                                   else "; extremes: scenes solved at once, each in its child"
-                                   if name == "extremes" else ""))
+                           help=f"worker processes, ≥ 1 (default 1){_JOBS_HELP[name]}")
         if name in ("run", "all"):
             q.add_argument("--executor", default="local", choices=("local", "dask"),
                            help="where the solves run: local (this machine, --jobs processes; default) "

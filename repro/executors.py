@@ -45,7 +45,8 @@ from repro import observe_job
 from repro.job_process import children_ignore_sigint as _children_ignore_sigint
 # THREAD_VARIABLES: thread counts of the BLAS/OpenMP libraries, set to 1 for pool workers (as Dask's nanny
 # does); declared in job_process, whose children get this process's own
-from repro.job_process import THREAD_VARIABLES, heavy, single_threaded_children, solve_in_child
+from repro.job_process import (THREAD_VARIABLES, exit_with_parent, heavy, single_threaded_children,
+                               solve_in_child)
 from repro.observe_job import job_error_row
 from repro.versions import code_version
 from solvers import get_solver
@@ -136,12 +137,8 @@ def _solve_job_versioned(job: Job) -> tuple[dict, dict, dict, bytes | None, str]
 
 
 def _worker_init(parent: int) -> None:
-    from repro.job_process import exit_with_parent
-
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     exit_with_parent(parent)
-
-
 
 
 class LocalExecutor:
